@@ -1,0 +1,21 @@
+//! # smoothcontact
+//!
+//! Frictional contact between elastic solids, cloth, rigid bodies and animated geometry,
+//! after Larionov, Fan & Pai, "Frictional Contact on Smooth Elastic Solids" (ACM TOG 2021).
+//!
+//! One step runs these stages, each a module (see [`step`]):
+//! mesh -> implicit surface -> contact -> solve -> friction -> commit.
+//!
+//! Units are SI throughout. Internal state is `f64`; the C API (module `ffi`) exchanges
+//! `float` buffers.
+
+pub mod body;
+pub mod energy;
+pub mod error;
+pub mod ffi;
+pub mod implicit;
+pub mod math;
+pub mod mesh;
+pub mod solver;
+
+pub use error::{Error, ErrorKind, Result};

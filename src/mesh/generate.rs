@@ -1,0 +1,131 @@
+//! Mesh generators for tests, benches and the demo.
+
+use std::collections::HashMap;
+
+use crate::math::Vec3;
+
+/// A box `[lo, hi]` split into `n[0] x n[1] x n[2]` cells of 6 tets each (Kuhn
+/// subdivision: conforming, every tet positively oriented).
+/// Returns (positions, tets); vertex (i, j, k) has index `i + (n0 + 1) (j + (n1 + 1) k)`.
+pub fn box_tets(lo: Vec3, hi: Vec3, n: [usize; 3]) -> (Vec<Vec3>, Vec<[u32; 4]>) {
+    let [nx, ny, nz] = n.map(|c| c.max(1));
+    let id = |i: usize, j: usize, k: usize| (i + (nx + 1) * (j + (ny + 1) * k)) as u32;
+    let mut positions = Vec::with_capacity((nx + 1) * (ny + 1) * (nz + 1));
+    for k in 0..=nz {
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let t = Vec3::new(i as f64 / nx as f64, j as f64 / ny as f64, k as f64 / nz as f64);
+                positions.push(lo + (hi - lo).component_mul(&t));
+            }
+        }
+    }
+    const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let mut tets = Vec::with_capacity(6 * nx * ny * nz);
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                for p in PERMS {
+                    let mut c = [i, j, k];
+                    let mut tet = [id(c[0], c[1], c[2]); 4];
+                    for (s, &axis) in p.iter().enumerate() {
+                        c[axis] += 1;
+                        tet[s + 1] = id(c[0], c[1], c[2]);
+                    }
+                    let x = tet.map(|v| positions[v as usize]);
+                    if super::tet_mesh::tet_det(&x[0], &x[1], &x[2], &x[3]) < 0.0 {
+                        tet.swap(2, 3);
+                    }
+                    tets.push(tet);
+                }
+            }
+        }
+    }
+    (positions, tets)
+}
+
+/// A flat square grid of `n x n` cells (2 triangles each) in the plane y = `height`,
+/// centred on (cx, cz), facing +y. Returns (positions, triangles).
+pub fn ground_grid(cx: f64, cz: f64, half_size: f64, height: f64, n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = n.max(1);
+    let mut positions = Vec::with_capacity((n + 1) * (n + 1));
+    for j in 0..=n {
+        for i in 0..=n {
+            let u = -half_size + 2.0 * half_size * i as f64 / n as f64;
+            let w = -half_size + 2.0 * half_size * j as f64 / n as f64;
+            positions.push(Vec3::new(cx + u, height, cz + w));
+        }
+    }
+    let id = |i: usize, j: usize| (i + (n + 1) * j) as u32;
+    let mut tris = Vec::with_capacity(2 * n * n);
+    for j in 0..n {
+        for i in 0..n {
+            // (x, z) grid: counter-clockwise seen from +y is (i,j) -> (i,j+1) -> (i+1,j).
+            tris.push([id(i, j), id(i, j + 1), id(i + 1, j)]);
+            tris.push([id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)]);
+        }
+    }
+    (positions, tris)
+}
+
+/// An icosphere of radius `r` about `center`, `subdivisions` times refined (20 4^s faces),
+/// counter-clockwise seen from outside.
+pub fn icosphere(center: Vec3, r: f64, subdivisions: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut p: Vec<Vec3> = [
+        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
+        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
+        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|c| Vec3::new(c[0], c[1], c[2]).normalize())
+    .collect();
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut midpoint = |a: u32, b: u32, p: &mut Vec<Vec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                p.push(((p[a as usize] + p[b as usize]) / 2.0).normalize());
+                (p.len() - 1) as u32
+            })
+        };
+        let mut g = Vec::with_capacity(f.len() * 4);
+        for [a, b, c] in f {
+            let ab = midpoint(a, b, &mut p);
+            let bc = midpoint(b, c, &mut p);
+            let ca = midpoint(c, a, &mut p);
+            g.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = g;
+    }
+    (p.into_iter().map(|q| center + r * q).collect(), f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn icosphere_faces_outward() {
+        let (p, f) = icosphere(Vec3::new(1.0, 2.0, 3.0), 2.0, 2);
+        assert_eq!(f.len(), 320);
+        for t in &f {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            let n = (b - a).cross(&(c - a));
+            assert!(n.dot(&((a + b + c) / 3.0 - Vec3::new(1.0, 2.0, 3.0))) > 0.0);
+        }
+    }
+
+    #[test]
+    fn ground_grid_faces_up() {
+        let (p, f) = ground_grid(0.0, 0.0, 1.0, -0.5, 3);
+        for t in &f {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            assert!((b - a).cross(&(c - a)).y > 0.0);
+        }
+    }
+}
