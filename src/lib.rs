@@ -17,5 +17,10 @@ pub mod implicit;
 pub mod math;
 pub mod mesh;
 pub mod solver;
+pub mod step;
+pub mod system;
+pub mod world;
 
+pub use body::{BodyId, SolidParams};
 pub use error::{Error, ErrorKind, Result};
+pub use world::{StepStats, World, WorldSettings};

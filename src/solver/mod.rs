@@ -1,1 +1,9 @@
-//! (module under construction in this commit series)
+//! Linear algebra and minimisation: block-sparse matrices, the faer sparse Cholesky
+//! wrapper, and the Newton method with a backtracking line search.
+
+pub mod cholesky;
+pub mod newton;
+pub mod sparse;
+
+pub use cholesky::{CholeskyError, SparseCholesky};
+pub use sparse::{BlockPattern, BlockSparseMatrix};

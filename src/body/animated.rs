@@ -1,0 +1,70 @@
+//! Animated (prescribed) vertices: the host sets a target per vertex; during the next
+//! step the vertex moves linearly to it, reaching it exactly at the end.
+
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+
+/// Marks a vertex that is not animated in [`Animated::slot`].
+pub const NOT_ANIMATED: u32 = u32::MAX;
+
+/// The animated vertices of a body, in the host's list order, with their targets.
+#[derive(Clone, Debug, Default)]
+pub struct Animated {
+    /// Vertex indices, in the order the host gave them.
+    pub vertices: Vec<u32>,
+    /// Target position per listed vertex (m).
+    pub targets: Vec<Vec3>,
+    /// Per vertex of the body: its position in `vertices`, or [`NOT_ANIMATED`].
+    pub slot: Vec<u32>,
+}
+
+impl Animated {
+    /// No animated vertex among `vertex_count`.
+    pub fn none(vertex_count: usize) -> Animated {
+        Animated { vertices: Vec::new(), targets: Vec::new(), slot: vec![NOT_ANIMATED; vertex_count] }
+    }
+
+    /// Every vertex animated, in mesh order, with the current positions as targets.
+    pub fn all(positions: &[Vec3]) -> Animated {
+        Animated {
+            vertices: (0..positions.len() as u32).collect(),
+            targets: positions.to_vec(),
+            slot: (0..positions.len() as u32).collect(),
+        }
+    }
+
+    /// The list `indices` (validated: in range, no duplicates), targets at `positions`.
+    pub fn from_list(indices: &[u32], positions: &[Vec3]) -> Result<Animated> {
+        let n = positions.len();
+        let mut a = Animated::none(n);
+        for (k, &v) in indices.iter().enumerate() {
+            if v as usize >= n {
+                return Err(Error::invalid_argument(format!(
+                    "vertex_indices[{k}] = {v} is out of range (the body has {n} vertices)"
+                )));
+            }
+            if a.slot[v as usize] != NOT_ANIMATED {
+                return Err(Error::invalid_argument(format!(
+                    "vertex_indices[{k}] = {v} repeats vertex_indices[{}]",
+                    a.slot[v as usize]
+                )));
+            }
+            a.slot[v as usize] = k as u32;
+        }
+        a.vertices = indices.to_vec();
+        a.targets = indices.iter().map(|&v| positions[v as usize]).collect();
+        Ok(a)
+    }
+
+    pub fn is_animated(&self, v: usize) -> bool {
+        self.slot[v] != NOT_ANIMATED
+    }
+
+    pub fn len(&self) -> usize {
+        self.vertices.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vertices.is_empty()
+    }
+}

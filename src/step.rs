@@ -1,0 +1,338 @@
+//! One time step, in stages (DESIGN Sec. 1):
+//!
+//! 1. **prescribe**: animated vertices get the position they must reach at the end of the
+//!    substep (linear in time over the whole step, exact at its end);
+//! 2. **assemble**: node numbering, element stencils and the Hessian pattern, rebuilt only
+//!    when the unknowns change ([`crate::system::Assembly`]);
+//! 3. **solve**: minimise the incremental potential with Newton ([`crate::solver`]);
+//! 4. **commit**: `x = x0 + h v`;
+//!
+//! and on failure: roll back, split the step in two halves (bounded depth), else report
+//! `SolverFailed` with the world unchanged. Contact and friction stages join here.
+
+use std::time::Instant;
+
+use crate::body::{Body, BodyKind};
+use crate::error::{Error, Result};
+use crate::math::{bounding_box, Vec3};
+use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, NewtonWorkspace};
+use crate::solver::{BlockSparseMatrix, SparseCholesky};
+use crate::system::{Assembly, IncrementalPotential, StepTerms};
+use crate::world::World;
+
+/// How many times a step may be halved (up to 2^depth substeps).
+pub const MAX_SPLIT_DEPTH: u32 = 5;
+
+/// What a step keeps between steps: the assembly for the current topology, the matrix,
+/// and the Cholesky factor's symbolic analysis.
+pub struct StepCache {
+    pub(crate) version: u64,
+    pub(crate) assembly: Assembly,
+    pub(crate) matrix: BlockSparseMatrix,
+    pub(crate) chol: SparseCholesky,
+    pub(crate) newton: NewtonWorkspace,
+}
+
+/// The dynamic state a failed step restores.
+struct Snapshot {
+    positions: Vec<Option<Vec<Vec3>>>,
+    velocities: Vec<Option<Vec<Vec3>>>,
+}
+
+impl Snapshot {
+    fn take(bodies: &[Option<Body>]) -> Snapshot {
+        Snapshot {
+            positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
+            velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
+        }
+    }
+    fn restore(&self, bodies: &mut [Option<Body>]) {
+        for (i, b) in bodies.iter_mut().enumerate() {
+            if let Some(b) = b {
+                b.positions.clone_from(self.positions[i].as_ref().expect("same bodies"));
+                b.velocities.clone_from(self.velocities[i].as_ref().expect("same bodies"));
+            }
+        }
+    }
+}
+
+/// The length scale of a step: the bounding-box diagonal of the non-kinematic vertices
+/// (1 m when there are none or they coincide).
+pub fn scene_scale(bodies: &[Option<Body>]) -> f64 {
+    let pts = bodies.iter().flatten().filter(|b| !b.is_kinematic()).flat_map(|b| b.positions.iter());
+    match bounding_box(pts) {
+        Some((lo, hi)) if (hi - lo).norm() > 0.0 => (hi - lo).norm(),
+        _ => 1.0,
+    }
+}
+
+/// Where animated vertex `k` of `body` must be at time `t` of a step of length `dt` that
+/// started at `start`: linear, and exactly the target at `t = dt`.
+#[inline]
+fn prescribed(start: &Vec3, target: &Vec3, t: f64, dt: f64) -> Vec3 {
+    if t >= dt {
+        *target
+    } else {
+        start + (target - start) * (t / dt)
+    }
+}
+
+impl World {
+    /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged.
+    pub fn step(&mut self, dt: f64) -> Result<()> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::invalid_argument(format!("dt = {dt} must be finite and > 0")));
+        }
+        let started = Instant::now();
+        let snapshot = Snapshot::take(&self.bodies);
+        let mut stats = crate::world::StepStats::default();
+        let scale = scene_scale(&self.bodies);
+        let pool = self.pool.clone();
+        let result = pool.install(|| self.advance(&snapshot, 0.0, dt, dt, 0, scale, &mut stats));
+        match result {
+            Ok(()) => {
+                stats.seconds = started.elapsed().as_secs_f64();
+                self.stats = stats;
+                Ok(())
+            }
+            Err(e) => {
+                snapshot.restore(&mut self.bodies);
+                Err(e)
+            }
+        }
+    }
+
+    /// Advances from step time `t0` to `t1` (of a step of length `dt`), splitting on failure.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        &mut self,
+        start: &Snapshot,
+        t0: f64,
+        t1: f64,
+        dt: f64,
+        depth: u32,
+        scale: f64,
+        stats: &mut crate::world::StepStats,
+    ) -> Result<()> {
+        let before = if depth < MAX_SPLIT_DEPTH { Some(Snapshot::take(&self.bodies)) } else { None };
+        match self.substep(start, t1 - t0, t1, dt, scale) {
+            Ok(report) => {
+                stats.newton_iterations += report.iterations;
+                stats.substeps += 1;
+                stats.residual = report.last_step / scale;
+                Ok(())
+            }
+            Err(failure) => {
+                stats.newton_iterations += failure.report().iterations;
+                let Some(before) = before else {
+                    return Err(Error::solver_failed(format!(
+                        "the step did not converge even split into {} substeps ({})",
+                        1u32 << MAX_SPLIT_DEPTH,
+                        describe(&failure)
+                    )));
+                };
+                before.restore(&mut self.bodies);
+                let mid = 0.5 * (t0 + t1);
+                self.advance(start, t0, mid, dt, depth + 1, scale, stats)?;
+                self.advance(start, mid, t1, dt, depth + 1, scale, stats)
+            }
+        }
+    }
+
+    /// One backward Euler substep of length `h` ending at step time `t_end`.
+    fn substep(&mut self, start: &Snapshot, h: f64, t_end: f64, dt: f64, scale: f64) -> std::result::Result<NewtonReport, NewtonFailure> {
+        // assemble (cached while the unknowns do not change)
+        if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
+            let assembly = Assembly::new(&self.bodies);
+            let matrix = assembly.new_matrix();
+            let (chol, newton) = match self.cache.take() {
+                Some(c) => (c.chol, c.newton),
+                None => (SparseCholesky::new(), NewtonWorkspace::default()),
+            };
+            self.cache = Some(StepCache { version: self.topology_version, assembly, matrix, chol, newton });
+        }
+        let mut cache = self.cache.take().expect("cache present");
+        let result = self.solve_substep(&mut cache, start, h, t_end, dt, scale);
+        self.cache = Some(cache);
+        result
+    }
+
+    fn solve_substep(
+        &mut self,
+        cache: &mut StepCache,
+        start: &Snapshot,
+        h: f64,
+        t_end: f64,
+        dt: f64,
+        scale: f64,
+    ) -> std::result::Result<NewtonReport, NewtonFailure> {
+        let asm = &cache.assembly;
+        let gravity = self.settings.gravity;
+        // prescribe: the configuration buffer holds every vertex; animated ones at their
+        // end-of-substep positions.
+        let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(self.bodies.len());
+        for (slot, body) in self.bodies.iter().enumerate() {
+            let Some(body) = body else {
+                config.push(Vec::new());
+                continue;
+            };
+            let mut c = body.positions.clone();
+            let step_start = start.positions[slot].as_ref().expect("same bodies");
+            for (&v, target) in body.animated.vertices.iter().zip(&body.animated.targets) {
+                c[v as usize] = prescribed(&step_start[v as usize], target, t_end, dt);
+            }
+            config.push(c);
+        }
+        // the inertial target xhat = x0 + h v0 + h^2 (g + f / m)
+        let n = asm.node_count();
+        let mut x_ref = vec![0.0; 3 * n];
+        for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+            let body = self.bodies[s as usize].as_ref().expect("live body");
+            let m = asm.node_mass[node];
+            let f = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f[v as usize]);
+            let xhat = body.positions[v as usize] + h * body.velocities[v as usize] + h * h * (gravity + f / m);
+            x_ref[3 * node..3 * node + 3].copy_from_slice(xhat.as_slice());
+        }
+        let damped = self.bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
+        let x0: Vec<Vec<Vec3>> = self.bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
+        let damping = if damped { damping_terms(&self.bodies, asm, &x0, h) } else { Vec::new() };
+        let terms = StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 };
+        let settings = NewtonSettings {
+            max_iterations: self.settings.max_iterations,
+            step_tolerance: self.settings.tolerance * scale,
+            ..Default::default()
+        };
+        let mut x = terms.x_ref.clone();
+        let mut objective = IncrementalPotential { bodies: &self.bodies, asm, terms: &terms, config: &mut config };
+        // Start from xhat; if that is outside the energy's domain (an inverted classic
+        // neo-Hookean element), from x0.
+        use crate::solver::newton::Objective;
+        if !objective.energy(&x).is_finite() {
+            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                let p = self.bodies[s as usize].as_ref().expect("live").positions[v as usize];
+                x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+            }
+        }
+        let report = minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &settings)?;
+        // commit: x = x0 + h v for every vertex.
+        for (slot, body) in self.bodies.iter_mut().enumerate() {
+            let Some(body) = body else { continue };
+            for &v in &body.animated.vertices {
+                let v = v as usize;
+                body.velocities[v] = (config[slot][v] - body.positions[v]) / h;
+                body.positions[v] = config[slot][v];
+            }
+        }
+        for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+            let body = self.bodies[s as usize].as_mut().expect("live body");
+            let xn = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
+            body.velocities[v as usize] = (xn - body.positions[v as usize]) / h;
+            body.positions[v as usize] = xn;
+        }
+        Ok(report)
+    }
+
+    /// A rest pose: minimises elastic energy minus the work of gravity and the external
+    /// forces, with animated vertices at their targets (no inertia, damping or friction).
+    /// Velocities become zero. Needs enough animated vertices to hold every solid in place
+    /// (else the problem has rigid null directions and is regularised). On failure the
+    /// world is unchanged.
+    pub fn solve_quasi_static(&mut self) -> Result<NewtonReport> {
+        let snapshot = Snapshot::take(&self.bodies);
+        let scale = scene_scale(&self.bodies);
+        if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
+            let assembly = Assembly::new(&self.bodies);
+            let matrix = assembly.new_matrix();
+            self.cache = Some(StepCache {
+                version: self.topology_version,
+                assembly,
+                matrix,
+                chol: SparseCholesky::new(),
+                newton: NewtonWorkspace::default(),
+            });
+        }
+        let mut cache = self.cache.take().expect("cache present");
+        let asm = &cache.assembly;
+        let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(self.bodies.len());
+        for body in &self.bodies {
+            let Some(body) = body else {
+                config.push(Vec::new());
+                continue;
+            };
+            let mut c = body.positions.clone();
+            for (&v, t) in body.animated.vertices.iter().zip(&body.animated.targets) {
+                c[v as usize] = *t;
+            }
+            config.push(c);
+        }
+        let n = asm.node_count();
+        let mut x_ref = vec![0.0; 3 * n];
+        let mut force = vec![0.0; 3 * n];
+        for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+            let body = self.bodies[s as usize].as_ref().expect("live body");
+            let f = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f[v as usize])
+                + self.settings.gravity * asm.node_mass[node];
+            x_ref[3 * node..3 * node + 3].copy_from_slice(body.positions[v as usize].as_slice());
+            force[3 * node..3 * node + 3].copy_from_slice(f.as_slice());
+        }
+        let terms = StepTerms { h: 1.0, inertia: false, x_ref, force, damping: Vec::new(), x0: Vec::new() };
+        let settings = NewtonSettings {
+            max_iterations: self.settings.max_iterations.max(100),
+            step_tolerance: self.settings.tolerance * scale,
+            ..Default::default()
+        };
+        let mut x = terms.x_ref.clone();
+        let bodies = &self.bodies;
+        let pool = self.pool.clone();
+        let result = pool.install(|| {
+            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config };
+            minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &settings)
+        });
+        let out = match result {
+            Ok(report) => {
+                for (slot, body) in self.bodies.iter_mut().enumerate() {
+                    let Some(body) = body else { continue };
+                    for &v in &body.animated.vertices {
+                        body.positions[v as usize] = config[slot][v as usize];
+                    }
+                    body.velocities.iter_mut().for_each(|v| *v = Vec3::zeros());
+                }
+                for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                    let body = self.bodies[s as usize].as_mut().expect("live body");
+                    body.positions[v as usize] = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
+                }
+                Ok(report)
+            }
+            Err(f) => {
+                snapshot.restore(&mut self.bodies);
+                Err(Error::solver_failed(format!("the quasi-static solve did not converge ({})", describe(&f))))
+            }
+        };
+        self.cache = Some(cache);
+        out
+    }
+}
+
+/// `beta / h` times each element's projected elastic Hessian at the start of the step.
+fn damping_terms(bodies: &[Option<Body>], asm: &Assembly, x0: &[Vec<Vec3>], h: f64) -> Vec<crate::math::Mat12> {
+    use rayon::prelude::*;
+    asm.elements
+        .par_iter()
+        .map(|e| {
+            let Some(Body { kind: BodyKind::Solid(s), .. }) = &bodies[e.slot as usize] else {
+                unreachable!("elements belong to solids")
+            };
+            let xe = s.corners(e.tet as usize, &x0[e.slot as usize]);
+            s.elements[e.tet as usize].hessian(&s.material, &xe, true) * (s.params.damping / h)
+        })
+        .collect()
+}
+
+fn describe(f: &NewtonFailure) -> String {
+    match f {
+        NewtonFailure::NotConverged(r) => format!("no convergence in {} Newton iterations, last step {:e} m", r.iterations, r.last_step),
+        NewtonFailure::LineSearch(r) => format!("the line search found no decrease at iteration {}", r.iterations),
+        NewtonFailure::NotFinite(r) => format!("energy or gradient not finite at iteration {}", r.iterations),
+        NewtonFailure::Linear(r, e) => format!("linear solve failed at iteration {}: {e:?}", r.iterations),
+    }
+}

@@ -1,0 +1,253 @@
+//! Assembly of the incremental potential of backward Euler (and of its quasi-static
+//! variant) over the free nodes of all solids.
+
+use rayon::prelude::*;
+
+use super::coloring::color_stencils;
+use super::dofs::{DofMap, NO_NODE};
+use crate::body::{Body, BodyKind, Solid};
+use crate::math::{Mat12, Mat3, Vec12, Vec3};
+use crate::solver::newton::Objective;
+use crate::solver::sparse::{add_block_raw, BlockPattern, BlockSparseMatrix};
+
+/// Elements per chunk of the energy sum: fixed, so the sum's order (and its rounding)
+/// does not depend on the thread count.
+const SUM_CHUNK: usize = 256;
+
+/// One tet that touches at least one free node.
+#[derive(Clone, Copy, Debug)]
+pub struct ElementRef {
+    /// Body slot and tet index in that solid.
+    pub slot: u32,
+    pub tet: u32,
+    /// Node of each corner, or [`NO_NODE`] for an animated corner.
+    pub nodes: [u32; 4],
+    /// In-column offset of block (nodes[a], nodes[b]) at `4 a + b`, for pairs of free
+    /// corners with nodes[a] <= nodes[b].
+    pub offsets: [u32; 16],
+}
+
+/// What stays fixed while the unknowns and the matrix pattern do: node numbering,
+/// element stencils and their colouring, and the Hessian's block pattern.
+#[derive(Clone, Debug)]
+pub struct Assembly {
+    pub dofs: DofMap,
+    pub elements: Vec<ElementRef>,
+    /// Element indices per colour (no two elements of a colour share a node).
+    pub colors: Vec<Vec<u32>>,
+    pub pattern: BlockPattern,
+    /// In-column offset of each node's diagonal block.
+    pub diag_offsets: Vec<u32>,
+    /// Lumped mass per node (kg).
+    pub node_mass: Vec<f64>,
+}
+
+impl Assembly {
+    pub fn new(bodies: &[Option<Body>]) -> Assembly {
+        let dofs = DofMap::new(bodies);
+        let mut elements = Vec::new();
+        for (slot, body) in bodies.iter().enumerate() {
+            let Some(Body { kind: BodyKind::Solid(solid), .. }) = body else { continue };
+            let node_of = &dofs.node_of[slot];
+            for (t, tet) in solid.mesh.tets.iter().enumerate() {
+                let nodes = tet.map(|v| node_of[v as usize]);
+                if nodes.iter().any(|&n| n != NO_NODE) {
+                    elements.push(ElementRef { slot: slot as u32, tet: t as u32, nodes, offsets: [u32::MAX; 16] });
+                }
+            }
+        }
+        let stencils: Vec<Vec<u32>> =
+            elements.iter().map(|e| e.nodes.iter().copied().filter(|&n| n != NO_NODE).collect()).collect();
+        let pattern = BlockPattern::from_stencils(dofs.node_count(), stencils.iter().map(|s| &s[..]));
+        let probe = BlockSparseMatrix::new(pattern.clone());
+        for e in elements.iter_mut() {
+            for a in 0..4 {
+                for b in 0..4 {
+                    let (na, nb) = (e.nodes[a], e.nodes[b]);
+                    if na != NO_NODE && nb != NO_NODE && na <= nb {
+                        e.offsets[4 * a + b] = probe.block_offset(na, nb);
+                    }
+                }
+            }
+        }
+        let diag_offsets = (0..dofs.node_count() as u32).map(|n| probe.block_offset(n, n)).collect();
+        let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
+        let node_mass = dofs
+            .vertex_of
+            .iter()
+            .map(|&(s, v)| bodies[s as usize].as_ref().and_then(|b| b.vertex_mass(v as usize)).unwrap_or(0.0))
+            .collect();
+        Assembly { dofs, elements, colors, pattern, diag_offsets, node_mass }
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.dofs.node_count()
+    }
+
+    /// A zeroed Hessian with this pattern.
+    pub fn new_matrix(&self) -> BlockSparseMatrix {
+        BlockSparseMatrix::new(self.pattern.clone())
+    }
+}
+
+/// The per-step constants of the objective.
+#[derive(Clone, Debug, Default)]
+pub struct StepTerms {
+    /// Time step (s); unused when `inertia` is false.
+    pub h: f64,
+    /// Backward Euler (true) or quasi-static (false: no inertia, no damping).
+    pub inertia: bool,
+    /// Per node, 3 values: the inertial target xhat (with inertia) or the start
+    /// position x0 (quasi-static, where the load term is `-f . (x - x0)`).
+    pub x_ref: Vec<f64>,
+    /// Per node, 3 values: the external force (N), used only quasi-statically.
+    pub force: Vec<f64>,
+    /// Per element (aligned with `Assembly::elements`): `beta / h` times the projected
+    /// elastic Hessian at the start of the step; empty when no solid is damped.
+    pub damping: Vec<Mat12>,
+    /// Per body slot: positions at the start of the step (damping reference).
+    pub x0: Vec<Vec<Vec3>>,
+}
+
+/// The objective handed to Newton: [`StepTerms`] over an [`Assembly`], evaluated at
+/// configurations written into `config` (per body slot; animated vertices hold their
+/// prescribed end-of-step positions).
+pub struct IncrementalPotential<'a> {
+    pub bodies: &'a [Option<Body>],
+    pub asm: &'a Assembly,
+    pub terms: &'a StepTerms,
+    pub config: &'a mut Vec<Vec<Vec3>>,
+}
+
+/// A raw pointer shared by the workers of one colour (see the SAFETY note at its use).
+struct SyncPtr(*mut f64);
+unsafe impl Sync for SyncPtr {}
+unsafe impl Send for SyncPtr {}
+impl SyncPtr {
+    fn get(&self) -> *mut f64 {
+        self.0
+    }
+}
+
+impl IncrementalPotential<'_> {
+    fn scatter(&mut self, x: &[f64]) {
+        for (n, &(s, v)) in self.asm.dofs.vertex_of.iter().enumerate() {
+            self.config[s as usize][v as usize] = Vec3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
+        }
+    }
+
+    fn solid(&self, slot: u32) -> &Solid {
+        match &self.bodies[slot as usize].as_ref().expect("live body").kind {
+            BodyKind::Solid(s) => s,
+            BodyKind::Kinematic(_) => unreachable!("elements belong to solids"),
+        }
+    }
+
+    fn damping_d(&self, k: usize, e: &ElementRef, x: &[Vec3; 4]) -> Option<(Vec12, &Mat12)> {
+        let d0 = self.terms.damping.get(k)?;
+        let solid = self.solid(e.slot);
+        let x0 = solid.corners(e.tet as usize, &self.terms.x0[e.slot as usize]);
+        let mut d = Vec12::zeros();
+        for c in 0..4 {
+            d.fixed_rows_mut::<3>(3 * c).copy_from(&(x[c] - x0[c]));
+        }
+        Some((d, d0))
+    }
+
+    fn node_energy(&self, x: &[f64]) -> f64 {
+        let t = self.terms;
+        let mut e = 0.0;
+        for n in 0..self.asm.node_count() {
+            for k in 3 * n..3 * n + 3 {
+                let d = x[k] - t.x_ref[k];
+                e += if t.inertia { 0.5 * self.asm.node_mass[n] / (t.h * t.h) * d * d } else { -t.force[k] * d };
+            }
+        }
+        e
+    }
+}
+
+impl Objective for IncrementalPotential<'_> {
+    fn energy(&mut self, x: &[f64]) -> f64 {
+        self.scatter(x);
+        let this = &*self;
+        let chunks: Vec<f64> = this
+            .asm
+            .elements
+            .par_chunks(SUM_CHUNK)
+            .enumerate()
+            .map(|(c, els)| {
+                let mut sum = 0.0;
+                for (i, e) in els.iter().enumerate() {
+                    let solid = this.solid(e.slot);
+                    let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
+                    sum += solid.elements[e.tet as usize].energy(&solid.material, &xe);
+                    if let Some((d, h0)) = this.damping_d(c * SUM_CHUNK + i, e, &xe) {
+                        sum += 0.5 * d.dot(&(h0 * d));
+                    }
+                }
+                sum
+            })
+            .collect();
+        self.node_energy(x) + chunks.iter().sum::<f64>()
+    }
+
+    fn gradient_hessian(&mut self, x: &[f64], g: &mut [f64], h: &mut BlockSparseMatrix) {
+        self.scatter(x);
+        let t = self.terms;
+        for n in 0..self.asm.node_count() {
+            for k in 3 * n..3 * n + 3 {
+                g[k] = if t.inertia {
+                    self.asm.node_mass[n] / (t.h * t.h) * (x[k] - t.x_ref[k])
+                } else {
+                    -t.force[k]
+                };
+            }
+            if t.inertia {
+                let m = Mat3::identity() * (self.asm.node_mass[n] / (t.h * t.h));
+                h.add_block_at(n as u32, n as u32, self.asm.diag_offsets[n], &m);
+            }
+        }
+        let this = &*self;
+        let gp = SyncPtr(g.as_mut_ptr());
+        let glen = g.len();
+        let hp = SyncPtr(h.values.as_mut_ptr());
+        let hlen = h.values.len();
+        let col_ptr = &h.col_ptr;
+        for color in &this.asm.colors {
+            color.par_iter().for_each(|&k| {
+                let k = k as usize;
+                let e = &this.asm.elements[k];
+                let solid = this.solid(e.slot);
+                let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
+                let (_, mut ge, mut he) =
+                    solid.elements[e.tet as usize].energy_gradient_hessian(&solid.material, &xe, true);
+                if let Some((d, h0)) = this.damping_d(k, e, &xe) {
+                    ge += h0 * d;
+                    he += h0;
+                }
+                // SAFETY: elements of one colour share no node, so they write disjoint
+                // entries of g and of the matrix; the slices outlive the loop.
+                let g = unsafe { std::slice::from_raw_parts_mut(gp.get(), glen) };
+                let values = unsafe { std::slice::from_raw_parts_mut(hp.get(), hlen) };
+                for a in 0..4 {
+                    let na = e.nodes[a];
+                    if na == NO_NODE {
+                        continue;
+                    }
+                    for r in 0..3 {
+                        g[3 * na as usize + r] += ge[3 * a + r];
+                    }
+                    for b in 0..4 {
+                        let nb = e.nodes[b];
+                        if nb == NO_NODE || na > nb {
+                            continue;
+                        }
+                        let block: Mat3 = he.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
+                        add_block_raw(col_ptr, values, na, nb, e.offsets[4 * a + b], &block);
+                    }
+                }
+            });
+        }
+    }
+}

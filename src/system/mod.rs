@@ -1,0 +1,10 @@
+//! The step's objective: backward Euler in variational form over every free node,
+//! `E(x) = sum_i m_i / (2 h^2) |x_i - xhat_i|^2 + sum_e Psi_e(x) + damping`,
+//! with `xhat = x0 + h v0 + h^2 M^-1 f_ext` (DESIGN Sec. 3), assembled in parallel.
+
+pub mod coloring;
+pub mod dofs;
+pub mod incremental;
+
+pub use dofs::{DofMap, NO_NODE};
+pub use incremental::{Assembly, ElementRef, IncrementalPotential, StepTerms};

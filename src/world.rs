@@ -1,0 +1,335 @@
+//! The world: bodies, settings and per-step statistics, and the Rust API that the C layer
+//! wraps. One step's stages live in [`crate::step`].
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use crate::body::{Animated, Body, BodyId, BodyKind, Kinematic, Solid, SolidParams};
+use crate::error::{check_finite_points, Error, Result};
+use crate::math::Vec3;
+use crate::mesh::{TetMesh, TriMesh};
+use crate::step::StepCache;
+
+pub use crate::energy::ElasticModel;
+
+/// Settings of a world (see `ScWorldDef`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldSettings {
+    /// m/s^2.
+    pub gravity: Vec3,
+    /// Dimensionless, > 0: lengths are judged against `tolerance x` the bounding-box
+    /// diagonal of the non-kinematic vertices at the start of a step.
+    pub tolerance: f64,
+    /// Newton iterations per solve, >= 1.
+    pub max_iterations: u32,
+    /// Solve <-> friction passes per step, >= 1.
+    pub friction_iterations: u32,
+    /// Threads of the world's own pool; 0: the machine's available parallelism.
+    pub thread_count: usize,
+}
+
+impl Default for WorldSettings {
+    fn default() -> Self {
+        WorldSettings {
+            gravity: Vec3::new(0.0, -9.81, 0.0),
+            tolerance: 1e-6,
+            max_iterations: 50,
+            friction_iterations: 1,
+            thread_count: 0,
+        }
+    }
+}
+
+impl WorldSettings {
+    pub fn validate(&self) -> Result<()> {
+        for k in 0..3 {
+            if !self.gravity[k].is_finite() {
+                return Err(Error::invalid_argument(format!("def->gravity[{k}] = {} is not finite", self.gravity[k])));
+            }
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(Error::invalid_argument(format!(
+                "def->tolerance = {} must be finite and > 0",
+                self.tolerance
+            )));
+        }
+        if self.max_iterations < 1 {
+            return Err(Error::invalid_argument("def->max_iterations = 0 must be >= 1"));
+        }
+        if self.friction_iterations < 1 {
+            return Err(Error::invalid_argument("def->friction_iterations = 0 must be >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// What the last step did (see `ScStepStats`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    /// All Newton iterations of the last step, rolled-back attempts included.
+    pub newton_iterations: u32,
+    /// Committed substeps: 1 unless the step had to be split.
+    pub substeps: u32,
+    /// Constraints with a non-negligible multiplier, last substep.
+    pub active_contacts: u32,
+    /// Dimensionless: the last Newton step's largest component over the scene's
+    /// bounding-box diagonal; converged means residual <= tolerance.
+    pub residual: f64,
+    /// m: max over constrained points of max(0, offset - phi), committed positions.
+    pub max_penetration: f64,
+    /// Wall time of the last step, all attempts (s).
+    pub seconds: f64,
+}
+
+/// Process-wide generation counter: ids are never reused, across worlds too.
+static NEXT_GENERATION: AtomicU32 = AtomicU32::new(1);
+
+fn next_generation() -> u32 {
+    NEXT_GENERATION.fetch_add(1, Ordering::Relaxed)
+}
+
+/// A simulation world.
+pub struct World {
+    pub(crate) settings: WorldSettings,
+    pub(crate) pool: std::sync::Arc<rayon::ThreadPool>,
+    /// Body slots; `None` where a body was removed.
+    pub(crate) bodies: Vec<Option<Body>>,
+    /// Generation of the body in each slot.
+    pub(crate) generations: Vec<u32>,
+    /// Bumped whenever the unknowns or the coupling pattern change.
+    pub(crate) topology_version: u64,
+    pub(crate) stats: StepStats,
+    pub(crate) cache: Option<StepCache>,
+}
+
+impl World {
+    /// Creates a world with its own thread pool of `settings.thread_count` threads.
+    pub fn new(settings: WorldSettings) -> Result<World> {
+        settings.validate()?;
+        let threads = if settings.thread_count == 0 {
+            std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+        } else {
+            settings.thread_count
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("smoothcontact-{i}"))
+            .build()
+            .map_err(|e| Error::internal(format!("could not start {threads} threads: {e}")))?;
+        Ok(World {
+            settings,
+            pool: std::sync::Arc::new(pool),
+            bodies: Vec::new(),
+            generations: Vec::new(),
+            topology_version: 0,
+            stats: StepStats::default(),
+            cache: None,
+        })
+    }
+
+    pub fn settings(&self) -> &WorldSettings {
+        &self.settings
+    }
+
+    /// Threads in the world's pool.
+    pub fn thread_count(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
+        for (k, name) in ["gx", "gy", "gz"].iter().enumerate() {
+            if !g[k].is_finite() {
+                return Err(Error::invalid_argument(format!("{name} = {} is not finite", g[k])));
+            }
+        }
+        self.settings.gravity = g;
+        Ok(())
+    }
+
+    /// Statistics of the last successful step (zero before the first).
+    pub fn step_stats(&self) -> StepStats {
+        self.stats
+    }
+
+    pub fn contains(&self, id: BodyId) -> bool {
+        self.body(id).is_ok()
+    }
+
+    pub(crate) fn body(&self, id: BodyId) -> Result<&Body> {
+        let i = id.index as usize;
+        match (self.generations.get(i), self.bodies.get(i)) {
+            (Some(&g), Some(Some(b))) if g == id.generation && id.generation != 0 => Ok(b),
+            _ => Err(Error::invalid_handle(format!(
+                "body {{index {}, generation {}}} is not a body of this world (removed, foreign or never created)",
+                id.index, id.generation
+            ))),
+        }
+    }
+
+    pub(crate) fn body_mut(&mut self, id: BodyId) -> Result<&mut Body> {
+        self.body(id)?;
+        Ok(self.bodies[id.index as usize].as_mut().expect("checked"))
+    }
+
+    /// The bodies in slot order, for the stages of a step.
+    pub fn bodies(&self) -> impl Iterator<Item = (BodyId, &Body)> {
+        self.bodies.iter().enumerate().filter_map(|(i, b)| {
+            b.as_ref().map(|b| (BodyId { index: i as u32, generation: self.generations[i] }, b))
+        })
+    }
+
+    fn insert(&mut self, body: Body) -> BodyId {
+        let generation = next_generation();
+        let index = match self.bodies.iter().position(|b| b.is_none()) {
+            Some(i) => {
+                self.bodies[i] = Some(body);
+                self.generations[i] = generation;
+                i
+            }
+            None => {
+                self.bodies.push(Some(body));
+                self.generations.push(generation);
+                self.bodies.len() - 1
+            }
+        };
+        self.topology_version += 1;
+        BodyId { index: index as u32, generation }
+    }
+
+    /// Adds a tetrahedral solid at rest in the shape given (which is its rest shape).
+    pub fn add_solid(&mut self, params: &SolidParams, positions: Vec<Vec3>, tets: Vec<[u32; 4]>) -> Result<BodyId> {
+        params.validate()?;
+        let mesh = TetMesh::new(positions, tets)?;
+        let solid = Solid::new(*params, mesh)?;
+        let n = solid.mesh.vertex_count();
+        let positions = solid.mesh.positions.clone();
+        Ok(self.insert(Body {
+            kind: BodyKind::Solid(solid),
+            velocities: vec![Vec3::zeros(); n],
+            external_forces: None,
+            contact_impulses: vec![Vec3::zeros(); n],
+            animated: Animated::none(n),
+            positions,
+        }))
+    }
+
+    /// Adds a triangle mesh moved only by the host (all vertices animated, in mesh order).
+    pub fn add_kinematic_mesh(&mut self, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
+        let mesh = TriMesh::new(positions, triangles)?;
+        let n = mesh.positions.len();
+        let positions = mesh.positions.clone();
+        Ok(self.insert(Body {
+            kind: BodyKind::Kinematic(Kinematic { mesh }),
+            velocities: vec![Vec3::zeros(); n],
+            external_forces: None,
+            contact_impulses: vec![Vec3::zeros(); n],
+            animated: Animated::all(&positions),
+            positions,
+        }))
+    }
+
+    pub fn remove_body(&mut self, id: BodyId) -> Result<()> {
+        self.body(id)?;
+        self.bodies[id.index as usize] = None;
+        self.topology_version += 1;
+        Ok(())
+    }
+
+    /// Replaces the animated list of a solid (count 0 clears it). Each target becomes the
+    /// vertex's current position.
+    pub fn set_animated_vertices(&mut self, id: BodyId, indices: &[u32]) -> Result<()> {
+        let body = self.body(id)?;
+        if body.is_kinematic() {
+            return Err(Error::invalid_argument(
+                "body is a kinematic mesh: all its vertices are animated, in mesh order; its list cannot be set",
+            ));
+        }
+        let animated = Animated::from_list(indices, &body.positions)?;
+        self.body_mut(id)?.animated = animated;
+        self.topology_version += 1;
+        Ok(())
+    }
+
+    /// Targets for the next step, in list order (kinematic: every vertex, mesh order).
+    pub fn set_animated_positions(&mut self, id: BodyId, positions: &[Vec3]) -> Result<()> {
+        let body = self.body(id)?;
+        if positions.len() != body.animated.len() {
+            return Err(Error::invalid_argument(format!(
+                "count = {}, but the body has {} animated vertices",
+                positions.len(),
+                body.animated.len()
+            )));
+        }
+        check_finite_points("positions", positions)?;
+        self.body_mut(id)?.animated.targets.copy_from_slice(positions);
+        Ok(())
+    }
+
+    pub fn vertex_count(&self, id: BodyId) -> Result<usize> {
+        Ok(self.body(id)?.vertex_count())
+    }
+
+    fn check_count(body: &Body, count: usize) -> Result<()> {
+        if count != body.vertex_count() {
+            return Err(Error::invalid_argument(format!(
+                "vertex_count = {count}, but the body has {} vertices",
+                body.vertex_count()
+            )));
+        }
+        Ok(())
+    }
+
+    pub fn positions(&self, id: BodyId) -> Result<&[Vec3]> {
+        Ok(&self.body(id)?.positions)
+    }
+
+    pub fn velocities(&self, id: BodyId) -> Result<&[Vec3]> {
+        Ok(&self.body(id)?.velocities)
+    }
+
+    pub fn set_velocities(&mut self, id: BodyId, v: &[Vec3]) -> Result<()> {
+        Self::check_count(self.body(id)?, v.len())?;
+        check_finite_points("velocities", v)?;
+        self.body_mut(id)?.velocities.copy_from_slice(v);
+        Ok(())
+    }
+
+    /// Moves every vertex (the rest shape is unchanged). Animated targets become the new
+    /// positions; carried friction impulses are cleared.
+    pub fn set_positions(&mut self, id: BodyId, p: &[Vec3]) -> Result<()> {
+        Self::check_count(self.body(id)?, p.len())?;
+        check_finite_points("positions", p)?;
+        let body = self.body_mut(id)?;
+        body.positions.copy_from_slice(p);
+        let Animated { vertices, targets, .. } = &mut body.animated;
+        for (t, &v) in targets.iter_mut().zip(vertices.iter()) {
+            *t = p[v as usize];
+        }
+        Ok(())
+    }
+
+    /// Per-vertex external forces (N) applied in every step until replaced; `None` clears.
+    pub fn set_external_forces(&mut self, id: BodyId, f: Option<&[Vec3]>) -> Result<()> {
+        let body = self.body(id)?;
+        if let Some(f) = f {
+            Self::check_count(body, f.len())?;
+            check_finite_points("forces", f)?;
+        }
+        self.body_mut(id)?.external_forces = f.map(|f| f.to_vec());
+        Ok(())
+    }
+
+    pub fn surface_triangles(&self, id: BodyId) -> Result<&[[u32; 3]]> {
+        Ok(self.body(id)?.surface_triangles())
+    }
+
+    /// Contact impulse per vertex during the last step (N s); zero before the first.
+    pub fn contact_impulses(&self, id: BodyId) -> Result<&[Vec3]> {
+        Ok(&self.body(id)?.contact_impulses)
+    }
+
+    /// The animated vertex list of a body and its pending targets.
+    pub fn animated(&self, id: BodyId) -> Result<(&[u32], &[Vec3])> {
+        let b = self.body(id)?;
+        Ok((&b.animated.vertices, &b.animated.targets))
+    }
+}
