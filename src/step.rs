@@ -203,7 +203,7 @@ impl World {
             ..Default::default()
         };
         let mut x = terms.x_ref.clone();
-        let mut objective = IncrementalPotential { bodies: &self.bodies, asm, terms: &terms, config: &mut config };
+        let mut objective = IncrementalPotential { bodies: &self.bodies, asm, terms: &terms, config: &mut config, projected: true };
         // Start from xhat; if that is outside the energy's domain (an inverted classic
         // neo-Hookean element), from x0.
         use crate::solver::newton::Objective;
@@ -285,7 +285,7 @@ impl World {
         let bodies = &self.bodies;
         let pool = self.pool.clone();
         let result = pool.install(|| {
-            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config };
+            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
             minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &settings)
         });
         let out = match result {
@@ -334,5 +334,30 @@ fn describe(f: &NewtonFailure) -> String {
         NewtonFailure::LineSearch(r) => format!("the line search found no decrease at iteration {}", r.iterations),
         NewtonFailure::NotFinite(r) => format!("energy or gradient not finite at iteration {}", r.iterations),
         NewtonFailure::Linear(r, e) => format!("linear solve failed at iteration {}: {e:?}", r.iterations),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::math::Vec3;
+    use crate::mesh::generate::box_tets;
+    use crate::{SolidParams, World, WorldSettings};
+
+    /// The symbolic analysis is computed once while the unknowns do not change, and again
+    /// when the animated set changes the pattern.
+    #[test]
+    fn symbolic_factorisation_is_reused_while_the_pattern_holds() {
+        let mut w = World::new(WorldSettings::default()).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
+        let id = w.add_solid(&SolidParams::default(), p, t).unwrap();
+        for _ in 0..5 {
+            w.step(0.01).unwrap();
+        }
+        assert_eq!(w.cache.as_ref().unwrap().chol.symbolic_count, 1);
+        w.set_animated_vertices(id, &[0]).unwrap();
+        for _ in 0..3 {
+            w.step(0.01).unwrap();
+        }
+        assert_eq!(w.cache.as_ref().unwrap().chol.symbolic_count, 2);
     }
 }

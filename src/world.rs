@@ -327,6 +327,14 @@ impl World {
         Ok(&self.body(id)?.contact_impulses)
     }
 
+    /// Lumped vertex masses (kg) of a solid; empty for a kinematic body (no inertia).
+    pub fn masses(&self, id: BodyId) -> Result<&[f64]> {
+        Ok(match &self.body(id)?.kind {
+            BodyKind::Solid(s) => &s.mass,
+            BodyKind::Kinematic(_) => &[],
+        })
+    }
+
     /// The animated vertex list of a body and its pending targets.
     pub fn animated(&self, id: BodyId) -> Result<(&[u32], &[Vec3])> {
         let b = self.body(id)?;

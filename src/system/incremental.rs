@@ -117,6 +117,8 @@ pub struct IncrementalPotential<'a> {
     pub asm: &'a Assembly,
     pub terms: &'a StepTerms,
     pub config: &'a mut Vec<Vec<Vec3>>,
+    /// PSD-project the element Hessians (Newton needs it; tests compare the exact one).
+    pub projected: bool,
 }
 
 /// A raw pointer shared by the workers of one colour (see the SAFETY note at its use).
@@ -221,7 +223,7 @@ impl Objective for IncrementalPotential<'_> {
                 let solid = this.solid(e.slot);
                 let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
                 let (_, mut ge, mut he) =
-                    solid.elements[e.tet as usize].energy_gradient_hessian(&solid.material, &xe, true);
+                    solid.elements[e.tet as usize].energy_gradient_hessian(&solid.material, &xe, this.projected);
                 if let Some((d, h0)) = this.damping_d(k, e, &xe) {
                     ge += h0 * d;
                     he += h0;
@@ -248,6 +250,71 @@ impl Objective for IncrementalPotential<'_> {
                     }
                 }
             });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::generate::box_tets;
+    use crate::solver::newton::Objective;
+    use crate::{SolidParams, World, WorldSettings};
+
+    /// Finite differences of the assembled objective: gradient against energy, Hessian
+    /// against gradient, at a mildly deformed state (where the projected Hessian is the
+    /// exact one), with inertia, damping and animated corners.
+    #[test]
+    fn assembled_gradient_and_hessian_match_finite_differences() {
+        let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.2, 0.1, 0.1), [2, 1, 1]);
+        let id = w.add_solid(&SolidParams { damping: 0.02, ..Default::default() }, p.clone(), t).unwrap();
+        w.set_animated_vertices(id, &[0, 3]).unwrap();
+        let asm = Assembly::new(&w.bodies);
+        let n = asm.node_count();
+        assert_eq!(n, p.len() - 2);
+        let wobble = |i: usize| ((i as f64) * 1.7).sin() * 2e-3;
+        let x0: Vec<Vec<Vec3>> = vec![p.iter().enumerate().map(|(i, q)| q + Vec3::new(wobble(i), wobble(i + 5), wobble(i + 9))).collect()];
+        let h = 0.01;
+        let x_ref: Vec<f64> = (0..3 * n).map(|k| wobble(k + 3)).collect::<Vec<_>>().iter().enumerate().map(|(k, d)| {
+            let (s, v) = asm.dofs.vertex_of[k / 3];
+            x0[s as usize][v as usize][k % 3] + d
+        }).collect();
+        let damping: Vec<Mat12> = asm
+            .elements
+            .iter()
+            .map(|e| {
+                let BodyKind::Solid(s) = &w.bodies[0].as_ref().unwrap().kind else { unreachable!() };
+                s.elements[e.tet as usize].hessian(&s.material, &s.corners(e.tet as usize, &x0[0]), true) * (0.02 / h)
+            })
+            .collect();
+        let terms = StepTerms { h, inertia: true, x_ref: x_ref.clone(), force: Vec::new(), damping, x0: x0.clone() };
+        let mut config = x0.clone();
+        let mut obj = IncrementalPotential { bodies: &w.bodies, asm: &asm, terms: &terms, config: &mut config, projected: false };
+        let x: Vec<f64> = (0..3 * n).map(|k| x_ref[k] + wobble(7 * k + 1)).collect();
+        let mut g = vec![0.0; 3 * n];
+        let mut hm = asm.new_matrix();
+        obj.gradient_hessian(&x, &mut g, &mut hm);
+        let eps = 1e-7;
+        let gscale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in 0..3 * n {
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[k] += eps;
+            xm[k] -= eps;
+            let fd = (obj.energy(&xp) - obj.energy(&xm)) / (2.0 * eps);
+            assert!((fd - g[k]).abs() < 1e-5 * gscale, "dE/dx[{k}]: fd {fd} vs {}", g[k]);
+            let mut gp = vec![0.0; 3 * n];
+            let mut gm = vec![0.0; 3 * n];
+            let mut scratch = asm.new_matrix();
+            obj.gradient_hessian(&xp, &mut gp, &mut scratch);
+            scratch.clear();
+            obj.gradient_hessian(&xm, &mut gm, &mut scratch);
+            let hscale = hm.values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for r in 0..3 * n {
+                let fd = (gp[r] - gm[r]) / (2.0 * eps);
+                assert!((fd - hm.get(r, k)).abs() < 1e-5 * hscale, "H[{r},{k}]: fd {fd} vs {}", hm.get(r, k));
+            }
         }
     }
 }
