@@ -177,6 +177,21 @@ impl World {
         })
     }
 
+    /// The body slots (`None` where a body was removed), for benches and diagnostics.
+    pub fn body_slots(&self) -> &[Option<Body>] {
+        &self.bodies
+    }
+
+    /// Bytes held by the numeric Cholesky factor of the last step (0 before the first).
+    pub fn factor_bytes(&self) -> usize {
+        self.cache.as_ref().map_or(0, |c| c.chol.factor_bytes())
+    }
+
+    /// Runs `f` on the world's own thread pool.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        self.pool.install(f)
+    }
+
     fn insert(&mut self, body: Body) -> BodyId {
         let generation = next_generation();
         let index = match self.bodies.iter().position(|b| b.is_none()) {
