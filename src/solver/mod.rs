@@ -2,6 +2,7 @@
 //! wrapper, and the Newton method with a backtracking line search.
 
 pub mod cholesky;
+pub mod interior_point;
 pub mod newton;
 pub mod sparse;
 

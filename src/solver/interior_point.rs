@@ -1,0 +1,319 @@
+//! A primal-dual interior point method for `min E(x)` subject to linear inequality
+//! constraints `c(x) = b + J x >= 0` (the linearised contact constraints, DESIGN 4.2).
+//!
+//! Slacks `s = c(x)` carry the log barrier. Each iteration solves the reduced Newton system
+//! `(H + J^T diag(lambda / s) J) dx = -g + J^T (mu / s - diag(lambda / s) (c - s))` with the
+//! same sparse Cholesky as the unconstrained solve (it stays SPD when H is), recovers
+//! `ds = J dx + c - s` and `dlambda = mu / s - lambda - diag(lambda / s)(c - s + J dx)`, keeps
+//! `s, lambda > 0` with the fraction-to-boundary rule, and backtracks on the merit
+//! `E - mu sum log s + nu |c - s|_1` (on E alone, steps that remove penetration are
+//! rejected). The barrier parameter follows the average complementarity down.
+
+use super::cholesky::SparseCholesky;
+use super::newton::{factorize_regularized, NewtonFailure, NewtonReport, Objective};
+use super::sparse::BlockSparseMatrix;
+use crate::math::Vec3;
+
+/// Linear constraints over 3-DOF nodes: row i is `b_i + sum_k j_ik . x_{node_ik} >= 0`.
+#[derive(Clone, Debug, Default)]
+pub struct LinearConstraints {
+    /// Row pointers into `entries` (length rows + 1).
+    pub row_ptr: Vec<u32>,
+    /// (node, gradient of the row with respect to that node's position).
+    pub entries: Vec<(u32, Vec3)>,
+    /// Constant term of each row (m).
+    pub b: Vec<f64>,
+}
+
+impl LinearConstraints {
+    pub fn new() -> Self {
+        LinearConstraints { row_ptr: vec![0], entries: Vec::new(), b: Vec::new() }
+    }
+
+    pub fn len(&self) -> usize {
+        self.b.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.b.is_empty()
+    }
+
+    /// Adds the row `value + sum_k j_k . (x_{n_k} - at_k)`, i.e. a constraint linearised at
+    /// the positions `at` where it has the value `value`.
+    pub fn push_linearized(&mut self, value: f64, entries: impl IntoIterator<Item = (u32, Vec3, Vec3)>) {
+        let mut b = value;
+        for (node, j, at) in entries {
+            b -= j.dot(&at);
+            self.entries.push((node, j));
+        }
+        self.b.push(b);
+        self.row_ptr.push(self.entries.len() as u32);
+    }
+
+    pub fn row(&self, i: usize) -> &[(u32, Vec3)] {
+        &self.entries[self.row_ptr[i] as usize..self.row_ptr[i + 1] as usize]
+    }
+
+    /// The nodes of row i (its stencil in the Hessian pattern).
+    pub fn stencil(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
+        self.row(i).iter().map(|e| e.0)
+    }
+
+    /// `c = b + J x`.
+    pub fn eval(&self, x: &[f64], c: &mut [f64]) {
+        for (i, ci) in c.iter_mut().enumerate() {
+            *ci = self.b[i] + self.row(i).iter().map(|(n, j)| j.dot(&node(x, *n))).sum::<f64>();
+        }
+    }
+
+    /// `y = J x` (without b).
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = self.row(i).iter().map(|(n, j)| j.dot(&node(x, *n))).sum::<f64>();
+        }
+    }
+
+    /// `out += J^T w`.
+    pub fn add_transpose(&self, w: &[f64], out: &mut [f64]) {
+        for (i, wi) in w.iter().enumerate() {
+            for (n, j) in self.row(i) {
+                for r in 0..3 {
+                    out[3 * *n as usize + r] += wi * j[r];
+                }
+            }
+        }
+    }
+
+    /// `h += J^T diag(sigma) J` (the pattern must hold every row's stencil).
+    pub fn add_jt_diag_j(&self, sigma: &[f64], h: &mut BlockSparseMatrix) {
+        for (i, &si) in sigma.iter().enumerate() {
+            let row = self.row(i);
+            for (a, (na, ja)) in row.iter().enumerate() {
+                for (nb, jb) in &row[a..] {
+                    let mut blk = si * ja * jb.transpose();
+                    if na == nb && !std::ptr::eq(ja, jb) {
+                        // the same node in two entries of one row: both cross terms
+                        blk += blk.transpose();
+                    }
+                    if na <= nb {
+                        h.add_block(*na, *nb, &blk);
+                    } else {
+                        h.add_block(*nb, *na, &blk.transpose());
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[inline]
+fn node(x: &[f64], n: u32) -> Vec3 {
+    let k = 3 * n as usize;
+    Vec3::new(x[k], x[k + 1], x[k + 2])
+}
+
+/// Settings of one constrained minimisation.
+#[derive(Clone, Copy, Debug)]
+pub struct InteriorPointSettings {
+    pub max_iterations: u32,
+    /// Length tolerance (m): Newton step, primal infeasibility.
+    pub step_tolerance: f64,
+    /// Force scale (N) of the problem: complementarity is converged when the average
+    /// `s_i lambda_i` is below `step_tolerance x force_scale x 1e-2`.
+    pub force_scale: f64,
+    pub armijo: f64,
+    pub max_halvings: u32,
+}
+
+/// What a constrained minimisation did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InteriorPointReport {
+    pub newton: NewtonReport,
+    /// Final barrier parameter and the largest constraint violation max(0, -c) (m).
+    pub mu: f64,
+    pub max_violation: f64,
+}
+
+/// Reusable buffers.
+#[derive(Default)]
+pub struct InteriorPointWorkspace {
+    g: Vec<f64>,
+    dx: Vec<f64>,
+    trial: Vec<f64>,
+    c: Vec<f64>,
+    jdx: Vec<f64>,
+    ds: Vec<f64>,
+    dl: Vec<f64>,
+    w: Vec<f64>,
+}
+
+/// Minimises `obj` over `x` subject to `cons`; `lambda` (one per row) is the warm start
+/// on entry (zeros or a previous step's multipliers) and the multipliers on return.
+pub fn minimize_constrained(
+    obj: &mut impl Objective,
+    cons: &LinearConstraints,
+    x: &mut [f64],
+    lambda: &mut [f64],
+    h: &mut BlockSparseMatrix,
+    chol: &mut SparseCholesky,
+    ws: &mut InteriorPointWorkspace,
+    settings: &InteriorPointSettings,
+) -> Result<InteriorPointReport, NewtonFailure> {
+    let n = x.len();
+    let m = cons.len();
+    assert_eq!(lambda.len(), m);
+    ws.g.resize(n, 0.0);
+    ws.dx.resize(n, 0.0);
+    ws.trial.resize(n, 0.0);
+    for v in [&mut ws.c, &mut ws.jdx, &mut ws.ds, &mut ws.dl, &mut ws.w] {
+        v.resize(m, 0.0);
+    }
+    let tol = settings.step_tolerance;
+    let mu_min = 1e-2 * tol * settings.force_scale;
+    let mut report = InteriorPointReport { newton: NewtonReport { energy: obj.energy(x), ..Default::default() }, ..Default::default() };
+    if !report.newton.energy.is_finite() {
+        return Err(NewtonFailure::NotFinite(report.newton));
+    }
+    // Start: slacks at the constraint values (kept off zero), multipliers from the warm
+    // start or from an initial barrier parameter.
+    cons.eval(x, &mut ws.c);
+    let mu0 = (1e3 * mu_min).max(f64::MIN_POSITIVE);
+    let mut s: Vec<f64> = ws.c.iter().map(|&c| c.max(tol)).collect();
+    for (l, si) in lambda.iter_mut().zip(&s) {
+        *l = l.max(mu0 / si);
+    }
+    let mut nu: f64 = 0.0;
+    let merit = |e: f64, s: &[f64], c: &[f64], mu: f64, nu: f64| -> f64 {
+        e - mu * s.iter().map(|v| v.ln()).sum::<f64>() + nu * c.iter().zip(s).map(|(c, s)| (c - s).abs()).sum::<f64>()
+    };
+    while report.newton.iterations < settings.max_iterations {
+        report.newton.iterations += 1;
+        let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
+        let mu = (0.1 * avg).max(mu_min);
+        report.mu = mu;
+        h.clear();
+        obj.gradient_hessian(x, &mut ws.g, h);
+        if !ws.g.iter().all(|v| v.is_finite()) || !h.values.iter().all(|v| v.is_finite()) {
+            return Err(NewtonFailure::NotFinite(report.newton));
+        }
+        let sigma: Vec<f64> = lambda.iter().zip(&s).map(|(l, s)| l / s).collect();
+        cons.add_jt_diag_j(&sigma, h);
+        factorize_regularized(h, chol).map_err(|e| NewtonFailure::Linear(report.newton, e))?;
+        // rhs = -g + J^T (mu / s - sigma (c - s))
+        for i in 0..m {
+            ws.w[i] = mu / s[i] - sigma[i] * (ws.c[i] - s[i]);
+        }
+        ws.dx.iter_mut().zip(&ws.g).for_each(|(d, g)| *d = -g);
+        cons.add_transpose(&ws.w, &mut ws.dx);
+        chol.solve_in_place(&mut ws.dx);
+        cons.apply(&ws.dx, &mut ws.jdx);
+        for i in 0..m {
+            ws.ds[i] = ws.jdx[i] + ws.c[i] - s[i];
+            ws.dl[i] = mu / s[i] - lambda[i] - sigma[i] * (ws.c[i] - s[i] + ws.jdx[i]);
+        }
+        let tau = (1.0 - mu).clamp(0.99, 0.999_999);
+        let max_step = |v: &[f64], dv: &[f64]| {
+            v.iter().zip(dv).fold(1.0f64, |a, (v, d)| if *d < 0.0 { a.min(-tau * v / d) } else { a })
+        };
+        let alpha_s = max_step(&s, &ws.ds);
+        let alpha_l = max_step(lambda, &ws.dl);
+        let step = ws.dx.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+        report.newton.last_step = step;
+        // Merit line search from alpha_s.
+        let infeas: f64 = ws.c.iter().zip(&s).map(|(c, s)| (c - s).abs()).sum();
+        let lmax = lambda.iter().zip(&ws.dl).fold(0.0f64, |a, (l, d)| a.max((l + d).abs()));
+        nu = nu.max(2.0 * lmax);
+        let e0 = report.newton.energy;
+        let m0 = merit(e0, &s, &ws.c, mu, nu);
+        let slope = ws.g.iter().zip(&ws.dx).map(|(g, d)| g * d).sum::<f64>()
+            - mu * ws.ds.iter().zip(&s).map(|(d, s)| d / s).sum::<f64>()
+            - nu * infeas;
+        let mut alpha = alpha_s;
+        let mut accepted = None;
+        let mut trial_s = vec![0.0; m];
+        let mut trial_c = vec![0.0; m];
+        for _ in 0..=settings.max_halvings {
+            for i in 0..n {
+                ws.trial[i] = x[i] + alpha * ws.dx[i];
+            }
+            for i in 0..m {
+                trial_s[i] = s[i] + alpha * ws.ds[i];
+            }
+            let e = obj.energy(&ws.trial);
+            if e.is_finite() {
+                cons.eval(&ws.trial, &mut trial_c);
+                let mt = merit(e, &trial_s, &trial_c, mu, nu);
+                if mt <= m0 + settings.armijo * alpha * slope.min(0.0) || alpha * step <= tol {
+                    accepted = Some(e);
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        let Some(e) = accepted else {
+            return Err(NewtonFailure::LineSearch(report.newton));
+        };
+        report.newton.energy = e;
+        x.copy_from_slice(&ws.trial);
+        s.copy_from_slice(&trial_s);
+        ws.c.copy_from_slice(&trial_c);
+        let al = alpha_l.min(1.0);
+        for i in 0..m {
+            lambda[i] = (lambda[i] + al * ws.dl[i]).max(f64::MIN_POSITIVE);
+        }
+        let violation = ws.c.iter().fold(0.0f64, |a, c| a.max(-c));
+        report.max_violation = violation;
+        let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
+        if alpha * step <= tol && violation <= tol && avg <= 10.0 * mu_min {
+            report.newton.converged = true;
+            return Ok(report);
+        }
+    }
+    Err(NewtonFailure::NotConverged(report.newton))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Mat3;
+    use crate::solver::sparse::BlockPattern;
+
+    /// E = 1/2 |x - a|^2 per node with two nodes; constraints y_0 >= 1, x_1 + y_1 >= 2.
+    struct Quadratic {
+        a: [f64; 6],
+    }
+    impl Objective for Quadratic {
+        fn energy(&mut self, x: &[f64]) -> f64 {
+            x.iter().zip(&self.a).map(|(x, a)| 0.5 * (x - a) * (x - a)).sum()
+        }
+        fn gradient_hessian(&mut self, x: &[f64], g: &mut [f64], h: &mut BlockSparseMatrix) {
+            for k in 0..6 {
+                g[k] = x[k] - self.a[k];
+            }
+            h.add_block(0, 0, &Mat3::identity());
+            h.add_block(1, 1, &Mat3::identity());
+        }
+    }
+
+    #[test]
+    fn solves_a_qp_with_known_kkt_point() {
+        let mut obj = Quadratic { a: [0.0, 0.0, 0.0, 0.0, 0.0, 5.0] };
+        let mut cons = LinearConstraints::new();
+        cons.push_linearized(-1.0, [(0u32, Vec3::y(), Vec3::zeros())]); // y0 - 1 >= 0
+        cons.push_linearized(-2.0, [(1u32, Vec3::new(1.0, 1.0, 0.0), Vec3::zeros())]); // x1 + y1 - 2 >= 0
+        cons.push_linearized(10.0, [(0u32, Vec3::x(), Vec3::zeros())]); // x0 >= -10: inactive
+        let p = BlockPattern::from_stencils(2, std::iter::empty());
+        let mut h = BlockSparseMatrix::new(p);
+        let mut x = vec![0.0; 6];
+        let mut lambda = vec![0.0; 3];
+        let settings = InteriorPointSettings { max_iterations: 100, step_tolerance: 1e-9, force_scale: 1.0, armijo: 1e-4, max_halvings: 40 };
+        let r = minimize_constrained(&mut obj, &cons, &mut x, &mut lambda, &mut h, &mut SparseCholesky::new(), &mut InteriorPointWorkspace::default(), &settings).unwrap();
+        assert!(r.newton.converged);
+        // KKT: x0 = (0, 1, 0), lambda0 = 1; x1 = (1, 1, 5), lambda1 = 1; lambda2 = 0.
+        let expect = [0.0, 1.0, 0.0, 1.0, 1.0, 5.0];
+        for k in 0..6 {
+            assert!((x[k] - expect[k]).abs() < 1e-7, "x = {x:?}");
+        }
+        assert!((lambda[0] - 1.0).abs() < 1e-6 && (lambda[1] - 1.0).abs() < 1e-6 && lambda[2] < 1e-6, "{lambda:?}");
+    }
+}
