@@ -10,6 +10,7 @@
 //! `float` buffers.
 
 pub mod body;
+pub mod contact;
 pub mod energy;
 pub mod error;
 pub mod ffi;

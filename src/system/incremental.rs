@@ -40,6 +40,9 @@ pub struct Assembly {
     pub diag_offsets: Vec<u32>,
     /// Lumped mass per node (kg).
     pub node_mass: Vec<f64>,
+    /// Multi-node coupling stencils besides the elements' (sorted), see
+    /// [`Assembly::set_extra_stencils`].
+    pub extra_stencils: Vec<Vec<u32>>,
 }
 
 impl Assembly {
@@ -56,11 +59,54 @@ impl Assembly {
                 }
             }
         }
-        let stencils: Vec<Vec<u32>> =
-            elements.iter().map(|e| e.nodes.iter().copied().filter(|&n| n != NO_NODE).collect()).collect();
-        let pattern = BlockPattern::from_stencils(dofs.node_count(), stencils.iter().map(|s| &s[..]));
-        let probe = BlockSparseMatrix::new(pattern.clone());
-        for e in elements.iter_mut() {
+        let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
+        let node_mass = dofs
+            .vertex_of
+            .iter()
+            .map(|&(s, v)| bodies[s as usize].as_ref().and_then(|b| b.vertex_mass(v as usize)).unwrap_or(0.0))
+            .collect();
+        let mut asm = Assembly {
+            dofs,
+            elements,
+            colors,
+            pattern: BlockPattern::from_stencils(0, std::iter::empty()),
+            diag_offsets: Vec::new(),
+            node_mass,
+            extra_stencils: Vec::new(),
+        };
+        asm.build_layout();
+        asm
+    }
+
+    /// Adds coupling stencils beyond the elements' (contact constraints couple a point's
+    /// node with the nodes of the surface around it). Rebuilds the pattern only when the
+    /// set of multi-node stencils changed; returns whether it did.
+    pub fn set_extra_stencils(&mut self, stencils: impl IntoIterator<Item = Vec<u32>>) -> bool {
+        let mut extra: Vec<Vec<u32>> = stencils
+            .into_iter()
+            .map(|mut s| {
+                s.sort_unstable();
+                s.dedup();
+                s
+            })
+            .filter(|s| s.len() > 1)
+            .collect();
+        extra.sort_unstable();
+        extra.dedup();
+        if extra == self.extra_stencils {
+            return false;
+        }
+        self.extra_stencils = extra;
+        self.build_layout();
+        true
+    }
+
+    fn build_layout(&mut self) {
+        let free = |e: &ElementRef| -> Vec<u32> { e.nodes.iter().copied().filter(|&n| n != NO_NODE).collect() };
+        let stencils: Vec<Vec<u32>> = self.elements.iter().map(free).chain(self.extra_stencils.iter().cloned()).collect();
+        self.pattern = BlockPattern::from_stencils(self.dofs.node_count(), stencils.iter().map(|s| &s[..]));
+        let probe = BlockSparseMatrix::new(self.pattern.clone());
+        for e in self.elements.iter_mut() {
             for a in 0..4 {
                 for b in 0..4 {
                     let (na, nb) = (e.nodes[a], e.nodes[b]);
@@ -70,14 +116,7 @@ impl Assembly {
                 }
             }
         }
-        let diag_offsets = (0..dofs.node_count() as u32).map(|n| probe.block_offset(n, n)).collect();
-        let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
-        let node_mass = dofs
-            .vertex_of
-            .iter()
-            .map(|&(s, v)| bodies[s as usize].as_ref().and_then(|b| b.vertex_mass(v as usize)).unwrap_or(0.0))
-            .collect();
-        Assembly { dofs, elements, colors, pattern, diag_offsets, node_mass }
+        self.diag_offsets = (0..self.dofs.node_count() as u32).map(|n| probe.block_offset(n, n)).collect();
     }
 
     pub fn node_count(&self) -> usize {

@@ -1,0 +1,85 @@
+//! Contact: declared pairs (surface body, point body), the contact surface of each pair,
+//! and the linearised constraints `phi_S(x_i) - offset >= 0` on the points of the point
+//! body (DESIGN 4.2), with the polygonal baseline through the same path (DESIGN 4.3).
+
+pub mod constraints;
+pub mod surface;
+
+pub use constraints::{ContactRow, ContactSet};
+pub use surface::ContactSurface;
+
+use crate::body::BodyId;
+use crate::error::{Error, Result};
+pub use crate::implicit::KernelKind;
+
+/// Which potential a pair's surface uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SurfaceModel {
+    /// The MLS implicit surface (the paper's method).
+    Smooth,
+    /// Baseline: signed distance to the triangle mesh.
+    Polygonal,
+}
+
+/// Parameters of a contact pair (see `ScContactDef`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// Coulomb coefficient mu, >= 0.
+    pub friction: f64,
+    /// Kernel radius over the base radius, > 0.
+    pub radius_multiplier: f64,
+    /// eps of the local kernel, > 0.
+    pub kernel_tolerance: f64,
+    /// Points are kept at phi >= offset (m).
+    pub offset: f64,
+    pub surface: SurfaceModel,
+    /// The MLS kernel (Rust-side option, for comparisons): the C1-corrected local kernel
+    /// by default.
+    pub kernel: KernelKind,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        ContactParams {
+            friction: 0.0,
+            radius_multiplier: 1.5,
+            kernel_tolerance: 1e-3,
+            offset: 0.0,
+            surface: SurfaceModel::Smooth,
+            kernel: KernelKind::Local,
+        }
+    }
+}
+
+impl ContactParams {
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return bad("friction", self.friction, "finite and >= 0");
+        }
+        if !(self.radius_multiplier.is_finite() && self.radius_multiplier > 0.0) {
+            return bad("radius_multiplier", self.radius_multiplier, "finite and > 0");
+        }
+        if !(self.kernel_tolerance.is_finite() && self.kernel_tolerance > 0.0) {
+            return bad("kernel_tolerance", self.kernel_tolerance, "finite and > 0");
+        }
+        if !self.offset.is_finite() {
+            return bad("offset", self.offset, "finite");
+        }
+        Ok(())
+    }
+}
+
+/// A declared pair: the points of `point_body` are kept outside the surface of
+/// `surface_body`.
+#[derive(Clone, Debug)]
+pub struct ContactPair {
+    pub surface_body: BodyId,
+    pub point_body: BodyId,
+    pub params: ContactParams,
+    /// The surface, built from the surface body's rest shape (which fixes the kernel
+    /// radius) and moved to the current positions at every use.
+    pub surface: ContactSurface,
+    /// The vertices of the point body that act as contact points.
+    pub points: Vec<u32>,
+}

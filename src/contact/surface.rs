@@ -1,0 +1,80 @@
+//! The potential of one contact pair's surface: smooth (MLS) or polygonal, behind one
+//! interface that the constraint assembly uses.
+
+use super::{ContactParams, SurfaceModel};
+use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface};
+use crate::math::Vec3;
+
+/// A pair's surface potential.
+#[derive(Clone, Debug)]
+pub enum ContactSurface {
+    Smooth(ImplicitSurface),
+    /// Signed distance to the mesh; `range` plays the role of the kernel radius (points
+    /// farther than it from the mesh are not constrained), so both models constrain the
+    /// same points.
+    Polygonal { surface: PolygonalSurface, range: f64 },
+}
+
+impl ContactSurface {
+    /// Built from the rest shape (`positions`), which fixes the radius for good.
+    pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> ContactSurface {
+        let kernel = KernelParams { kind: params.kernel, radius_multiplier: params.radius_multiplier, tolerance: params.kernel_tolerance };
+        let smooth = ImplicitSurface::new(positions, triangles, kernel);
+        match params.surface {
+            SurfaceModel::Smooth => ContactSurface::Smooth(smooth),
+            SurfaceModel::Polygonal => ContactSurface::Polygonal {
+                range: smooth.radius(),
+                surface: PolygonalSurface::new(positions, triangles),
+            },
+        }
+    }
+
+    /// Moves the surface to `positions` (same topology; the radius is kept).
+    pub fn update(&mut self, positions: &[Vec3]) {
+        match self {
+            ContactSurface::Smooth(s) => s.update(positions),
+            ContactSurface::Polygonal { surface, .. } => surface.update(positions),
+        }
+    }
+
+    /// The kernel radius R (m), or the polygonal range.
+    pub fn radius(&self) -> f64 {
+        match self {
+            ContactSurface::Smooth(s) => s.radius(),
+            ContactSurface::Polygonal { range, .. } => *range,
+        }
+    }
+
+    /// When q is within R + `margin` of the surface: (phi, grad phi) with `jac` set to
+    /// d phi / d x_v of the surface vertices it depends on. Otherwise `None`.
+    pub fn query(&self, q: &Vec3, margin: f64, jac: &mut Vec<(u32, Vec3)>) -> Option<(f64, Vec3)> {
+        match self {
+            ContactSurface::Smooth(s) => {
+                if !s.has_neighbours_within(q, margin) {
+                    return None;
+                }
+                Some(s.potential_gradient_vertex_jacobian(q, jac))
+            }
+            ContactSurface::Polygonal { surface, range } => {
+                let c = surface.closest_point_within(q, range + margin.max(0.0))?;
+                jac.clear();
+                let tri = surface.triangles()[c.triangle as usize];
+                for k in 0..3 {
+                    if c.barycentric[k] != 0.0 {
+                        jac.push((tri[k], -c.barycentric[k] * c.gradient));
+                    }
+                }
+                jac.sort_unstable_by_key(|e| e.0);
+                Some((c.distance, c.gradient))
+            }
+        }
+    }
+
+    /// phi at q when q is within R of the surface (the points whose penetration counts).
+    pub fn potential_in_range(&self, q: &Vec3) -> Option<f64> {
+        match self {
+            ContactSurface::Smooth(s) => s.has_neighbours(q).then(|| s.potential(q)),
+            ContactSurface::Polygonal { surface, range } => surface.closest_point_within(q, *range).map(|c| c.distance),
+        }
+    }
+}
