@@ -1,0 +1,288 @@
+//! The polygonal baseline (DESIGN Sec. 4.3): signed distance to the closest point of a
+//! triangle mesh, the sign from the angle-weighted pseudo-normal of the closest feature
+//! (Baerentzen & Aanaes 2005): face normal, sum of the adjacent face normals for an edge,
+//! angle-weighted sum of the incident face normals for a vertex.
+
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+
+use super::bvh::Bvh;
+use super::mls::{merge_by_vertex, BATCH_MIN_LEN};
+use crate::math::Vec3;
+
+/// The feature of a triangle that holds the closest point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Feature {
+    Face,
+    /// Edge k joins corners k and (k + 1) % 3.
+    Edge(u8),
+    /// Corner k.
+    Vertex(u8),
+}
+
+/// The closest point of a triangle (a, b, c) to p: (point, barycentric weights, feature).
+/// Ericson, Real-Time Collision Detection, Sec. 5.1.5 (Voronoi regions), with a fallback for
+/// zero-area triangles (the closest of the three edges).
+pub fn closest_point_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec3, [f64; 3], Feature) {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (*a, [1.0, 0.0, 0.0], Feature::Vertex(0));
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return (*b, [0.0, 1.0, 0.0], Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (a + v * ab, [1.0 - v, v, 0.0], Feature::Edge(0));
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return (*c, [0.0, 0.0, 1.0], Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (a + w * ac, [1.0 - w, 0.0, w], Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + w * (c - b), [0.0, 1.0 - w, w], Feature::Edge(1));
+    }
+    let denom = va + vb + vc;
+    if denom > 0.0 && denom.is_finite() {
+        let v = vb / denom;
+        let w = vc / denom;
+        return (a + ab * v + ac * w, [1.0 - v - w, v, w], Feature::Face);
+    }
+    // Zero-area triangle: the closest point of its three edges.
+    let mut best: Option<(f64, Vec3, [f64; 3], Feature)> = None;
+    for k in 0..3usize {
+        let (x, y) = match k {
+            0 => (a, b),
+            1 => (b, c),
+            _ => (c, a),
+        };
+        let e = y - x;
+        let l2 = e.norm_squared();
+        let t = if l2 > 0.0 { ((p - x).dot(&e) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let pt = x + e * t;
+        let mut bary = [0.0; 3];
+        bary[k] = 1.0 - t;
+        bary[(k + 1) % 3] += t;
+        let f = if t <= 0.0 {
+            Feature::Vertex(k as u8)
+        } else if t >= 1.0 {
+            Feature::Vertex(((k + 1) % 3) as u8)
+        } else {
+            Feature::Edge(k as u8)
+        };
+        let d2 = (p - pt).norm_squared();
+        if best.is_none_or(|bst| d2 < bst.0) {
+            best = Some((d2, pt, bary, f));
+        }
+    }
+    let (_, pt, bary, f) = best.expect("three edges");
+    (pt, bary, f)
+}
+
+/// The result of a closest-point query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosestPoint {
+    pub triangle: u32,
+    pub point: Vec3,
+    pub barycentric: [f64; 3],
+    pub feature: Feature,
+    /// Signed distance.
+    pub distance: f64,
+    /// Unit gradient of the signed distance: `sign (q - point) / |q - point|`, or the unit
+    /// pseudo-normal of the feature when q is on the surface.
+    pub gradient: Vec3,
+}
+
+/// Signed distance to a triangle mesh (the polygonal baseline).
+#[derive(Clone, Debug)]
+pub struct PolygonalSurface {
+    triangles: Vec<[u32; 3]>,
+    positions: Vec<Vec3>,
+    /// Per triangle: the edge index of edge k (corners k, k + 1).
+    tri_edges: Vec<[u32; 3]>,
+    edge_count: usize,
+    face_normals: Vec<Vec3>,
+    edge_normals: Vec<Vec3>,
+    vertex_normals: Vec<Vec3>,
+    bvh: Bvh,
+}
+
+impl PolygonalSurface {
+    /// `triangles` must index `positions` (validated by the caller).
+    pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> PolygonalSurface {
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3 / 2 + 1);
+        let tri_edges = triangles
+            .iter()
+            .map(|t| {
+                [0, 1, 2].map(|k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let key = (a.min(b), a.max(b));
+                    let next = edges.len() as u32;
+                    *edges.entry(key).or_insert(next)
+                })
+            })
+            .collect();
+        let mut me = PolygonalSurface {
+            triangles: triangles.to_vec(),
+            positions: Vec::new(),
+            tri_edges,
+            edge_count: edges.len(),
+            face_normals: Vec::new(),
+            edge_normals: Vec::new(),
+            vertex_normals: Vec::new(),
+            bvh: Bvh::default(),
+        };
+        me.positions = vec![Vec3::zeros(); positions.len()];
+        me.update(positions);
+        me
+    }
+
+    /// Moves the surface (same topology): recomputes the pseudo-normals, rebuilds the BVH.
+    pub fn update(&mut self, positions: &[Vec3]) {
+        assert_eq!(positions.len(), self.positions.len(), "update: vertex count changed");
+        self.positions.copy_from_slice(positions);
+        let nt = self.triangles.len();
+        self.face_normals.clear();
+        self.edge_normals.clear();
+        self.edge_normals.resize(self.edge_count, Vec3::zeros());
+        self.vertex_normals.clear();
+        self.vertex_normals.resize(positions.len(), Vec3::zeros());
+        for t in 0..nt {
+            let tri = self.triangles[t];
+            let x = tri.map(|i| positions[i as usize]);
+            let m = (x[1] - x[0]).cross(&(x[2] - x[0]));
+            let len = m.norm();
+            let n = if len > 0.0 && len.is_finite() { m / len } else { Vec3::zeros() };
+            self.face_normals.push(n);
+            for k in 0..3 {
+                self.edge_normals[self.tri_edges[t][k] as usize] += n;
+                let e1 = x[(k + 1) % 3] - x[k];
+                let e2 = x[(k + 2) % 3] - x[k];
+                let angle = e1.cross(&e2).norm().atan2(e1.dot(&e2));
+                self.vertex_normals[tri[k] as usize] += angle * n;
+            }
+        }
+        self.bvh = Bvh::build(self.triangles.iter().enumerate().map(|(t, tri)| {
+            let [a, b, c] = tri.map(|i| positions[i as usize]);
+            (t as u32, a.inf(&b).inf(&c), a.sup(&b).sup(&c))
+        }));
+    }
+
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// The (unnormalised) pseudo-normal of a feature of triangle t.
+    pub fn pseudo_normal(&self, t: u32, feature: Feature) -> Vec3 {
+        match feature {
+            Feature::Face => self.face_normals[t as usize],
+            Feature::Edge(k) => self.edge_normals[self.tri_edges[t as usize][k as usize] as usize],
+            Feature::Vertex(k) => self.vertex_normals[self.triangles[t as usize][k as usize] as usize],
+        }
+    }
+
+    /// The closest point of the mesh to q with its signed distance, among the points closer
+    /// than `max_distance` (pass `f64::INFINITY` for an unbounded search). `None` when there
+    /// is none (or the mesh has no triangles).
+    pub fn closest_point_within(&self, q: &Vec3, max_distance: f64) -> Option<ClosestPoint> {
+        let corners = |t: u32| self.triangles[t as usize].map(|i| self.positions[i as usize]);
+        let bound2 = if max_distance.is_finite() { max_distance * max_distance } else { f64::INFINITY };
+        let (t, _) = self.bvh.nearest(q, bound2, |t| {
+            let [a, b, c] = corners(t);
+            (q - closest_point_on_triangle(q, &a, &b, &c).0).norm_squared()
+        })?;
+        let [a, b, c] = corners(t);
+        let (point, barycentric, feature) = closest_point_on_triangle(q, &a, &b, &c);
+        let d = q - point;
+        let dist = d.norm();
+        let pn = self.pseudo_normal(t, feature);
+        let sign = if d.dot(&pn) >= 0.0 { 1.0 } else { -1.0 };
+        let gradient = if dist > 0.0 {
+            d * (sign / dist)
+        } else {
+            let l = pn.norm();
+            if l > 0.0 {
+                pn / l
+            } else {
+                self.face_normals[t as usize]
+            }
+        };
+        Some(ClosestPoint { triangle: t, point, barycentric, feature, distance: sign * dist, gradient })
+    }
+
+    /// The closest point of the mesh to q (unbounded search).
+    pub fn closest_point(&self, q: &Vec3) -> Option<ClosestPoint> {
+        self.closest_point_within(q, f64::INFINITY)
+    }
+
+    /// Signed distance to the mesh: negative inside (triangles counter-clockwise seen from
+    /// outside). Without triangles: `+inf`.
+    pub fn signed_distance(&self, q: &Vec3) -> f64 {
+        self.closest_point(q).map_or(f64::INFINITY, |c| c.distance)
+    }
+
+    /// Signed distance and its unit gradient `sign (q - closest) / |q - closest|`.
+    pub fn signed_distance_gradient(&self, q: &Vec3) -> (f64, Vec3) {
+        self.closest_point(q).map_or((f64::INFINITY, Vec3::zeros()), |c| (c.distance, c.gradient))
+    }
+
+    /// d(sd)/dx_v for the vertices of the closest feature: `-beta_v grad`, with beta the
+    /// barycentric weights of the closest point, sorted by vertex (`out` is cleared first).
+    /// Only vertices with a non-zero weight are listed.
+    pub fn vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) {
+        out.clear();
+        if let Some(c) = self.closest_point(q) {
+            let tri = self.triangles[c.triangle as usize];
+            for k in 0..3 {
+                if c.barycentric[k] != 0.0 {
+                    out.push((tri[k], -c.barycentric[k] * c.gradient));
+                }
+            }
+            merge_by_vertex(out);
+        }
+    }
+
+    /// Signed distances (and, if asked, gradients) at many points, in parallel on the
+    /// current rayon pool; bitwise the same for any number of threads.
+    pub fn distances(&self, qs: &[Vec3], out_phi: &mut [f64], out_grad: Option<&mut [Vec3]>) {
+        assert_eq!(qs.len(), out_phi.len(), "distances: out_phi length");
+        match out_grad {
+            Some(out_grad) => {
+                assert_eq!(qs.len(), out_grad.len(), "distances: out_grad length");
+                qs.par_iter()
+                    .zip(out_phi.par_iter_mut())
+                    .zip(out_grad.par_iter_mut())
+                    .with_min_len(BATCH_MIN_LEN)
+                    .for_each(|((q, p), g)| (*p, *g) = self.signed_distance_gradient(q));
+            }
+            None => {
+                qs.par_iter()
+                    .zip(out_phi.par_iter_mut())
+                    .with_min_len(BATCH_MIN_LEN)
+                    .for_each(|(q, p)| *p = self.signed_distance(q));
+            }
+        }
+    }
+}
