@@ -26,6 +26,7 @@ pub(crate) struct PointGrid {
 
 impl PointGrid {
     /// Builds the grid with cells of (at least) `cell` over `points`; `cell > 0`.
+    #[cfg(test)]
     pub(crate) fn build(points: &[Vec3], cell: f64) -> PointGrid {
         let mut g = PointGrid::default();
         g.rebuild(points, cell);

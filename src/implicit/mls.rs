@@ -53,8 +53,7 @@ pub struct ImplicitSurface {
     samples: Vec<u32>,
     grid: PointGrid,
     /// Sample data in grid order (slot -> ...).
-    spos: Vec<Vec3>,
-    snrm: Vec<Vec3>,
+    srec: Vec<SampleRec>,
     sid: Vec<u32>,
     /// Built on the first query with an empty neighbourhood after construction or `update`.
     background: OnceLock<Bvh>,
@@ -80,6 +79,13 @@ fn triangle_sample(a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec3, Vec3, f64, bool) {
     // Below this the normal is round-off: no sample.
     let ok = len > 1e-14 * lmax2 && len.is_finite();
     ((a + b + c) / 3.0, m, len, ok)
+}
+
+/// A sample in grid order: centroid and unit normal side by side (one cache line pair).
+#[derive(Clone, Copy, Debug)]
+struct SampleRec {
+    p: Vec3,
+    n: Vec3,
 }
 
 /// A caller-side sum over the neighbourhood, shared by the potential and its gradient.
@@ -126,8 +132,7 @@ impl ImplicitSurface {
             area2: Vec::new(),
             samples: Vec::new(),
             grid: PointGrid::default(),
-            spos: Vec::new(),
-            snrm: Vec::new(),
+            srec: Vec::new(),
             sid: Vec::new(),
             background: OnceLock::new(),
         };
@@ -171,13 +176,11 @@ impl ImplicitSurface {
         let radius = self.kernel.radius();
         let cell = if radius > 0.0 { radius / self.cells_per_radius as f64 } else { 1.0 };
         self.grid.rebuild(&pts, cell);
-        self.spos.clear();
-        self.snrm.clear();
+        self.srec.clear();
         self.sid.clear();
         for &i in self.grid.order() {
             let t = self.samples[i as usize];
-            self.spos.push(pts[i as usize]);
-            self.snrm.push(self.normals[t as usize]);
+            self.srec.push(SampleRec { p: pts[i as usize], n: self.normals[t as usize] });
             self.sid.push(t);
         }
     }
@@ -237,20 +240,21 @@ impl ImplicitSurface {
     /// The kernel weight and its radial factor at squared distance `r2 < R^2` from a sample:
     /// `(w, a)` with `grad_q w = a (q - s)`. Exposed for benchmarks and cross-checks.
     #[doc(hidden)]
+    #[inline]
     pub fn kernel_weight_grad(&self, r2: f64) -> (f64, f64) {
         self.kernel.weight_grad(r2)
     }
 
     #[inline]
-    fn for_each_neighbour(&self, q: &Vec3, mut f: impl FnMut(usize, Vec3, f64)) {
+    fn for_each_neighbour(&self, q: &Vec3, mut f: impl FnMut(usize, &Vec3, Vec3, f64)) {
         let r2max = self.kernel.radius2();
-        let spos = &self.spos[..];
+        let srec = &self.srec[..];
         self.grid.for_each_range(q, self.kernel.radius(), |lo, hi| {
-            for (k, p) in spos[lo..hi].iter().enumerate() {
-                let d = q - p;
+            for (k, rec) in srec[lo..hi].iter().enumerate() {
+                let d = q - rec.p;
                 let r2 = d.norm_squared();
                 if r2 < r2max {
-                    f(lo + k, d, r2);
+                    f(lo + k, &rec.n, d, r2);
                 }
             }
         });
@@ -269,7 +273,7 @@ impl ImplicitSurface {
         let mut found = false;
         self.grid.for_each_range(q, rho, |lo, hi| {
             if !found {
-                found = self.spos[lo..hi].iter().any(|p| (q - p).norm_squared() < r2max);
+                found = self.srec[lo..hi].iter().any(|rec| (q - rec.p).norm_squared() < r2max);
             }
         });
         found
@@ -283,7 +287,7 @@ impl ImplicitSurface {
         let r2max = rho * rho;
         self.grid.for_each_range(q, rho, |lo, hi| {
             for slot in lo..hi {
-                if (q - self.spos[slot]).norm_squared() < r2max {
+                if (q - self.srec[slot].p).norm_squared() < r2max {
                     out.push(self.sid[slot]);
                 }
             }
@@ -302,6 +306,16 @@ impl ImplicitSurface {
             .map(|(t, _)| (t, q - self.centroids[t as usize]))
     }
 
+    /// phi where there is no closest sample: `+inf` without samples, else (a NaN or
+    /// infinite query) NaN.
+    fn no_background(&self) -> f64 {
+        if self.samples.is_empty() {
+            f64::INFINITY
+        } else {
+            f64::NAN
+        }
+    }
+
     /// Background potential: (triangle, sign, q - c, |q - c|).
     fn background(&self, q: &Vec3) -> Option<(u32, f64, Vec3, f64)> {
         let (t, d) = self.closest_sample(q)?;
@@ -313,9 +327,8 @@ impl ImplicitSurface {
     fn sums_grad(&self, q: &Vec3) -> Option<Sums> {
         let mut s = Sums { psi_ref: f64::NAN, w: 0.0, wpsi: 0.0, gw: Vec3::zeros(), gpsi: Vec3::zeros(), wn: Vec3::zeros() };
         let mut first = true;
-        let snrm = &self.snrm[..];
-        self.for_each_neighbour(q, |slot, d, r2| {
-            let n = snrm[slot];
+        self.for_each_neighbour(q, |_, n, d, r2| {
+            let n = *n;
             let psi = n.dot(&d);
             if first {
                 s.psi_ref = psi;
@@ -333,15 +346,14 @@ impl ImplicitSurface {
     }
 
     /// The potential phi(q). Beyond the kernel support: the signed distance to the closest
-    /// sample. Without any sample: `+inf`.
+    /// sample. Without any sample: `+inf` (and zero derivatives). A non-finite q gives NaN.
     pub fn potential(&self, q: &Vec3) -> f64 {
         let mut first = true;
         let mut psi_ref = 0.0;
         let mut sw = 0.0;
         let mut swp = 0.0;
-        let snrm = &self.snrm[..];
-        self.for_each_neighbour(q, |slot, d, r2| {
-            let psi = snrm[slot].dot(&d);
+        self.for_each_neighbour(q, |_, n, d, r2| {
+            let psi = n.dot(&d);
             if first {
                 psi_ref = psi;
                 first = false;
@@ -355,7 +367,7 @@ impl ImplicitSurface {
         }
         match self.background(q) {
             Some((_, sign, _, r)) => sign * r,
-            None => f64::INFINITY,
+            None => self.no_background(),
         }
     }
 
@@ -369,7 +381,7 @@ impl ImplicitSurface {
         }
         match self.background(q) {
             Some((_, sign, d, r)) => (sign * r, d * (sign / r)),
-            None => (f64::INFINITY, Vec3::zeros()),
+            None => (self.no_background(), Vec3::zeros()),
         }
     }
 
@@ -381,7 +393,7 @@ impl ImplicitSurface {
                     let u = d / r;
                     (sign * r, u * sign, (Mat3::identity() - u * u.transpose()) * (sign / r))
                 }
-                None => (f64::INFINITY, Vec3::zeros(), Mat3::zeros()),
+                None => (self.no_background(), Vec3::zeros(), Mat3::zeros()),
             };
         };
         let inv = 1.0 / s.w;
@@ -390,9 +402,8 @@ impl ImplicitSurface {
         let g = (s.gpsi - dphi * s.gw + s.wn) * inv;
         let mut diag = 0.0;
         let mut h = Mat3::zeros();
-        let snrm = &self.snrm[..];
-        self.for_each_neighbour(q, |slot, d, r2| {
-            let n = snrm[slot];
+        self.for_each_neighbour(q, |_, n, d, r2| {
+            let n = *n;
             let (_, a, b) = self.kernel.weight_hess(r2);
             let e = n.dot(&d) - phi;
             diag += a * e;
@@ -410,29 +421,39 @@ impl ImplicitSurface {
     }
 
     /// d phi(q) / d x_v for each surface vertex v that phi(q) depends on, as (vertex, gradient)
-    /// pairs sorted by vertex, each vertex once (`out` is cleared first).
+    /// pairs sorted by vertex, each vertex once (`out` is cleared first). Vertex indices are
+    /// indices into the positions given to [`new`](Self::new) / [`update`](Self::update).
     ///
     /// With a non-empty neighbourhood: through the centroids (1/3 each) and the unit normals
     /// of the neighbourhood's triangles. With an empty one: the background's dependence
     /// through the closest sample's centroid, `-grad phi / 3` on each vertex of its triangle
     /// (the normal enters the background only through its sign). Without samples: empty.
     pub fn vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) {
+        self.potential_gradient_vertex_jacobian(q, out);
+    }
+
+    /// [`potential_gradient`](Self::potential_gradient) and
+    /// [`vertex_jacobian`](Self::vertex_jacobian) in one neighbour search (the same values,
+    /// bitwise).
+    pub fn potential_gradient_vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) -> (f64, Vec3) {
         out.clear();
         let Some(s) = self.sums_grad(q) else {
-            if let Some((t, sign, d, r)) = self.background(q) {
-                let g = d * (-sign / (3.0 * r));
-                for &v in &self.triangles[t as usize] {
-                    out.push((v, g));
-                }
-                out.sort_unstable_by_key(|e| e.0);
+            let Some((t, sign, d, r)) = self.background(q) else {
+                return (self.no_background(), Vec3::zeros());
+            };
+            let g = d * (sign / r);
+            for &v in &self.triangles[t as usize] {
+                out.push((v, g * (-1.0 / 3.0)));
             }
-            return;
+            out.sort_unstable_by_key(|e| e.0);
+            return (sign * r, g);
         };
         let inv = 1.0 / s.w;
-        let phi = s.psi_ref + s.wpsi * inv;
-        let snrm = &self.snrm[..];
-        self.for_each_neighbour(q, |slot, d, r2| {
-            let n = snrm[slot];
+        let dphi = s.wpsi * inv;
+        let phi = s.psi_ref + dphi;
+        let grad = (s.gpsi - dphi * s.gw + s.wn) * inv;
+        self.for_each_neighbour(q, |slot, n, d, r2| {
+            let n = *n;
             let (w, a) = self.kernel.weight_grad(r2);
             let e = n.dot(&d) - phi;
             let gs = (a * e * d + w * n) * (-inv / 3.0);
@@ -446,6 +467,7 @@ impl ImplicitSurface {
             out.push((ic, gs + u.cross(&(pb - pa))));
         });
         merge_by_vertex(out);
+        (phi, grad)
     }
 
     /// The neighbourhood of q: (sample = triangle index, normalised weight wbar_s) pairs in a
@@ -454,7 +476,7 @@ impl ImplicitSurface {
     pub fn weights(&self, q: &Vec3, out: &mut Vec<(u32, f64)>) {
         out.clear();
         let mut sw = 0.0;
-        self.for_each_neighbour(q, |slot, _, r2| {
+        self.for_each_neighbour(q, |slot, _, _, r2| {
             let w = self.kernel.weight(r2);
             sw += w;
             out.push((self.sid[slot], w));

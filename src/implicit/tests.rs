@@ -172,7 +172,10 @@ fn fd_vertex_jacobian(surf: &ImplicitSurface, q: &Vec3, h: f64) -> Vec<Vec3> {
 
 fn check_vertex_jacobian(surf: &ImplicitSurface, q: &Vec3, tol: f64) -> f64 {
     let mut jac = Vec::new();
-    surf.vertex_jacobian(q, &mut jac);
+    let (phi, grad) = surf.potential_gradient_vertex_jacobian(q, &mut jac);
+    let (phi2, grad2) = surf.potential_gradient(q);
+    assert_eq!((phi.to_bits(), grad.x.to_bits(), grad.y.to_bits(), grad.z.to_bits()),
+        (phi2.to_bits(), grad2.x.to_bits(), grad2.y.to_bits(), grad2.z.to_bits()));
     for w in jac.windows(2) {
         assert!(w[0].0 < w[1].0, "vertex_jacobian: vertices sorted and unique");
     }
@@ -259,6 +262,8 @@ fn background_potential_and_its_vertex_jacobian() {
             assert!((col - h.column(k)).norm() < 1e-6);
         }
     }
+    assert!(surf.potential(&Vec3::new(f64::NAN, 0.0, 0.0)).is_nan());
+    assert!(surf.potential_gradient(&Vec3::new(f64::INFINITY, 0.0, 0.0)).0.is_nan());
     let empty = ImplicitSurface::new(&p, &[], KernelParams::default());
     assert_eq!(empty.potential(&Vec3::zeros()), f64::INFINITY);
     let mut jac = vec![(0, Vec3::zeros())];
