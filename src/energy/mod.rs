@@ -1,1 +1,49 @@
-//! (module under construction in this commit series)
+//! Elastic energy of linear tetrahedra (DESIGN Sec. 3): material models (stable and classic
+//! neo-Hookean) with their stress and stiffness, exact and projected to positive semi-definite
+//! (analytic eigensystem for both models; a generic eigensolver as the reference), and the
+//! per-tet energy, gradient and Hessian used by assembly.
+//!
+//! Units: SI. Energies are measured from the rest state: `Psi(I) = 0` for both models (the
+//! stable neo-Hookean formula of DESIGN carries a constant that is subtracted; see
+//! [`material`]).
+
+pub mod lame;
+pub mod material;
+pub mod svd;
+pub mod tet_element;
+
+#[cfg(test)]
+mod test_util;
+#[cfg(test)]
+mod tests;
+
+pub use lame::Lame;
+pub use material::{project_psd_eigen9, ElasticModel, Material};
+pub use svd::{svd3_rv, Svd3};
+pub use tet_element::{HessianKind, TetElement};
+
+use crate::mesh::TetMesh;
+
+/// Rest data of every tet of a mesh, in mesh order.
+pub fn tet_elements(mesh: &TetMesh) -> Vec<TetElement> {
+    mesh.tets
+        .iter()
+        .map(|t| {
+            let p = |i: usize| mesh.positions[t[i] as usize];
+            TetElement::new(&[p(0), p(1), p(2), p(3)])
+        })
+        .collect()
+}
+
+/// Lumped (diagonal) vertex masses: density * rest_volume / 4 to each corner of every tet (kg).
+pub fn lumped_masses(mesh: &TetMesh, density: f64) -> Vec<f64> {
+    let mut m = vec![0.0; mesh.positions.len()];
+    for t in &mesh.tets {
+        let p = |i: usize| mesh.positions[t[i] as usize];
+        let v = crate::mesh::tet_mesh::tet_det(&p(0), &p(1), &p(2), &p(3)) / 6.0;
+        for &i in t {
+            m[i as usize] += 0.25 * density * v;
+        }
+    }
+    m
+}
