@@ -14,6 +14,8 @@ pub mod tet_element;
 
 #[cfg(test)]
 mod test_util;
+#[cfg(test)]
+mod tests;
 
 pub use lame::Lame;
 pub use material::{project_psd_eigen9, ElasticModel, Material};

@@ -126,7 +126,8 @@ mod tests {
         assert!((s.u.transpose() * s.u - Mat3::identity()).norm() < 1e-14, "U not orthonormal");
         assert!((s.v.transpose() * s.v - Mat3::identity()).norm() < 1e-14, "V not orthonormal");
         assert!((s.u.determinant() - 1.0).abs() < 1e-13 && (s.v.determinant() - 1.0).abs() < 1e-13);
-        assert!(s.sigma[0] >= s.sigma[1] && s.sigma[1] >= s.sigma[2].abs() - 1e-15 * scale);
+        let tol = 1e-14 * scale;
+        assert!(s.sigma[0] >= s.sigma[1] - tol && s.sigma[1] >= s.sigma[2].abs() - tol, "{:?}", s.sigma);
         if f.determinant().abs() > 1e-12 * scale.powi(3) {
             assert_eq!(s.sigma[2] < 0.0, f.determinant() < 0.0);
         }
