@@ -15,7 +15,9 @@ use std::time::Instant;
 use crate::body::{Body, BodyKind};
 use crate::error::{Error, Result};
 use crate::math::{bounding_box, Vec3};
-use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, NewtonWorkspace};
+use crate::contact;
+use crate::solver::interior_point::{minimize_constrained, InteriorPointSettings, InteriorPointWorkspace};
+use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, NewtonWorkspace, Objective};
 use crate::solver::{BlockSparseMatrix, SparseCholesky};
 use crate::system::{Assembly, IncrementalPotential, StepTerms};
 use crate::world::World;
@@ -31,12 +33,50 @@ pub struct StepCache {
     pub(crate) matrix: BlockSparseMatrix,
     pub(crate) chol: SparseCholesky,
     pub(crate) newton: NewtonWorkspace,
+    pub(crate) interior: InteriorPointWorkspace,
+}
+
+/// Outer contact passes per substep (re-linearisations when points newly violate).
+pub const MAX_CONTACT_PASSES: usize = 5;
+
+/// What one committed substep did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SubstepReport {
+    pub newton_iterations: u32,
+    /// Largest component of the last Newton step (m).
+    pub last_step: f64,
+    pub active_contacts: u32,
+    /// m, committed positions.
+    pub max_penetration: f64,
+}
+
+/// Why a substep failed (with the Newton iterations it spent).
+#[derive(Clone, Debug)]
+pub enum SubstepFailure {
+    Newton(NewtonFailure, u32),
+    /// Points still violate by this much (m) after every outer pass.
+    Penetration(f64, u32),
+}
+
+impl SubstepFailure {
+    fn iterations(&self) -> u32 {
+        match self {
+            SubstepFailure::Newton(_, k) | SubstepFailure::Penetration(_, k) => *k,
+        }
+    }
+    fn describe(&self) -> String {
+        match self {
+            SubstepFailure::Newton(f, _) => describe(f),
+            SubstepFailure::Penetration(d, _) => format!("points still penetrate by {d:e} m after {MAX_CONTACT_PASSES} contact passes"),
+        }
+    }
 }
 
 /// The dynamic state a failed step restores.
 struct Snapshot {
     positions: Vec<Option<Vec<Vec3>>>,
     velocities: Vec<Option<Vec<Vec3>>>,
+    impulses: Vec<Option<Vec<Vec3>>>,
 }
 
 impl Snapshot {
@@ -44,6 +84,7 @@ impl Snapshot {
         Snapshot {
             positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
             velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
+            impulses: bodies.iter().map(|b| b.as_ref().map(|b| b.contact_impulses.clone())).collect(),
         }
     }
     fn restore(&self, bodies: &mut [Option<Body>]) {
@@ -51,6 +92,7 @@ impl Snapshot {
             if let Some(b) = b {
                 b.positions.clone_from(self.positions[i].as_ref().expect("same bodies"));
                 b.velocities.clone_from(self.velocities[i].as_ref().expect("same bodies"));
+                b.contact_impulses.clone_from(self.impulses[i].as_ref().expect("same bodies"));
             }
         }
     }
@@ -85,6 +127,9 @@ impl World {
         }
         let started = Instant::now();
         let snapshot = Snapshot::take(&self.bodies);
+        for b in self.bodies.iter_mut().flatten() {
+            b.contact_impulses.iter_mut().for_each(|r| *r = Vec3::zeros());
+        }
         let mut stats = crate::world::StepStats::default();
         let scale = scene_scale(&self.bodies);
         let pool = self.pool.clone();
@@ -117,18 +162,20 @@ impl World {
         let before = if depth < MAX_SPLIT_DEPTH { Some(Snapshot::take(&self.bodies)) } else { None };
         match self.substep(start, t1 - t0, t1, dt, scale) {
             Ok(report) => {
-                stats.newton_iterations += report.iterations;
+                stats.newton_iterations += report.newton_iterations;
                 stats.substeps += 1;
                 stats.residual = report.last_step / scale;
+                stats.active_contacts = report.active_contacts;
+                stats.max_penetration = report.max_penetration;
                 Ok(())
             }
             Err(failure) => {
-                stats.newton_iterations += failure.report().iterations;
+                stats.newton_iterations += failure.iterations();
                 let Some(before) = before else {
                     return Err(Error::solver_failed(format!(
                         "the step did not converge even split into {} substeps ({})",
                         1u32 << MAX_SPLIT_DEPTH,
-                        describe(&failure)
+                        failure.describe()
                     )));
                 };
                 before.restore(&mut self.bodies);
@@ -140,7 +187,7 @@ impl World {
     }
 
     /// One backward Euler substep of length `h` ending at step time `t_end`.
-    fn substep(&mut self, start: &Snapshot, h: f64, t_end: f64, dt: f64, scale: f64) -> std::result::Result<NewtonReport, NewtonFailure> {
+    fn substep(&mut self, start: &Snapshot, h: f64, t_end: f64, dt: f64, scale: f64) -> std::result::Result<SubstepReport, SubstepFailure> {
         // assemble (cached while the unknowns do not change)
         if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
             let assembly = Assembly::new(&self.bodies);
@@ -149,7 +196,7 @@ impl World {
                 Some(c) => (c.chol, c.newton),
                 None => (SparseCholesky::new(), NewtonWorkspace::default()),
             };
-            self.cache = Some(StepCache { version: self.topology_version, assembly, matrix, chol, newton });
+            self.cache = Some(StepCache { version: self.topology_version, assembly, matrix, chol, newton, interior: Default::default() });
         }
         let mut cache = self.cache.take().expect("cache present");
         let result = self.solve_substep(&mut cache, start, h, t_end, dt, scale);
@@ -165,13 +212,15 @@ impl World {
         t_end: f64,
         dt: f64,
         scale: f64,
-    ) -> std::result::Result<NewtonReport, NewtonFailure> {
-        let asm = &cache.assembly;
-        let gravity = self.settings.gravity;
+    ) -> std::result::Result<SubstepReport, SubstepFailure> {
+        let World { bodies, contacts, settings, .. } = self;
+        let asm = &mut cache.assembly;
+        let gravity = settings.gravity;
+        let tol_len = settings.tolerance * scale;
         // prescribe: the configuration buffer holds every vertex; animated ones at their
         // end-of-substep positions.
-        let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(self.bodies.len());
-        for (slot, body) in self.bodies.iter().enumerate() {
+        let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(bodies.len());
+        for (slot, body) in bodies.iter().enumerate() {
             let Some(body) = body else {
                 config.push(Vec::new());
                 continue;
@@ -183,48 +232,126 @@ impl World {
             }
             config.push(c);
         }
-        // the inertial target xhat = x0 + h v0 + h^2 (g + f / m)
+        // the inertial target xhat = x0 + h v0 + h^2 (g + f / m), and the force scale
         let n = asm.node_count();
         let mut x_ref = vec![0.0; 3 * n];
+        let mut force_scale = 0.0;
         for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
-            let body = self.bodies[s as usize].as_ref().expect("live body");
+            let body = bodies[s as usize].as_ref().expect("live body");
             let m = asm.node_mass[node];
             let f = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f[v as usize]);
-            let xhat = body.positions[v as usize] + h * body.velocities[v as usize] + h * h * (gravity + f / m);
+            let v0 = body.velocities[v as usize];
+            let xhat = body.positions[v as usize] + h * v0 + h * h * (gravity + f / m);
             x_ref[3 * node..3 * node + 3].copy_from_slice(xhat.as_slice());
+            force_scale += m * (gravity.norm() + v0.norm() / h) + f.norm();
         }
-        let damped = self.bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
-        let x0: Vec<Vec<Vec3>> = self.bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
-        let damping = if damped { damping_terms(&self.bodies, asm, &x0, h) } else { Vec::new() };
+        let force_scale = force_scale.max(1e-12);
+        let damped = bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
+        let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
+        let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
         let terms = StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 };
-        let settings = NewtonSettings {
-            max_iterations: self.settings.max_iterations,
-            step_tolerance: self.settings.tolerance * scale,
-            ..Default::default()
+        let newton_settings = NewtonSettings { max_iterations: settings.max_iterations, step_tolerance: tol_len, ..Default::default() };
+        let ip_settings = InteriorPointSettings {
+            max_iterations: settings.max_iterations,
+            step_tolerance: tol_len,
+            force_scale,
+            armijo: newton_settings.armijo,
+            max_halvings: newton_settings.max_halvings,
         };
+        // contact: how far each body can move in the substep widens the search
+        let reach: Vec<f64> = bodies
+            .iter()
+            .enumerate()
+            .map(|(slot, b)| {
+                b.as_ref().map_or(0.0, |b| {
+                    b.positions.iter().zip(&b.velocities).zip(&config[slot]).fold(0.0f64, |r, ((x, v), e)| {
+                        r.max((h * v).norm() + h * h * gravity.norm()).max((e - x).norm())
+                    })
+                })
+            })
+            .collect();
+        let margins: Vec<f64> = contacts
+            .iter()
+            .map(|c| reach[c.surface_body.index as usize] + reach[c.point_body.index as usize] + tol_len)
+            .collect();
+        let mut set = contact::constraints::linearize(contacts, bodies, &asm.dofs, &terms.x0, &config, &margins);
+        if asm.set_extra_stencils(set.stencils()) {
+            cache.matrix = asm.new_matrix();
+        }
         let mut x = terms.x_ref.clone();
-        let mut objective = IncrementalPotential { bodies: &self.bodies, asm, terms: &terms, config: &mut config, projected: true };
         // Start from xhat; if that is outside the energy's domain (an inverted classic
         // neo-Hookean element), from x0.
-        use crate::solver::newton::Objective;
-        if !objective.energy(&x).is_finite() {
-            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
-                let p = self.bodies[s as usize].as_ref().expect("live").positions[v as usize];
-                x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+        {
+            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+            if !objective.energy(&x).is_finite() {
+                for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                    let p = bodies[s as usize].as_ref().expect("live").positions[v as usize];
+                    x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+                }
             }
         }
-        let report = minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &settings)?;
-        // commit: x = x0 + h v for every vertex.
-        for (slot, body) in self.bodies.iter_mut().enumerate() {
+        let mut report = SubstepReport::default();
+        let mut lambda: Vec<f64> = vec![0.0; set.linear.len()];
+        for pass in 0..MAX_CONTACT_PASSES {
+            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+            let result = if set.is_empty() {
+                minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &newton_settings)
+            } else {
+                minimize_constrained(
+                    &mut objective,
+                    &set.linear,
+                    &mut x,
+                    &mut lambda,
+                    &mut cache.matrix,
+                    &mut cache.chol,
+                    &mut cache.interior,
+                    &ip_settings,
+                )
+                .map(|r| r.newton)
+            };
+            let r = result.map_err(|f| {
+                report.newton_iterations += f.report().iterations;
+                SubstepFailure::Newton(f, report.newton_iterations)
+            })?;
+            report.newton_iterations += r.iterations;
+            report.last_step = r.last_step;
+            // the true potentials at the solution (the config now holds it)
+            objective.energy(&x);
+            if contacts.is_empty() {
+                break;
+            }
+            report.max_penetration = contact::constraints::max_penetration(contacts, &config);
+            if report.max_penetration <= tol_len {
+                break;
+            }
+            if pass + 1 == MAX_CONTACT_PASSES {
+                return Err(SubstepFailure::Penetration(report.max_penetration, report.newton_iterations));
+            }
+            // outer pass: re-linearise every constraint at the solution and re-solve,
+            // warm-starting the multipliers of the points that stay constrained
+            let previous: std::collections::HashMap<(u32, u32), f64> =
+                set.rows.iter().zip(&lambda).map(|(r, &l)| ((r.pair, r.point), l)).collect();
+            set = contact::constraints::linearize(contacts, bodies, &asm.dofs, &config, &config, &margins);
+            lambda = set.rows.iter().map(|r| previous.get(&(r.pair, r.point)).copied().unwrap_or(0.0)).collect();
+            if asm.set_extra_stencils(set.stencils()) {
+                cache.matrix = asm.new_matrix();
+            }
+        }
+        report.active_contacts = lambda.iter().filter(|&&l| l > 1e-6 * force_scale).count() as u32;
+        // commit: x = x0 + h v for every vertex; contact impulses h lambda J.
+        let mut impulses: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
+        contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
+        for (slot, body) in bodies.iter_mut().enumerate() {
             let Some(body) = body else { continue };
             for &v in &body.animated.vertices {
                 let v = v as usize;
                 body.velocities[v] = (config[slot][v] - body.positions[v]) / h;
                 body.positions[v] = config[slot][v];
             }
+            body.contact_impulses = std::mem::take(&mut impulses[slot]);
         }
         for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
-            let body = self.bodies[s as usize].as_mut().expect("live body");
+            let body = bodies[s as usize].as_mut().expect("live body");
             let xn = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
             body.velocities[v as usize] = (xn - body.positions[v as usize]) / h;
             body.positions[v as usize] = xn;
@@ -249,6 +376,7 @@ impl World {
                 matrix,
                 chol: SparseCholesky::new(),
                 newton: NewtonWorkspace::default(),
+                interior: Default::default(),
             });
         }
         let mut cache = self.cache.take().expect("cache present");

@@ -4,6 +4,7 @@
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use crate::body::{Animated, Body, BodyId, BodyKind, Kinematic, Solid, SolidParams};
+use crate::contact::{ContactPair, ContactParams, ContactSurface};
 use crate::error::{check_finite_points, Error, Result};
 use crate::math::Vec3;
 use crate::mesh::{TetMesh, TriMesh};
@@ -99,6 +100,8 @@ pub struct World {
     pub(crate) topology_version: u64,
     pub(crate) stats: StepStats,
     pub(crate) cache: Option<StepCache>,
+    /// Declared contact pairs, in declaration order.
+    pub(crate) contacts: Vec<ContactPair>,
 }
 
 impl World {
@@ -123,6 +126,7 @@ impl World {
             topology_version: 0,
             stats: StepStats::default(),
             cache: None,
+            contacts: Vec::new(),
         })
     }
 
@@ -242,8 +246,10 @@ impl World {
         }))
     }
 
+    /// Removes a body and every contact pair it is part of.
     pub fn remove_body(&mut self, id: BodyId) -> Result<()> {
         self.body(id)?;
+        self.contacts.retain(|c| c.surface_body != id && c.point_body != id);
         self.bodies[id.index as usize] = None;
         self.topology_version += 1;
         Ok(())
@@ -348,6 +354,54 @@ impl World {
             BodyKind::Solid(s) => &s.mass,
             BodyKind::Kinematic(_) => &[],
         })
+    }
+
+    /// Declares that the points of `point_body` are kept outside the surface of
+    /// `surface_body`: a solid's boundary vertices or a mesh's vertices as points, a
+    /// solid's boundary or a mesh's triangles as the surface. An ordered pair may be
+    /// declared once (declare the reverse too for two-way contact); a body with itself
+    /// (self-contact is not supported) and two kinematic bodies are refused.
+    pub fn add_contact(&mut self, surface_body: BodyId, point_body: BodyId, params: &ContactParams) -> Result<()> {
+        let s = self.body(surface_body)?;
+        let p = self.body(point_body)?;
+        params.validate()?;
+        if surface_body == point_body {
+            return Err(Error::invalid_argument(
+                "surface_body and point_body are the same body: self-contact is not supported",
+            ));
+        }
+        if s.is_kinematic() && p.is_kinematic() {
+            return Err(Error::invalid_argument(
+                "surface_body and point_body are both kinematic: nothing would be simulated",
+            ));
+        }
+        if self.contacts.iter().any(|c| c.surface_body == surface_body && c.point_body == point_body) {
+            return Err(Error::invalid_argument("this (surface_body, point_body) pair is already declared"));
+        }
+        let rest: &[Vec3] = match &s.kind {
+            BodyKind::Solid(solid) => &solid.mesh.positions,
+            BodyKind::Kinematic(k) => &k.mesh.positions,
+        };
+        let surface = ContactSurface::new(rest, s.surface_triangles(), params);
+        let points = match &p.kind {
+            BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
+            BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
+        };
+        self.contacts.push(ContactPair { surface_body, point_body, params: *params, surface, points });
+        Ok(())
+    }
+
+    /// Removes a declared pair (the reverse pair, if declared, stays).
+    pub fn remove_contact(&mut self, surface_body: BodyId, point_body: BodyId) -> Result<()> {
+        self.body(surface_body)?;
+        self.body(point_body)?;
+        match self.contacts.iter().position(|c| c.surface_body == surface_body && c.point_body == point_body) {
+            Some(i) => {
+                self.contacts.remove(i);
+                Ok(())
+            }
+            None => Err(Error::invalid_argument("no contact is declared for this (surface_body, point_body) pair")),
+        }
     }
 
     /// The animated vertex list of a body and its pending targets.
