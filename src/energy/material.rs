@@ -216,10 +216,10 @@ pub(crate) fn modal_sym9(c: &Mat3, u: &Mat3, modal: &Modal) -> Sym9 {
     let dd = [dvec(c, u, 0, 0), dvec(c, u, 1, 1), dvec(c, u, 2, 2)];
     for m in 0..3 {
         let mut e = [0.0; 9];
-        for n in 0..3 {
+        for (n, dn) in dd.iter().enumerate() {
             let a = modal.scale[(m, n)];
             for r in 0..9 {
-                e[r] += a * dd[n][r];
+                e[r] += a * dn[r];
             }
         }
         add_outer(&mut h, 1.0, &dd[m], &e);
@@ -278,7 +278,7 @@ impl Material {
                 Derivs { psi, d_i, d_ii, d_j, d_jj: lp }
             }
             ElasticModel::NeoHookean => {
-                if !(k.j > 0.0) {
+                if k.j.is_nan() || k.j <= 0.0 {
                     return Derivs {
                         psi: f64::INFINITY,
                         d_i: f64::NAN,
@@ -366,7 +366,7 @@ impl Material {
         }
         let mut flip = [0.0; 3];
         let mut twist = [0.0; 3];
-        for (l, _) in PAIRS.iter().enumerate() {
+        for l in 0..3 {
             flip[l] = w - r * s[l];
             twist[l] = w + r * s[l];
         }

@@ -26,19 +26,25 @@ fn jacobi_pair(b: &mut [Vec3; 3], v: &mut [Vec3; 3], p: usize, q: usize) -> bool
     let alpha = b[p].norm_squared();
     let beta = b[q].norm_squared();
     let gamma = b[p].dot(&b[q]);
-    if gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() || gamma == 0.0 {
+    // |gamma| <= eps sqrt(alpha beta), squared (no sqrt; fine below |F| ~ 1e75).
+    if gamma * gamma <= (f64::EPSILON * f64::EPSILON) * (alpha * beta) || gamma == 0.0 {
         return false;
     }
-    let zeta = (beta - alpha) / (2.0 * gamma);
-    // The smaller root of t^2 + 2 zeta t - 1 = 0 (|t| <= 1: rotation angle <= pi/4).
-    let t = if zeta.abs() > 1e100 {
-        0.5 / zeta
+    let diff = beta - alpha;
+    let (c, s) = if diff.abs() > 1e8 * gamma.abs() {
+        // Small rotation (the common case after the first sweeps): t = gamma / diff to relative
+        // accuracy 1e-17, c = 1 - t^2 / 2 exactly in double (|t| < 1e-8); one division, no sqrt.
+        let t = gamma / diff;
+        let c = 1.0 - 0.5 * t * t;
+        (c, c * t)
     } else {
-        let s = if zeta >= 0.0 { 1.0 } else { -1.0 };
-        s / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+        let zeta = diff / (2.0 * gamma);
+        // The smaller root of t^2 + 2 zeta t - 1 = 0 (|t| <= 1: rotation angle <= pi/4).
+        let sign = if zeta >= 0.0 { 1.0 } else { -1.0 };
+        let t = sign / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+        let c = 1.0 / (1.0 + t * t).sqrt();
+        (c, c * t)
     };
-    let c = 1.0 / (1.0 + t * t).sqrt();
-    let s = c * t;
     let (bp, bq) = (b[p], b[q]);
     b[p] = bp * c - bq * s;
     b[q] = bp * s + bq * c;
@@ -75,12 +81,19 @@ fn any_orthogonal(a: &Vec3) -> Vec3 {
 
 /// Rotation-variant SVD (see the module documentation).
 pub fn svd3_rv(f: &Mat3) -> Svd3 {
+    svd3_impl(f).0
+}
+
+/// The SVD and the number of Jacobi sweeps it took.
+fn svd3_impl(f: &Mat3) -> (Svd3, usize) {
+    let mut sweeps = 0;
     let mut b = [f.column(0).into_owned(), f.column(1).into_owned(), f.column(2).into_owned()];
     let mut v = [Vec3::x(), Vec3::y(), Vec3::z()];
     for _ in 0..MAX_SWEEPS {
         let r01 = jacobi_pair(&mut b, &mut v, 0, 1);
         let r02 = jacobi_pair(&mut b, &mut v, 0, 2);
         let r12 = jacobi_pair(&mut b, &mut v, 1, 2);
+        sweeps += 1;
         if !(r01 || r02 || r12) {
             break;
         }
@@ -106,11 +119,12 @@ pub fn svd3_rv(f: &Mat3) -> Svd3 {
     let u1 = if wn > 0.0 { w / wn } else { any_orthogonal(&u0) };
     let u2 = u0.cross(&u1);
     let sigma = Vec3::new(s0, u1.dot(&b[1]), u2.dot(&b[2]));
-    Svd3 {
+    let svd = Svd3 {
         u: Mat3::from_columns(&[u0, u1, u2]),
         sigma,
         v: Mat3::from_columns(&v),
-    }
+    };
+    (svd, sweeps)
 }
 
 #[cfg(test)]
@@ -130,6 +144,17 @@ mod tests {
         assert!(s.sigma[0] >= s.sigma[1] - tol && s.sigma[1] >= s.sigma[2].abs() - tol, "{:?}", s.sigma);
         if f.determinant().abs() > 1e-12 * scale.powi(3) {
             assert_eq!(s.sigma[2] < 0.0, f.determinant() < 0.0);
+        }
+    }
+
+    #[test]
+    fn sweep_counts_are_small() {
+        // Quadratic convergence: 3-5 sweeps (the last one only confirms) for any F.
+        let mut rng = Rng::new(9);
+        for _ in 0..10000 {
+            let f = if rng.uniform() < 0.5 { rng.near_identity(0.1) } else { rng.mat3(1.0) };
+            let n = svd3_impl(&f).1;
+            assert!(n <= 7, "{n} sweeps for {f}");
         }
     }
 
