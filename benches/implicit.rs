@@ -24,7 +24,9 @@ impl Lcg {
     }
 }
 
-fn meshes() -> Vec<(&'static str, Vec<Vec3>, Vec<[u32; 3]>)> {
+type Mesh = (&'static str, Vec<Vec3>, Vec<[u32; 3]>);
+
+fn meshes() -> Vec<Mesh> {
     let (p, t) = icosphere(Vec3::zeros(), 1.0, 5);
     let (bp, bt) = box_tets(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0), [29, 29, 29]);
     let bm = TetMesh::new(bp, bt).unwrap();

@@ -109,6 +109,7 @@ impl PointGrid {
             let a = ((q[k] - radius - self.origin[k]) * self.inv_cell).floor();
             let b = ((q[k] + radius - self.origin[k]) * self.inv_cell).floor();
             // `!(..)` also rejects NaN queries.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(b >= 0.0 && a < n as f64) {
                 return;
             }

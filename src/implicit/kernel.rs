@@ -23,6 +23,11 @@ pub enum KernelKind {
     /// The paper's (and the authors' code's) local kernel,
     /// `[(u + eps)^-2 - (1 + eps)^-2] / [eps^-2 - (1 + eps)^-2]`: only C0 at `r = R`, where its
     /// slope in `r / R` is about `-4 eps^2`.
+    ///
+    /// That slope is small only next to the weights of nearby samples: a sample crossing R
+    /// changes grad phi by `slope / R (psi_s - phi) / W`, and away from the samples W itself
+    /// is O(eps^2) (the weights fall off like `eps^2 / d^4`), so the jump in grad phi can be a
+    /// sizeable fraction of |grad phi| (0.1 to 0.2 at eps = 1e-3 in the tests).
     LocalOriginal,
     /// The cubic `1 - 3 d^2 + 2 d^3`, `d = r / R` (C1 at `r = R`).
     Cubic,

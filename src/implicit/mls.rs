@@ -140,7 +140,8 @@ impl ImplicitSurface {
         me
     }
 
-    /// Moves the surface (same topology, same vertex count): recomputes samples and normals
+    /// Moves the surface (same topology, same vertex count, finite positions): recomputes
+    /// samples and normals
     /// and rebuilds the neighbour grid. R is unchanged. A triangle gains or loses its sample
     /// as its area becomes positive or zero.
     pub fn update(&mut self, positions: &[Vec3]) {

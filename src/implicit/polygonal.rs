@@ -255,9 +255,9 @@ impl PolygonalSurface {
         out.clear();
         if let Some(c) = self.closest_point(q) {
             let tri = self.triangles[c.triangle as usize];
-            for k in 0..3 {
-                if c.barycentric[k] != 0.0 {
-                    out.push((tri[k], -c.barycentric[k] * c.gradient));
+            for (&v, &beta) in tri.iter().zip(&c.barycentric) {
+                if beta != 0.0 {
+                    out.push((v, -beta * c.gradient));
                 }
             }
             merge_by_vertex(out);

@@ -352,14 +352,21 @@ fn sign_is_negative_inside_and_positive_outside() {
             let poly = PolygonalSurface::new(pos, tris);
             let r = surf.radius();
             let (mut n_support, mut n_background) = ([0; 2], [0; 2]);
+            let mut near = [[0usize; 2]; 4];
             let mut tried = 0;
             while tried < 4000 {
                 let q = Vec3::new(rng.range(-1.6, 2.1), rng.range(-1.3, 1.3), rng.range(-1.3, 1.3));
                 let inside = winding_number(pos, tris, &q) > 0.5;
                 let sd = poly.signed_distance(&q);
                 assert_eq!(inside, sd < 0.0, "polygonal sign at {q:?}");
-                // keep off the surface itself (phi crosses zero there) by a fifth of R
+                // keep off the surface itself (phi crosses zero there) by a fifth of R;
+                // closer in, count the sign disagreements for the record
                 if sd.abs() < 0.2 * r {
+                    let band = ((sd.abs() / r) * 20.0) as usize;
+                    near[band][0] += 1;
+                    if (surf.potential(&q) < 0.0) != inside {
+                        near[band][1] += 1;
+                    }
                     continue;
                 }
                 tried += 1;
@@ -372,6 +379,11 @@ fn sign_is_negative_inside_and_positive_outside() {
                 }
                 assert_eq!(phi < 0.0, inside, "{kind:?} ({} tris): phi {phi} at {q:?}, sd {sd}", tris.len());
             }
+            println!(
+                "{kind:?} ({} tris): sign disagreements with |sd| in [0, .05, .1, .15, .2) R: {:?}",
+                tris.len(),
+                near.map(|b| format!("{}/{}", b[1], b[0]))
+            );
             assert!(
                 n_support.iter().chain(&n_background).all(|&n| n > 20),
                 "{kind:?} ({} tris): [outside, inside] in support {n_support:?}, background {n_background:?}",
