@@ -141,8 +141,7 @@ impl ImplicitSurface {
     }
 
     /// Moves the surface (same topology, same vertex count, finite positions): recomputes
-    /// samples and normals
-    /// and rebuilds the neighbour grid. R is unchanged. A triangle gains or loses its sample
+    /// samples and normals and rebuilds the neighbour grid. R is unchanged. A triangle gains or loses its sample
     /// as its area becomes positive or zero.
     pub fn update(&mut self, positions: &[Vec3]) {
         if !self.positions.is_empty() {
