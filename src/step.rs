@@ -74,20 +74,25 @@ impl SubstepFailure {
 
 /// The dynamic state a failed step restores.
 struct Snapshot {
+    warm: Vec<std::collections::HashMap<u32, f64>>,
     positions: Vec<Option<Vec<Vec3>>>,
     velocities: Vec<Option<Vec<Vec3>>>,
     impulses: Vec<Option<Vec<Vec3>>>,
 }
 
 impl Snapshot {
-    fn take(bodies: &[Option<Body>]) -> Snapshot {
+    fn take(bodies: &[Option<Body>], contacts: &[crate::contact::ContactPair]) -> Snapshot {
         Snapshot {
+            warm: contacts.iter().map(|c| c.warm.clone()).collect(),
             positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
             velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
             impulses: bodies.iter().map(|b| b.as_ref().map(|b| b.contact_impulses.clone())).collect(),
         }
     }
-    fn restore(&self, bodies: &mut [Option<Body>]) {
+    fn restore(&self, bodies: &mut [Option<Body>], contacts: &mut [crate::contact::ContactPair]) {
+        for (c, w) in contacts.iter_mut().zip(&self.warm) {
+            c.warm.clone_from(w);
+        }
         for (i, b) in bodies.iter_mut().enumerate() {
             if let Some(b) = b {
                 b.positions.clone_from(self.positions[i].as_ref().expect("same bodies"));
@@ -126,7 +131,7 @@ impl World {
             return Err(Error::invalid_argument(format!("dt = {dt} must be finite and > 0")));
         }
         let started = Instant::now();
-        let snapshot = Snapshot::take(&self.bodies);
+        let snapshot = Snapshot::take(&self.bodies, &self.contacts);
         for b in self.bodies.iter_mut().flatten() {
             b.contact_impulses.iter_mut().for_each(|r| *r = Vec3::zeros());
         }
@@ -141,7 +146,7 @@ impl World {
                 Ok(())
             }
             Err(e) => {
-                snapshot.restore(&mut self.bodies);
+                snapshot.restore(&mut self.bodies, &mut self.contacts);
                 Err(e)
             }
         }
@@ -159,7 +164,7 @@ impl World {
         scale: f64,
         stats: &mut crate::world::StepStats,
     ) -> Result<()> {
-        let before = if depth < MAX_SPLIT_DEPTH { Some(Snapshot::take(&self.bodies)) } else { None };
+        let before = if depth < MAX_SPLIT_DEPTH { Some(Snapshot::take(&self.bodies, &self.contacts)) } else { None };
         match self.substep(start, t1 - t0, t1, dt, scale) {
             Ok(report) => {
                 stats.newton_iterations += report.newton_iterations;
@@ -178,7 +183,7 @@ impl World {
                         failure.describe()
                     )));
                 };
-                before.restore(&mut self.bodies);
+                before.restore(&mut self.bodies, &mut self.contacts);
                 let mid = 0.5 * (t0 + t1);
                 self.advance(start, t0, mid, dt, depth + 1, scale, stats)?;
                 self.advance(start, mid, t1, dt, depth + 1, scale, stats)
@@ -291,7 +296,8 @@ impl World {
             }
         }
         let mut report = SubstepReport::default();
-        let mut lambda: Vec<f64> = vec![0.0; set.linear.len()];
+        let mut lambda: Vec<f64> =
+            set.rows.iter().map(|r| contacts[r.pair as usize].warm.get(&r.point).copied().unwrap_or(0.0)).collect();
         for pass in 0..MAX_CONTACT_PASSES {
             let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
             let result = if set.is_empty() {
@@ -338,6 +344,12 @@ impl World {
             }
         }
         report.active_contacts = lambda.iter().filter(|&&l| l > 1e-6 * force_scale).count() as u32;
+        for c in contacts.iter_mut() {
+            c.warm.clear();
+        }
+        for (r, &l) in set.rows.iter().zip(&lambda) {
+            contacts[r.pair as usize].warm.insert(r.point, l);
+        }
         // commit: x = x0 + h v for every vertex; contact impulses h lambda J.
         let mut impulses: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
         contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
@@ -365,7 +377,7 @@ impl World {
     /// (else the problem has rigid null directions and is regularised). On failure the
     /// world is unchanged.
     pub fn solve_quasi_static(&mut self) -> Result<NewtonReport> {
-        let snapshot = Snapshot::take(&self.bodies);
+        let snapshot = Snapshot::take(&self.bodies, &self.contacts);
         let scale = scene_scale(&self.bodies);
         if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
             let assembly = Assembly::new(&self.bodies);
@@ -432,7 +444,7 @@ impl World {
                 Ok(report)
             }
             Err(f) => {
-                snapshot.restore(&mut self.bodies);
+                snapshot.restore(&mut self.bodies, &mut self.contacts);
                 Err(Error::solver_failed(format!("the quasi-static solve did not converge ({})", describe(&f))))
             }
         };

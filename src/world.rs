@@ -387,7 +387,7 @@ impl World {
             BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
             BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
         };
-        self.contacts.push(ContactPair { surface_body, point_body, params: *params, surface, points });
+        self.contacts.push(ContactPair { surface_body, point_body, params: *params, surface, points, warm: Default::default() });
         Ok(())
     }
 

@@ -82,4 +82,7 @@ pub struct ContactPair {
     pub surface: ContactSurface,
     /// The vertices of the point body that act as contact points.
     pub points: Vec<u32>,
+    /// Multipliers (N) of the last committed substep by contact point: the next solve's
+    /// warm start.
+    pub warm: std::collections::HashMap<u32, f64>,
 }

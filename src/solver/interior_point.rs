@@ -10,7 +10,7 @@
 //! rejected). The barrier parameter follows the average complementarity down.
 
 use super::cholesky::SparseCholesky;
-use super::newton::{factorize_regularized, NewtonFailure, NewtonReport, Objective};
+use super::newton::{assemble_and_factorize, AssemblyError, NewtonFailure, NewtonReport, Objective};
 use super::sparse::BlockSparseMatrix;
 use crate::math::Vec3;
 
@@ -186,58 +186,90 @@ pub fn minimize_constrained(
     let merit = |e: f64, s: &[f64], c: &[f64], mu: f64, nu: f64| -> f64 {
         e - mu * s.iter().map(|v| v.ln()).sum::<f64>() + nu * c.iter().zip(s).map(|(c, s)| (c - s).abs()).sum::<f64>()
     };
+    let mut trial_s = vec![0.0; m];
+    let mut trial_c = vec![0.0; m];
+    let mut sigma = vec![0.0; m];
+    let mut ds_aff = vec![0.0; m];
+    let mut dl_aff = vec![0.0; m];
+    let mut exact_failed = false;
     while report.newton.iterations < settings.max_iterations {
         report.newton.iterations += 1;
+        for i in 0..m {
+            sigma[i] = lambda[i] / s[i];
+        }
+        // the exact Hessian is skipped only right after an iteration where it failed
+        let try_exact = !exact_failed;
+        let mut projected = !try_exact;
+        match assemble_and_factorize(obj, x, &mut ws.g, h, chol, &mut projected, |h| cons.add_jt_diag_j(&sigma, h)) {
+            Ok(()) => {}
+            Err(AssemblyError::NotFinite) => return Err(NewtonFailure::NotFinite(report.newton)),
+            Err(AssemblyError::Linear(e)) => return Err(NewtonFailure::Linear(report.newton, e)),
+        }
+        exact_failed = try_exact && projected;
         let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
-        let mu = (0.1 * avg).max(mu_min);
-        report.mu = mu;
-        h.clear();
-        obj.gradient_hessian(x, &mut ws.g, h);
-        if !ws.g.iter().all(|v| v.is_finite()) || !h.values.iter().all(|v| v.is_finite()) {
-            return Err(NewtonFailure::NotFinite(report.newton));
-        }
-        let sigma: Vec<f64> = lambda.iter().zip(&s).map(|(l, s)| l / s).collect();
-        cons.add_jt_diag_j(&sigma, h);
-        factorize_regularized(h, chol).map_err(|e| NewtonFailure::Linear(report.newton, e))?;
-        // rhs = -g + J^T (mu / s - sigma (c - s))
-        for i in 0..m {
-            ws.w[i] = mu / s[i] - sigma[i] * (ws.c[i] - s[i]);
-        }
-        ws.dx.iter_mut().zip(&ws.g).for_each(|(d, g)| *d = -g);
-        cons.add_transpose(&ws.w, &mut ws.dx);
-        chol.solve_in_place(&mut ws.dx);
-        cons.apply(&ws.dx, &mut ws.jdx);
-        for i in 0..m {
-            ws.ds[i] = ws.jdx[i] + ws.c[i] - s[i];
-            ws.dl[i] = mu / s[i] - lambda[i] - sigma[i] * (ws.c[i] - s[i] + ws.jdx[i]);
-        }
-        let tau = (1.0 - mu).clamp(0.99, 0.999_999);
-        let max_step = |v: &[f64], dv: &[f64]| {
+        // Mehrotra predictor: the affine-scaling direction (complementarity target 0) ...
+        let mut solve = |target: &[f64], ws: &mut InteriorPointWorkspace, ds: &mut [f64], dl: &mut [f64]| {
+            // r_c = target - s lambda; rhs = -g + J^T (lambda - sigma (c - s) + r_c / s)
+            for i in 0..m {
+                ws.w[i] = lambda[i] - sigma[i] * (ws.c[i] - s[i]) + (target[i] - s[i] * lambda[i]) / s[i];
+            }
+            ws.dx.iter_mut().zip(&ws.g).for_each(|(d, g)| *d = -g);
+            cons.add_transpose(&ws.w, &mut ws.dx);
+            chol.solve_in_place(&mut ws.dx);
+            cons.apply(&ws.dx, &mut ws.jdx);
+            for i in 0..m {
+                ds[i] = ws.jdx[i] + ws.c[i] - s[i];
+                dl[i] = -sigma[i] * (ws.c[i] - s[i] + ws.jdx[i]) + (target[i] - s[i] * lambda[i]) / s[i];
+            }
+        };
+        let max_step = |v: &[f64], dv: &[f64], tau: f64| {
             v.iter().zip(dv).fold(1.0f64, |a, (v, d)| if *d < 0.0 { a.min(-tau * v / d) } else { a })
         };
-        let alpha_s = max_step(&s, &ws.ds);
-        let alpha_l = max_step(lambda, &ws.dl);
+        let target: Vec<f64> = if m > 0 {
+            let zeros = vec![0.0; m];
+            solve(&zeros, ws, &mut ds_aff, &mut dl_aff);
+            let ap = max_step(&s, &ds_aff, 1.0);
+            let ad = max_step(lambda, &dl_aff, 1.0);
+            let mu_aff = (0..m).map(|i| (s[i] + ap * ds_aff[i]) * (lambda[i] + ad * dl_aff[i])).sum::<f64>() / m as f64;
+            let centering = (mu_aff / avg).clamp(0.0, 1.0).powi(3);
+            let mu = (centering * avg).max(mu_min);
+            report.mu = mu;
+            if centering * avg > mu_min {
+                // ... and the corrector, with the second-order term of the predictor;
+                (0..m).map(|i| mu - ds_aff[i] * dl_aff[i]).collect()
+            } else {
+                // at the final barrier parameter, plain Newton steps on its KKT system
+                // (the predictor's term would cost quadratic convergence there).
+                vec![mu; m]
+            }
+        } else {
+            Vec::new()
+        };
+        let mu = report.mu;
+        let (mut ds, mut dl) = (std::mem::take(&mut ws.ds), std::mem::take(&mut ws.dl));
+        solve(&target, ws, &mut ds, &mut dl);
+        let tau = (1.0 - avg.min(1.0)).max(0.99);
+        let alpha_s = max_step(&s, &ds, tau);
+        let alpha_l = max_step(lambda, &dl, tau);
         let step = ws.dx.iter().fold(0.0f64, |a, d| a.max(d.abs()));
         report.newton.last_step = step;
         // Merit line search from alpha_s.
         let infeas: f64 = ws.c.iter().zip(&s).map(|(c, s)| (c - s).abs()).sum();
-        let lmax = lambda.iter().zip(&ws.dl).fold(0.0f64, |a, (l, d)| a.max((l + d).abs()));
+        let lmax = lambda.iter().zip(&dl).fold(0.0f64, |a, (l, d)| a.max((l + alpha_l * d).abs()));
         nu = nu.max(2.0 * lmax);
         let e0 = report.newton.energy;
         let m0 = merit(e0, &s, &ws.c, mu, nu);
         let slope = ws.g.iter().zip(&ws.dx).map(|(g, d)| g * d).sum::<f64>()
-            - mu * ws.ds.iter().zip(&s).map(|(d, s)| d / s).sum::<f64>()
+            - mu * ds.iter().zip(&s).map(|(d, s)| d / s).sum::<f64>()
             - nu * infeas;
         let mut alpha = alpha_s;
         let mut accepted = None;
-        let mut trial_s = vec![0.0; m];
-        let mut trial_c = vec![0.0; m];
         for _ in 0..=settings.max_halvings {
             for i in 0..n {
                 ws.trial[i] = x[i] + alpha * ws.dx[i];
             }
             for i in 0..m {
-                trial_s[i] = s[i] + alpha * ws.ds[i];
+                trial_s[i] = s[i] + alpha * ds[i];
             }
             let e = obj.energy(&ws.trial);
             if e.is_finite() {
@@ -257,13 +289,15 @@ pub fn minimize_constrained(
         x.copy_from_slice(&ws.trial);
         s.copy_from_slice(&trial_s);
         ws.c.copy_from_slice(&trial_c);
-        let al = alpha_l.min(1.0);
         for i in 0..m {
-            lambda[i] = (lambda[i] + al * ws.dl[i]).max(f64::MIN_POSITIVE);
+            lambda[i] = (lambda[i] + alpha_l * dl[i]).max(f64::MIN_POSITIVE);
         }
+        ws.ds = ds;
+        ws.dl = dl;
         let violation = ws.c.iter().fold(0.0f64, |a, c| a.max(-c));
         report.max_violation = violation;
         let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
+        if std::env::var("SC_TRACE").is_ok() { eprintln!("ip it {} mu {:.3e} avg {:.3e} mu_min {:.3e} alpha {:.3e} as {:.3e} al {:.3e} step {:.3e} viol {:.3e} m {}", report.newton.iterations, mu, avg, mu_min, alpha, alpha_s, alpha_l, step, violation, m); }
         if alpha * step <= tol && violation <= tol && avg <= 10.0 * mu_min {
             report.newton.converged = true;
             return Ok(report);

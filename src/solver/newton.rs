@@ -12,6 +12,54 @@ pub trait Objective {
     /// Writes the gradient into `g` and the (positive semi-definite) Hessian into `h`
     /// (whose pattern the objective fixed). `h` arrives cleared.
     fn gradient_hessian(&mut self, x: &[f64], g: &mut [f64], h: &mut BlockSparseMatrix);
+    /// Whether [`Objective::gradient_hessian`] should PSD-project its element Hessians.
+    /// Solvers try the exact Hessian first (quadratic convergence) and switch projection
+    /// on for the rest of a solve when the exact one is not positive definite. Objectives
+    /// whose Hessian is always PSD ignore it.
+    fn set_projection(&mut self, _on: bool) {}
+}
+
+/// Assembles and factorises the Newton matrix: the exact Hessian when `*projected` is
+/// false and it factorises, else the projected one, regularised if even that is
+/// singular. `*projected` tells the caller which was used; a caller passes it back false
+/// after a projected iteration, so the exact Hessian is retried every other iteration
+/// (near a minimum it is usually positive definite, and converges quadratically). `extra` adds terms to the matrix after assembly
+/// (the interior point's barrier block).
+pub fn assemble_and_factorize(
+    obj: &mut impl Objective,
+    x: &[f64],
+    g: &mut [f64],
+    h: &mut BlockSparseMatrix,
+    chol: &mut SparseCholesky,
+    projected: &mut bool,
+    mut extra: impl FnMut(&mut BlockSparseMatrix),
+) -> Result<(), AssemblyError> {
+    loop {
+        obj.set_projection(*projected);
+        h.clear();
+        obj.gradient_hessian(x, g, h);
+        if !g.iter().all(|v| v.is_finite()) || !h.values.iter().all(|v| v.is_finite()) {
+            return Err(AssemblyError::NotFinite);
+        }
+        extra(h);
+        if *projected {
+            return factorize_regularized(h, chol).map_err(AssemblyError::Linear);
+        }
+        // Exact curvature first: an indefiniteness within a 1e-6 relative shift is round-off
+        // or a nearly flat mode, not worth the projection's slower convergence.
+        match factorize_shifted(h, chol, 1) {
+            Ok(()) => return Ok(()),
+            Err(CholeskyError::NotPositiveDefinite) => *projected = true,
+            Err(e) => return Err(AssemblyError::Linear(e)),
+        }
+    }
+}
+
+/// Why [`assemble_and_factorize`] failed.
+#[derive(Debug)]
+pub enum AssemblyError {
+    NotFinite,
+    Linear(CholeskyError),
 }
 
 /// Settings of one minimisation.
@@ -89,6 +137,12 @@ fn shift_diagonal(h: &mut BlockSparseMatrix, shift: f64) {
 /// Factorises `h`, adding a growing diagonal shift when it is not numerically positive
 /// definite (projected Hessians can be singular, e.g. quasi-static problems).
 pub fn factorize_regularized(h: &mut BlockSparseMatrix, chol: &mut SparseCholesky) -> Result<(), CholeskyError> {
+    factorize_shifted(h, chol, 12)
+}
+
+/// Factorises `h`, retrying with diagonal shifts `1e-10, 1e-9, ...` times the mean
+/// diagonal, at most `tries` of them.
+fn factorize_shifted(h: &mut BlockSparseMatrix, chol: &mut SparseCholesky, tries: u32) -> Result<(), CholeskyError> {
     match chol.factorize(h) {
         Ok(()) => return Ok(()),
         Err(CholeskyError::NotPositiveDefinite) => {}
@@ -98,7 +152,7 @@ pub fn factorize_regularized(h: &mut BlockSparseMatrix, chol: &mut SparseCholesk
     let mean_diag = (0..h.dim()).map(|c| h.values[h.col_ptr[c + 1] as usize - 1].abs()).sum::<f64>() / n as f64;
     let mut shift = 1e-10 * mean_diag.max(f64::MIN_POSITIVE);
     let mut applied = 0.0;
-    for _ in 0..12 {
+    for _ in 0..tries {
         shift_diagonal(h, shift - applied);
         applied = shift;
         match chol.factorize(h) {
@@ -132,14 +186,18 @@ pub fn minimize(
         report.converged = true;
         return Ok(report);
     }
+    let mut exact_failed = false;
     while report.iterations < settings.max_iterations {
         report.iterations += 1;
-        h.clear();
-        obj.gradient_hessian(x, &mut ws.g, h);
-        if !ws.g.iter().all(|v| v.is_finite()) || !h.values.iter().all(|v| v.is_finite()) {
-            return Err(NewtonFailure::NotFinite(report));
+        // the exact Hessian is skipped only right after an iteration where it failed
+        let try_exact = !exact_failed;
+        let mut projected = !try_exact;
+        match assemble_and_factorize(obj, x, &mut ws.g, h, chol, &mut projected, |_| {}) {
+            Ok(()) => {}
+            Err(AssemblyError::NotFinite) => return Err(NewtonFailure::NotFinite(report)),
+            Err(AssemblyError::Linear(e)) => return Err(NewtonFailure::Linear(report, e)),
         }
-        factorize_regularized(h, chol).map_err(|e| NewtonFailure::Linear(report, e))?;
+        exact_failed = try_exact && projected;
         ws.dx.iter_mut().zip(&ws.g).for_each(|(d, g)| *d = -g);
         chol.solve_in_place(&mut ws.dx);
         let step = inf_norm(&ws.dx);

@@ -233,6 +233,10 @@ impl Objective for IncrementalPotential<'_> {
         self.node_energy(x) + chunks.iter().sum::<f64>()
     }
 
+    fn set_projection(&mut self, on: bool) {
+        self.projected = on;
+    }
+
     fn gradient_hessian(&mut self, x: &[f64], g: &mut [f64], h: &mut BlockSparseMatrix) {
         self.scatter(x);
         let t = self.terms;
