@@ -1,0 +1,722 @@
+/* Every exported function, called with each kind of bad argument, returns the specific
+ * status with a non-empty message, clears its out-parameters, leaves output buffers alone,
+ * and leaves the world bitwise unchanged; afterwards the world steps exactly like a twin
+ * world that never saw a bad call.
+ *
+ * Checks run in the order of the contract: NULL pointers, handles, def cookies, argument
+ * values, mesh contents; several calls below have two faults to pin that order down. */
+#include "smoothcontact.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "box_mesh.h"
+
+static int failures = 0;
+static int checks = 0;
+/* The message of the last checked call (later calls, e.g. snapshots, overwrite the library's). */
+static char message[1024];
+
+static void fail(int line, const char *what) {
+  fprintf(stdout, "FAILED line %d: %s\n", line, what);
+  ++failures;
+}
+
+#define CHECK(cond)                   \
+  do {                                \
+    ++checks;                         \
+    if (!(cond)) fail(__LINE__, #cond); \
+  } while (0)
+
+/* Checks the status and the message of a call that just returned `got`. */
+static void expect_status(int line, const char *call, ScStatus got, ScStatus want) {
+  const char *msg = sc_last_error_message();
+  snprintf(message, sizeof message, "%s", msg ? msg : "");
+  ++checks;
+  if (msg == NULL) {
+    fprintf(stdout, "FAILED line %d: %s\n  sc_last_error_message() returned NULL\n", line, call);
+    ++failures;
+  } else if (got != want) {
+    fprintf(stdout, "FAILED line %d: %s\n  returned %u (%s), expected %u (%s)\n  message: \"%s\"\n",
+            line, call, (unsigned)got, sc_status_string(got), (unsigned)want,
+            sc_status_string(want), msg);
+    ++failures;
+  } else if (want != SC_OK && msg[0] == '\0') {
+    fprintf(stdout, "FAILED line %d: %s\n  returned %s with an empty message\n", line, call,
+            sc_status_string(got));
+    ++failures;
+  } else if (want == SC_OK && msg[0] != '\0') {
+    fprintf(stdout, "FAILED line %d: %s\n  succeeded but the message is \"%s\"\n", line, call, msg);
+    ++failures;
+  } else if (want != SC_OK) {
+    printf("ok %-26s %s\n", sc_status_string(got), msg);
+  }
+}
+
+#define EXPECT(want, call) expect_status(__LINE__, #call, (call), (want))
+
+/* The message of the last checked call contains `text`. */
+#define MESSAGE_HAS(text)                                                                    \
+  do {                                                                                       \
+    ++checks;                                                                                \
+    if (strstr(message, (text)) == NULL) {                                                   \
+      fprintf(stdout, "FAILED line %d: message \"%s\" lacks \"%s\"\n", __LINE__, message, \
+              (text));                                                                       \
+      ++failures;                                                                            \
+    }                                                                                        \
+  } while (0)
+
+/* ---- The scene: a soft cube with an animated top face, a kinematic ground, a removed body */
+
+#define MAXV 64
+#define MAXT 256
+
+typedef struct Scene {
+  ScWorld *world;
+  ScBodyId solid, ground, removed;
+  BoxMesh cube;
+  size_t solid_n, ground_n;
+} Scene;
+
+static const float ground_positions[4 * 3] = {-2, -0.1f, -2, 2, -0.1f, -2, 2, -0.1f, 2, -2, -0.1f, 2};
+static const uint32_t ground_triangles[2 * 3] = {0, 2, 1, 0, 3, 2}; /* facing +y */
+static uint32_t top_face[9];
+
+static void must(int line, ScStatus status, const char *call) {
+  if (status != SC_OK) {
+    fprintf(stdout, "setup line %d: %s failed: %s: %s\n", line, call, sc_status_string(status),
+            sc_last_error_message());
+    exit(2);
+  }
+}
+#define MUST(call) must(__LINE__, (call), #call)
+
+static void build_scene(Scene *s) {
+  const double lo[3] = {-0.5, 0.0, -0.5}, hi[3] = {0.5, 1.0, 0.5};
+  if (box_mesh_make(&s->cube, lo, hi, 2, 2, 2) != 0) exit(2);
+  ScWorldDef wdef = sc_default_world_def();
+  MUST(sc_world_create(&wdef, &s->world));
+  ScSolidDef sdef = sc_default_solid_def();
+  sdef.damping = 0.01;
+  MUST(sc_world_add_solid(s->world, &sdef, s->cube.positions, s->cube.vertex_count, s->cube.tets,
+                          s->cube.tet_count, &s->solid));
+  MUST(sc_world_add_kinematic_mesh(s->world, ground_positions, 4, ground_triangles, 2, &s->ground));
+  /* A body that is removed again: its id must be refused from then on. */
+  MUST(sc_world_add_solid(s->world, &sdef, s->cube.positions, s->cube.vertex_count, s->cube.tets,
+                          s->cube.tet_count, &s->removed));
+  MUST(sc_world_remove_body(s->world, s->removed));
+  MUST(sc_body_get_vertex_count(s->world, s->solid, &s->solid_n));
+  MUST(sc_body_get_vertex_count(s->world, s->ground, &s->ground_n));
+  /* Animate the top face (j = 2) and lift it a little; push sideways; give it a velocity. */
+  int n = 0;
+  for (int k = 0; k <= 2; ++k)
+    for (int i = 0; i <= 2; ++i) top_face[n++] = box_vertex(&s->cube, i, 2, k);
+  MUST(sc_body_set_animated_vertices(s->world, s->solid, top_face, 9));
+  float targets[9 * 3];
+  for (int v = 0; v < 9; ++v)
+    for (int r = 0; r < 3; ++r)
+      targets[3 * v + r] = s->cube.positions[3 * top_face[v] + r] + (r == 1 ? 0.01f : 0.0f);
+  MUST(sc_body_set_animated_positions(s->world, s->solid, targets, 9));
+  float forces[MAXV * 3], velocities[MAXV * 3];
+  for (size_t v = 0; v < s->solid_n; ++v) {
+    forces[3 * v] = 0.5f;
+    forces[3 * v + 1] = 0.0f;
+    forces[3 * v + 2] = 0.0f;
+    velocities[3 * v] = 0.0f;
+    velocities[3 * v + 1] = 0.0f;
+    velocities[3 * v + 2] = 0.05f;
+  }
+  MUST(sc_body_set_external_forces(s->world, s->solid, forces, s->solid_n));
+  MUST(sc_body_set_velocities(s->world, s->solid, velocities, s->solid_n));
+  MUST(sc_world_step(s->world, 0.01));
+}
+
+/* ---- Snapshots: everything observable through the API, compared bitwise */
+
+typedef struct Snapshot {
+  float solid_x[MAXV * 3], solid_v[MAXV * 3], ground_x[MAXV * 3], ground_v[MAXV * 3];
+  uint32_t triangles[MAXT * 3];
+  size_t triangle_count;
+  ScStepStats stats;
+} Snapshot;
+
+static void snapshot(const Scene *s, Snapshot *out) {
+  memset(out, 0, sizeof *out);
+  MUST(sc_body_get_positions(s->world, s->solid, out->solid_x, s->solid_n));
+  MUST(sc_body_get_velocities(s->world, s->solid, out->solid_v, s->solid_n));
+  MUST(sc_body_get_positions(s->world, s->ground, out->ground_x, s->ground_n));
+  MUST(sc_body_get_velocities(s->world, s->ground, out->ground_v, s->ground_n));
+  MUST(sc_body_get_surface_triangles(s->world, s->solid, out->triangles, MAXT, &out->triangle_count));
+  MUST(sc_world_get_step_stats(s->world, &out->stats));
+}
+
+static int same_stats(const ScStepStats *a, const ScStepStats *b) {
+  return a->newton_iterations == b->newton_iterations && a->substeps == b->substeps &&
+         a->active_contacts == b->active_contacts &&
+         memcmp(&a->residual, &b->residual, sizeof(double)) == 0 &&
+         memcmp(&a->max_penetration, &b->max_penetration, sizeof(double)) == 0 &&
+         memcmp(&a->seconds, &b->seconds, sizeof(double)) == 0;
+}
+
+static Scene scene, twin;
+static Snapshot baseline;
+
+static void expect_unchanged(int line) {
+  Snapshot now;
+  snapshot(&scene, &now);
+  ++checks;
+  if (memcmp(now.solid_x, baseline.solid_x, sizeof now.solid_x) != 0 ||
+      memcmp(now.solid_v, baseline.solid_v, sizeof now.solid_v) != 0 ||
+      memcmp(now.ground_x, baseline.ground_x, sizeof now.ground_x) != 0 ||
+      memcmp(now.ground_v, baseline.ground_v, sizeof now.ground_v) != 0 ||
+      now.triangle_count != baseline.triangle_count ||
+      memcmp(now.triangles, baseline.triangles, sizeof now.triangles) != 0 ||
+      !same_stats(&now.stats, &baseline.stats))
+    fail(line, "the world changed after a failed call");
+}
+
+/* A call that must fail with `want` and leave the scene's world as it was. */
+#define BAD(want, call)                                \
+  do {                                                 \
+    expect_status(__LINE__, #call, (call), (want));    \
+    expect_unchanged(__LINE__);                        \
+  } while (0)
+
+static int all_equal(const float *p, size_t n, float value) {
+  for (size_t i = 0; i < n; ++i)
+    if (memcmp(&p[i], &value, sizeof value) != 0) return 0;
+  return 1;
+}
+
+static int is_zero_id(ScBodyId id) { return id.index == 0 && id.generation == 0; }
+
+/* ---- The checks, one function per exported function or group */
+
+static void status_and_messages(void) {
+  CHECK(strcmp(sc_status_string(SC_OK), "unknown status") != 0);
+  for (ScStatus s = 0; s <= 7; ++s) CHECK(sc_status_string(s) != NULL && sc_status_string(s)[0] != 0);
+  CHECK(strcmp(sc_status_string(8), "unknown status") == 0);
+  CHECK(strcmp(sc_status_string((ScStatus)-1), "unknown status") == 0);
+  CHECK(strcmp(sc_status_string(0x7fffffffu), "unknown status") == 0);
+
+  /* The message stays through the query functions until the next fallible call. */
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_step(scene.world, -1.0));
+  char kept[512];
+  snprintf(kept, sizeof kept, "%s", sc_last_error_message());
+  (void)sc_status_string(SC_ERROR_INTERNAL);
+  (void)sc_version_string();
+  (void)sc_default_world_def();
+  (void)sc_default_solid_def();
+  sc_world_destroy(NULL);
+  (void)sc_last_error_message();
+  CHECK(strcmp(sc_last_error_message(), kept) == 0);
+  /* ... and a successful fallible call clears it. */
+  size_t n = 0;
+  EXPECT(SC_OK, sc_body_get_vertex_count(scene.world, scene.solid, &n));
+  CHECK(n == scene.solid_n);
+  CHECK(strcmp(sc_last_error_message(), "") == 0);
+}
+
+static void defaults(void) {
+  ScWorldDef w = sc_default_world_def();
+  CHECK(w.gravity[0] == 0.0 && w.gravity[1] == -9.81 && w.gravity[2] == 0.0);
+  CHECK(w.tolerance == 1e-6 && w.max_iterations == 50 && w.friction_iterations == 1);
+  CHECK(w.thread_count == 0);
+  ScSolidDef s = sc_default_solid_def();
+  CHECK(s.density == 1000.0 && s.youngs_modulus == 1e5 && s.poisson_ratio == 0.4);
+  CHECK(s.damping == 0.0 && s.model == SC_ELASTIC_STABLE_NEO_HOOKEAN);
+  CHECK(w.internal_cookie != 0 && s.internal_cookie != 0 && w.internal_cookie != s.internal_cookie);
+}
+
+static ScWorld *const NOT_NULL_WORLD = (ScWorld *)&checks; /* a sentinel, never dereferenced */
+
+static void world_create(void) {
+  ScWorldDef def = sc_default_world_def();
+  ScWorld *w = NOT_NULL_WORLD;
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_create(NULL, &w));
+  CHECK(w == NULL);
+  MESSAGE_HAS("def");
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_create(&def, NULL));
+  MESSAGE_HAS("out_world");
+
+  ScWorldDef zeroed;
+  memset(&zeroed, 0, sizeof zeroed);
+  w = NOT_NULL_WORLD;
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, sc_world_create(&zeroed, &w));
+  CHECK(w == NULL);
+  ScWorldDef tampered = def;
+  tampered.internal_cookie += 1;
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, sc_world_create(&tampered, &w));
+  /* A solid def is not a world def (and vice versa, below). */
+  ScSolidDef solid_def = sc_default_solid_def();
+  ScWorldDef wrong_kind = def;
+  wrong_kind.internal_cookie = solid_def.internal_cookie;
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, sc_world_create(&wrong_kind, &w));
+  /* NULL before the cookie; the cookie before values. */
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_create(&zeroed, NULL));
+  zeroed.tolerance = -1.0;
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, sc_world_create(&zeroed, &w));
+
+  const double bad_tolerance[] = {0.0, -1e-6, NAN, INFINITY};
+  for (size_t i = 0; i < sizeof bad_tolerance / sizeof *bad_tolerance; ++i) {
+    ScWorldDef d = def;
+    d.tolerance = bad_tolerance[i];
+    w = NOT_NULL_WORLD;
+    EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
+    CHECK(w == NULL);
+  }
+  ScWorldDef d = def;
+  d.max_iterations = 0;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
+  d = def;
+  d.friction_iterations = 0;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
+  for (int axis = 0; axis < 3; ++axis) {
+    d = def;
+    d.gravity[axis] = NAN;
+    EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
+    d.gravity[axis] = -INFINITY;
+    EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
+    CHECK(w == NULL);
+  }
+  /* thread_count 1 and 3 are fine. */
+  d = def;
+  d.thread_count = 1;
+  EXPECT(SC_OK, sc_world_create(&d, &w));
+  CHECK(w != NULL && w != NOT_NULL_WORLD);
+  sc_world_destroy(w);
+  d.thread_count = 3;
+  EXPECT(SC_OK, sc_world_create(&d, &w));
+  sc_world_destroy(w);
+}
+
+static void world_step_gravity_stats(void) {
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_step(NULL, 0.01));
+  const double bad_dt[] = {0.0, -0.01, -0.0, NAN, INFINITY, -INFINITY};
+  for (size_t i = 0; i < sizeof bad_dt / sizeof *bad_dt; ++i)
+    BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_step(scene.world, bad_dt[i]));
+
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_set_gravity(NULL, 0, -9.81, 0));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_set_gravity(scene.world, NAN, -9.81, 0));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_set_gravity(scene.world, 0, INFINITY, 0));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_set_gravity(scene.world, 0, -9.81, -INFINITY));
+
+  ScStepStats stats;
+  memset(&stats, 0xAB, sizeof stats);
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_get_step_stats(NULL, &stats));
+  CHECK(stats.newton_iterations == 0 && stats.substeps == 0 && stats.active_contacts == 0);
+  CHECK(stats.residual == 0.0 && stats.max_penetration == 0.0 && stats.seconds == 0.0);
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_get_step_stats(scene.world, NULL));
+  EXPECT(SC_OK, sc_world_get_step_stats(scene.world, &stats));
+  CHECK(stats.substeps >= 1 && stats.newton_iterations >= 1);
+
+  /* A fresh world's stats are zero. */
+  ScWorldDef def = sc_default_world_def();
+  ScWorld *fresh = NULL;
+  MUST(sc_world_create(&def, &fresh));
+  memset(&stats, 0xAB, sizeof stats);
+  EXPECT(SC_OK, sc_world_get_step_stats(fresh, &stats));
+  CHECK(stats.newton_iterations == 0 && stats.substeps == 0 && stats.seconds == 0.0);
+  sc_world_destroy(fresh);
+}
+
+/* A single tet and helpers to break it. */
+static const float tet_x[4 * 3] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+static const uint32_t tet_t[4] = {0, 1, 2, 3};
+
+static void add_solid(void) {
+  ScWorld *w = scene.world;
+  const BoxMesh *m = &scene.cube;
+  ScSolidDef def = sc_default_solid_def();
+  ScBodyId out = {77, 77};
+#define ADD(d, x, nv, t, nt) sc_world_add_solid(w, (d), (x), (nv), (t), (nt), &out)
+
+  /* NULL pointers, left to right. */
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_solid(NULL, &def, tet_x, 4, tet_t, 1, &out));
+  CHECK(is_zero_id(out));
+  MESSAGE_HAS("world");
+  out.index = 77;
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(NULL, tet_x, 4, tet_t, 1));
+  CHECK(is_zero_id(out));
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&def, NULL, 4, tet_t, 1));
+  MESSAGE_HAS("positions");
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&def, tet_x, 4, NULL, 1));
+  MESSAGE_HAS("tets");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_solid(w, &def, tet_x, 4, tet_t, 1, NULL));
+  MESSAGE_HAS("out_body");
+
+  /* Cookies. */
+  ScSolidDef zeroed;
+  memset(&zeroed, 0, sizeof zeroed);
+  out.index = 77;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&zeroed, tet_x, 4, tet_t, 1));
+  CHECK(is_zero_id(out));
+  ScSolidDef tampered = def;
+  tampered.internal_cookie ^= 0x100;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&tampered, tet_x, 4, tet_t, 1));
+  ScWorldDef world_def = sc_default_world_def();
+  tampered.internal_cookie = world_def.internal_cookie;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&tampered, tet_x, 4, tet_t, 1));
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&zeroed, NULL, 4, tet_t, 1)); /* NULL first */
+  zeroed.density = -1;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&zeroed, tet_x, 4, tet_t, 1)); /* cookie before values */
+
+  /* Def values. */
+  struct {
+    const char *name;
+    double *field;
+    double value;
+  } bad_values[] = {
+      {"density", &def.density, 0.0},          {"density", &def.density, -1000.0},
+      {"density", &def.density, NAN},          {"density", &def.density, INFINITY},
+      {"youngs_modulus", &def.youngs_modulus, 0.0}, {"youngs_modulus", &def.youngs_modulus, -1e5},
+      {"youngs_modulus", &def.youngs_modulus, NAN}, {"youngs_modulus", &def.youngs_modulus, INFINITY},
+      {"poisson_ratio", &def.poisson_ratio, 0.5},   {"poisson_ratio", &def.poisson_ratio, -1.0},
+      {"poisson_ratio", &def.poisson_ratio, 0.7},   {"poisson_ratio", &def.poisson_ratio, NAN},
+      {"damping", &def.damping, -0.1},         {"damping", &def.damping, NAN},
+      {"damping", &def.damping, INFINITY},
+  };
+  for (size_t i = 0; i < sizeof bad_values / sizeof *bad_values; ++i) {
+    double saved = *bad_values[i].field;
+    *bad_values[i].field = bad_values[i].value;
+    out.index = 77;
+    BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));
+    CHECK(is_zero_id(out));
+    MESSAGE_HAS(bad_values[i].name);
+    *bad_values[i].field = saved;
+  }
+  def.model = 2;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));
+  MESSAGE_HAS("model");
+  def.model = 0xFFFFFFFFu;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));
+  def.model = SC_ELASTIC_NEO_HOOKEAN; /* needs poisson_ratio >= 0 */
+  def.poisson_ratio = -0.2;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));
+  def = sc_default_solid_def();
+
+  /* Counts. */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, NULL, 0, tet_t, 1));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, NULL, 0));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, SIZE_MAX, tet_t, 1));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, SIZE_MAX / 3 + 1, tet_t, 1));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, (size_t)UINT32_MAX + 2, tet_t, 1));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, SIZE_MAX));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, SIZE_MAX / 4 + 1));
+
+  /* Non-finite coordinates are argument values. */
+  float x[MAXV * 3];
+  memcpy(x, tet_x, sizeof tet_x);
+  x[4] = NAN;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, tet_t, 1));
+  x[4] = INFINITY;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, tet_t, 1));
+  /* ... reported before a bad mesh. */
+  uint32_t t[MAXT * 4];
+  memcpy(t, tet_t, sizeof tet_t);
+  t[3] = 4;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, t, 1));
+  def.density = -1.0;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, t, 1));
+  def = sc_default_solid_def();
+
+  /* Mesh contents. */
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, tet_x, 4, t, 1)); /* index == vertex_count */
+  t[3] = 0xFFFFFFFFu;
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, tet_x, 4, t, 1));
+  t[3] = 1; /* repeated index */
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, tet_x, 4, t, 1));
+  memcpy(t, tet_t, sizeof tet_t);
+  memcpy(x, tet_x, sizeof tet_x);
+  x[9] = 0.3f; /* vertex 3 = (0.3, 0.3, 0): in the plane of vertices 0, 1, 2 */
+  x[10] = 0.3f;
+  x[11] = 0.0f;
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, x, 4, t, 1)); /* zero volume */
+  memcpy(x, tet_x, sizeof tet_x);
+  x[12] = 5.0f;
+  x[13] = 5.0f;
+  x[14] = 5.0f;
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, x, 5, t, 1)); /* vertex 4 is used by no tet */
+  /* A bad element late in a big mesh. */
+  memcpy(t, m->tets, 4 * m->tet_count * sizeof(uint32_t));
+  t[4 * (m->tet_count - 1) + 2] = (uint32_t)m->vertex_count;
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, m->positions, m->vertex_count, t, m->tet_count));
+
+  /* A negatively oriented tet is accepted (reoriented) -- in a separate world. */
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  const uint32_t flipped[4] = {0, 2, 1, 3};
+  EXPECT(SC_OK, sc_world_add_solid(other, &def, tet_x, 4, flipped, 1, &out));
+  CHECK(out.generation != 0);
+  sc_world_destroy(other);
+#undef ADD
+}
+
+static void add_kinematic_mesh(void) {
+  ScWorld *w = scene.world;
+  ScBodyId out = {77, 77};
+#define ADD(x, nv, t, nt) sc_world_add_kinematic_mesh(w, (x), (nv), (t), (nt), &out)
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_kinematic_mesh(NULL, ground_positions, 4, ground_triangles, 2, &out));
+  CHECK(is_zero_id(out));
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(NULL, 4, ground_triangles, 2));
+  MESSAGE_HAS("positions");
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(ground_positions, 4, NULL, 2));
+  MESSAGE_HAS("triangles");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_kinematic_mesh(w, ground_positions, 4, ground_triangles, 2, NULL));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(NULL, 0, ground_triangles, 2));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(ground_positions, SIZE_MAX, ground_triangles, 2));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(ground_positions, 4, ground_triangles, SIZE_MAX / 3 + 1));
+  float x[12];
+  memcpy(x, ground_positions, sizeof x);
+  x[7] = NAN;
+  out.index = 77;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(x, 4, ground_triangles, 2));
+  CHECK(is_zero_id(out));
+  x[7] = -INFINITY;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(x, 4, ground_triangles, 2));
+  uint32_t t[6];
+  memcpy(t, ground_triangles, sizeof t);
+  t[4] = 4;
+  BAD(SC_ERROR_INVALID_MESH, ADD(ground_positions, 4, t, 2));
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(x, 4, t, 2)); /* values before mesh contents */
+  t[4] = t[3];
+  BAD(SC_ERROR_INVALID_MESH, ADD(ground_positions, 4, t, 2));
+
+  /* Zero-area triangles are accepted -- in a separate world. */
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  const float flat[9] = {0, 0, 0, 1, 0, 0, 2, 0, 0};
+  const uint32_t tri[3] = {0, 1, 2};
+  EXPECT(SC_OK, sc_world_add_kinematic_mesh(other, flat, 3, tri, 1, &out));
+  CHECK(out.generation != 0);
+  sc_world_destroy(other);
+#undef ADD
+}
+
+/* Ids that are not bodies of scene.world. */
+static ScBodyId bad_ids[5];
+static const char *bad_id_names[5] = {"{0, 0}", "removed", "other world", "unknown", "generation 0"};
+
+static void remove_body(void) {
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_remove_body(NULL, scene.solid));
+  for (int i = 0; i < 5; ++i) {
+    printf("   (handle: %s)\n", bad_id_names[i]);
+    BAD(SC_ERROR_INVALID_HANDLE, sc_world_remove_body(scene.world, bad_ids[i]));
+  }
+}
+
+static void animated(void) {
+  ScWorld *w = scene.world;
+  ScBodyId solid = scene.solid;
+  uint32_t list[16];
+  memcpy(list, top_face, sizeof top_face);
+
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_animated_vertices(NULL, solid, list, 9));
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_animated_vertices(w, solid, NULL, 9));
+  MESSAGE_HAS("vertex_indices");
+  for (int i = 0; i < 5; ++i)
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_set_animated_vertices(w, bad_ids[i], list, 9));
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_animated_vertices(w, bad_ids[1], NULL, 9));
+  list[5] = list[2]; /* duplicate */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, 9));
+  BAD(SC_ERROR_INVALID_HANDLE, sc_body_set_animated_vertices(w, bad_ids[2], list, 9));
+  memcpy(list, top_face, sizeof top_face);
+  list[8] = (uint32_t)scene.solid_n; /* out of range */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, 9));
+  list[8] = 0xFFFFFFFFu;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, 9));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, SIZE_MAX));
+  /* A kinematic mesh refuses an animated list (all its vertices are animated). */
+  const uint32_t one[1] = {0};
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, scene.ground, one, 1));
+
+  float targets[MAXV * 3];
+  for (int v = 0; v < 9; ++v)
+    for (int r = 0; r < 3; ++r) targets[3 * v + r] = scene.cube.positions[3 * top_face[v] + r];
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_animated_positions(NULL, solid, targets, 9));
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_animated_positions(w, solid, NULL, 9));
+  for (int i = 0; i < 5; ++i)
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_set_animated_positions(w, bad_ids[i], targets, 9));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 8));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 10));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, NULL, 0));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, SIZE_MAX));
+  targets[3 * 4 + 1] = NAN;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 9));
+  targets[3 * 4 + 1] = INFINITY;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 9));
+  /* A kinematic mesh takes exactly vertex_count targets. */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, scene.ground, ground_positions, 3));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, scene.ground, targets, 5));
+}
+
+typedef ScStatus (*GetFn)(const ScWorld *, ScBodyId, float *, size_t);
+typedef ScStatus (*SetFn)(ScWorld *, ScBodyId, const float *, size_t);
+
+static void getters(void) {
+  const ScWorld *w = scene.world;
+  size_t count = 77;
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_body_get_vertex_count(NULL, scene.solid, &count));
+  CHECK(count == 0);
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_vertex_count(w, scene.solid, NULL));
+  for (int i = 0; i < 5; ++i) {
+    count = 77;
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_vertex_count(w, bad_ids[i], &count));
+    CHECK(count == 0);
+  }
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_vertex_count(w, bad_ids[0], NULL));
+
+  const GetFn get[2] = {sc_body_get_positions, sc_body_get_velocities};
+  const char *names[2] = {"sc_body_get_positions", "sc_body_get_velocities"};
+  float buffer[(MAXV + 1) * 3];
+  const size_t n = scene.solid_n;
+  for (int g = 0; g < 2; ++g) {
+    printf("   (%s)\n", names[g]);
+    for (size_t i = 0; i < sizeof buffer / sizeof *buffer; ++i) buffer[i] = 12345.0f;
+    BAD(SC_ERROR_NULL_ARGUMENT, get[g](NULL, scene.solid, buffer, n));
+    BAD(SC_ERROR_NULL_ARGUMENT, get[g](w, scene.solid, NULL, n));
+    for (int i = 0; i < 5; ++i) BAD(SC_ERROR_INVALID_HANDLE, get[g](w, bad_ids[i], buffer, n));
+    BAD(SC_ERROR_INVALID_ARGUMENT, get[g](w, scene.solid, buffer, n - 1));
+    MESSAGE_HAS("vertex_count");
+    BAD(SC_ERROR_INVALID_ARGUMENT, get[g](w, scene.solid, buffer, n + 1));
+    BAD(SC_ERROR_INVALID_ARGUMENT, get[g](w, scene.solid, NULL, 0));
+    BAD(SC_ERROR_INVALID_ARGUMENT, get[g](w, scene.solid, buffer, SIZE_MAX));
+    BAD(SC_ERROR_INVALID_ARGUMENT, get[g](w, scene.ground, buffer, scene.ground_n + 1));
+    CHECK(all_equal(buffer, sizeof buffer / sizeof *buffer, 12345.0f)); /* never written */
+    EXPECT(SC_OK, get[g](w, scene.solid, buffer, n));
+    CHECK(buffer[3 * n] == 12345.0f && buffer[3 * n - 1] != 12345.0f);
+  }
+
+  uint32_t tris[MAXT * 3];
+  for (size_t i = 0; i < MAXT * 3; ++i) tris[i] = 0xDEADu;
+  count = 77;
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_body_get_surface_triangles(NULL, scene.solid, tris, MAXT, &count));
+  CHECK(count == 0);
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_surface_triangles(w, scene.solid, tris, MAXT, NULL));
+  MESSAGE_HAS("out_count");
+  for (int i = 0; i < 5; ++i) {
+    count = 77;
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_surface_triangles(w, bad_ids[i], tris, MAXT, &count));
+    CHECK(count == 0);
+  }
+  /* Count only, then a buffer one triangle too small. */
+  size_t surface = 0;
+  EXPECT(SC_OK, sc_body_get_surface_triangles(w, scene.solid, NULL, 0, &surface));
+  CHECK(surface == 2 * 6 * 2 * 2); /* 2 triangles per boundary square, 6 faces of 2 x 2 */
+  count = 77;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_surface_triangles(w, scene.solid, tris, surface - 1, &count));
+  CHECK(count == 0);
+  char numbers[64];
+  snprintf(numbers, sizeof numbers, "%zu", surface - 1);
+  MESSAGE_HAS(numbers);
+  snprintf(numbers, sizeof numbers, "%zu", surface);
+  MESSAGE_HAS(numbers);
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_surface_triangles(w, scene.solid, tris, 0, &count));
+  int untouched = 1;
+  for (size_t i = 0; i < MAXT * 3; ++i) untouched &= tris[i] == 0xDEADu;
+  CHECK(untouched);
+  EXPECT(SC_OK, sc_body_get_surface_triangles(w, scene.solid, tris, surface, &count));
+  CHECK(count == surface && tris[3 * surface] == 0xDEADu);
+  size_t ground_tris = 0;
+  EXPECT(SC_OK, sc_body_get_surface_triangles(w, scene.ground, tris, MAXT, &ground_tris));
+  CHECK(ground_tris == 2 && memcmp(tris, ground_triangles, sizeof ground_triangles) == 0);
+}
+
+static void setters(void) {
+  ScWorld *w = scene.world;
+  const SetFn set[3] = {sc_body_set_velocities, sc_body_set_positions, sc_body_set_external_forces};
+  const char *names[3] = {"sc_body_set_velocities", "sc_body_set_positions",
+                          "sc_body_set_external_forces"};
+  const size_t n = scene.solid_n;
+  float values[(MAXV + 1) * 3];
+  for (int s = 0; s < 3; ++s) {
+    printf("   (%s)\n", names[s]);
+    memcpy(values, baseline.solid_x, sizeof baseline.solid_x);
+    BAD(SC_ERROR_NULL_ARGUMENT, set[s](NULL, scene.solid, values, n));
+    if (s != 2) BAD(SC_ERROR_NULL_ARGUMENT, set[s](w, scene.solid, NULL, n));
+    for (int i = 0; i < 5; ++i) BAD(SC_ERROR_INVALID_HANDLE, set[s](w, bad_ids[i], values, n));
+    if (s != 2) BAD(SC_ERROR_NULL_ARGUMENT, set[s](w, bad_ids[1], NULL, n)); /* NULL first */
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.solid, values, n - 1));
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.solid, values, n + 1));
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.solid, values, SIZE_MAX));
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.ground, values, scene.ground_n - 1));
+    values[3 * (n - 1) + 2] = NAN;
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.solid, values, n));
+    values[3 * (n - 1) + 2] = -INFINITY;
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.solid, values, n));
+    values[0] = INFINITY;
+    BAD(SC_ERROR_INVALID_ARGUMENT, set[s](w, scene.ground, values, scene.ground_n));
+    BAD(SC_ERROR_INVALID_HANDLE, set[s](w, bad_ids[2], values, n + 5)); /* handle before count */
+  }
+  if (n != 0) {
+    /* set_positions NULL with count 0 is a wrong count. */
+    BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_positions(w, scene.solid, NULL, 0));
+    /* External forces: NULL clears, with count 0 or the vertex count; another count is wrong. */
+    BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_external_forces(w, scene.solid, NULL, n + 1));
+  }
+}
+
+/* After all that, the scene steps exactly like its twin. */
+static void still_steps(void) {
+  for (int s = 0; s < 3; ++s) {
+    EXPECT(SC_OK, sc_world_step(scene.world, 0.01));
+    EXPECT(SC_OK, sc_world_step(twin.world, 0.01));
+  }
+  Snapshot a, b;
+  snapshot(&scene, &a);
+  snapshot(&twin, &b);
+  CHECK(memcmp(a.solid_x, b.solid_x, sizeof a.solid_x) == 0);
+  CHECK(memcmp(a.solid_v, b.solid_v, sizeof a.solid_v) == 0);
+  CHECK(memcmp(a.ground_x, b.ground_x, sizeof a.ground_x) == 0);
+  CHECK(a.stats.newton_iterations == b.stats.newton_iterations);
+  /* The animated top face reached its lifted target and stays there. */
+  for (int v = 0; v < 9; ++v) {
+    const float *x = a.solid_x + 3 * top_face[v];
+    const float *x0 = scene.cube.positions + 3 * top_face[v];
+    CHECK(x[0] == x0[0] && x[2] == x0[2] && x[1] == x0[1] + 0.01f);
+  }
+  /* Removing a body for real works, and then its id is refused. */
+  EXPECT(SC_OK, sc_world_remove_body(scene.world, scene.ground));
+  EXPECT(SC_ERROR_INVALID_HANDLE, sc_world_remove_body(scene.world, scene.ground));
+  size_t count = 77;
+  EXPECT(SC_ERROR_INVALID_HANDLE, sc_body_get_vertex_count(scene.world, scene.ground, &count));
+  CHECK(count == 0);
+  EXPECT(SC_OK, sc_world_step(scene.world, 0.01));
+}
+
+int main(void) {
+  printf("smoothcontact %s\n", sc_version_string());
+  build_scene(&scene);
+  build_scene(&twin);
+  bad_ids[0] = (ScBodyId){0, 0};
+  bad_ids[1] = scene.removed;
+  bad_ids[2] = twin.solid;
+  bad_ids[3] = (ScBodyId){12345, 0xFFFFFFF0u};
+  bad_ids[4] = (ScBodyId){scene.solid.index, 0};
+  snapshot(&scene, &baseline);
+
+  status_and_messages();
+  defaults();
+  world_create();
+  world_step_gravity_stats();
+  add_solid();
+  add_kinematic_mesh();
+  remove_body();
+  animated();
+  getters();
+  setters();
+  expect_unchanged(__LINE__);
+  still_steps();
+
+  sc_world_destroy(scene.world);
+  sc_world_destroy(twin.world);
+  box_mesh_free(&scene.cube);
+  box_mesh_free(&twin.cube);
+  printf("bad_input: %d checks, %d failed\n", checks, failures);
+  return failures == 0 ? 0 : 1;
+}

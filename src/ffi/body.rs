@@ -1,0 +1,296 @@
+//! `ScBodyId` and what every kind of body shares: removal, animated vertices, positions,
+//! velocities, external forces, surface triangles.
+//!
+//! Each function checks, in order: NULL pointers, the handle, then counts (a get/set
+//! function's `vertex_count` must equal the body's vertex count, checked before the buffer
+//! is touched), then values (by the Rust API).
+
+use super::args::{
+    check_point_count, check_vertex_count, clear, read_indices, read_points, require, require_buffer,
+    write_elements, write_points,
+};
+use super::status::{guard, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
+use super::world::{world_mut, world_ref, ScWorld};
+use crate::world::{BodyId, World};
+
+/// A body of a world, by value. Generation 0 is never valid; generations are unique in the
+/// process, so a removed body's id or an id from another world is refused with
+/// `SC_ERROR_INVALID_HANDLE`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct ScBodyId {
+    pub index: u32,
+    pub generation: u32,
+}
+
+impl From<ScBodyId> for BodyId {
+    fn from(b: ScBodyId) -> BodyId {
+        BodyId { index: b.index, generation: b.generation }
+    }
+}
+
+impl From<BodyId> for ScBodyId {
+    fn from(b: BodyId) -> ScBodyId {
+        ScBodyId { index: b.index, generation: b.generation }
+    }
+}
+
+/// Checks the handle `body` against `world`; returns the body's id and vertex count.
+pub(crate) fn check_body(world: &World, body: ScBodyId, name: &str) -> FfiResult<(BodyId, usize)> {
+    let id = BodyId::from(body);
+    if !world.contains(id) {
+        let why = if body.generation == 0 { " (generation 0 is never valid)" } else { "" };
+        return Err(Failure::new(
+            SC_ERROR_INVALID_HANDLE,
+            format!(
+                "{name} = {{index {}, generation {}}} is not a body of this world{why}: \
+                 removed, from another world, or never made",
+                body.index, body.generation
+            ),
+        ));
+    }
+    Ok((id, world.vertex_count(id)?))
+}
+
+/// Removes a body, and with it its contacts.
+///
+/// # Safety
+/// `world` is NULL or a live world.
+#[no_mangle]
+pub unsafe extern "C" fn sc_world_remove_body(world: *mut ScWorld, body: ScBodyId) -> ScStatus {
+    guard("sc_world_remove_body", || {
+        let w = world_mut(world, "world")?;
+        let (id, _) = check_body(w, body, "body")?;
+        w.remove_body(id)?;
+        Ok(())
+    })
+}
+
+/// Sets the animated (prescribed) vertices of a solid: `count` vertex indices. The list
+/// replaces the previous one (count 0 clears it) and its order is kept. A duplicate or
+/// out-of-range index is SC_ERROR_INVALID_ARGUMENT; a kinematic mesh refuses the call (all
+/// its vertices are animated). Each vertex's target becomes its current position.
+///
+/// # Safety
+/// `world` is NULL or a live world; `vertex_indices` is NULL or valid for `count` reads.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_set_animated_vertices(
+    world: *mut ScWorld,
+    body: ScBodyId,
+    vertex_indices: *const u32,
+    count: usize,
+) -> ScStatus {
+    guard("sc_body_set_animated_vertices", || {
+        let w = world_mut(world, "world")?;
+        require_buffer(vertex_indices, count, "vertex_indices", "count")?;
+        let (id, _) = check_body(w, body, "body")?;
+        check_point_count(count, "count")?;
+        w.set_animated_vertices(id, read_indices(vertex_indices, count))?;
+        Ok(())
+    })
+}
+
+/// Where the animated vertices must be at the end of the next step: `count` points (3 floats
+/// each, m), in the order of the animated list (a kinematic mesh: every vertex, in mesh
+/// order). They move linearly during the step (also across substeps), reach the target
+/// exactly, then stay there until given a new one.
+///
+/// # Safety
+/// `world` is NULL or a live world; `positions` is NULL or valid for `3 * count` reads.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_set_animated_positions(
+    world: *mut ScWorld,
+    body: ScBodyId,
+    positions: *const f32,
+    count: usize,
+) -> ScStatus {
+    guard("sc_body_set_animated_positions", || {
+        let w = world_mut(world, "world")?;
+        require_buffer(positions, count, "positions", "count")?;
+        let (id, _) = check_body(w, body, "body")?;
+        check_point_count(count, "count")?;
+        w.set_animated_positions(id, &read_points(positions, count))?;
+        Ok(())
+    })
+}
+
+/// The number of vertices of a body. On failure `*out_count` is 0.
+///
+/// # Safety
+/// `world` is NULL or a live world; `out_count` is NULL or valid for a write.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_get_vertex_count(
+    world: *const ScWorld,
+    body: ScBodyId,
+    out_count: *mut usize,
+) -> ScStatus {
+    clear(out_count, 0);
+    guard("sc_body_get_vertex_count", || {
+        let w = world_ref(world, "world")?;
+        require(out_count, "out_count")?;
+        let (_, n) = check_body(w, body, "body")?;
+        out_count.write(n);
+        Ok(())
+    })
+}
+
+/// Copies the current vertex positions (m) into `out_positions`: `vertex_count` points,
+/// 3 floats each; `vertex_count` must equal the body's vertex count. On failure the buffer
+/// is not written.
+///
+/// # Safety
+/// `world` is NULL or a live world; `out_positions` is NULL or valid for `3 * vertex_count`
+/// writes.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_get_positions(
+    world: *const ScWorld,
+    body: ScBodyId,
+    out_positions: *mut f32,
+    vertex_count: usize,
+) -> ScStatus {
+    guard("sc_body_get_positions", || {
+        let w = world_ref(world, "world")?;
+        require_buffer(out_positions, vertex_count, "out_positions", "vertex_count")?;
+        let (id, n) = check_body(w, body, "body")?;
+        check_vertex_count(vertex_count, n, "vertex_count")?;
+        write_points(out_positions, w.positions(id)?);
+        Ok(())
+    })
+}
+
+/// Copies the current vertex velocities (m/s) into `out_velocities`: `vertex_count` points,
+/// 3 floats each; `vertex_count` must equal the body's vertex count. On failure the buffer
+/// is not written.
+///
+/// # Safety
+/// `world` is NULL or a live world; `out_velocities` is NULL or valid for
+/// `3 * vertex_count` writes.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_get_velocities(
+    world: *const ScWorld,
+    body: ScBodyId,
+    out_velocities: *mut f32,
+    vertex_count: usize,
+) -> ScStatus {
+    guard("sc_body_get_velocities", || {
+        let w = world_ref(world, "world")?;
+        require_buffer(out_velocities, vertex_count, "out_velocities", "vertex_count")?;
+        let (id, n) = check_body(w, body, "body")?;
+        check_vertex_count(vertex_count, n, "vertex_count")?;
+        write_points(out_velocities, w.velocities(id)?);
+        Ok(())
+    })
+}
+
+/// Sets every vertex velocity (m/s): `vertex_count` points, 3 floats each, finite;
+/// `vertex_count` must equal the body's vertex count.
+///
+/// # Safety
+/// `world` is NULL or a live world; `velocities` is NULL or valid for `3 * vertex_count`
+/// reads.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_set_velocities(
+    world: *mut ScWorld,
+    body: ScBodyId,
+    velocities: *const f32,
+    vertex_count: usize,
+) -> ScStatus {
+    guard("sc_body_set_velocities", || {
+        let w = world_mut(world, "world")?;
+        require_buffer(velocities, vertex_count, "velocities", "vertex_count")?;
+        let (id, n) = check_body(w, body, "body")?;
+        check_vertex_count(vertex_count, n, "vertex_count")?;
+        w.set_velocities(id, &read_points(velocities, vertex_count))?;
+        Ok(())
+    })
+}
+
+/// Moves every vertex (m; the rest shape is unchanged), for resets and restarts by the host:
+/// `vertex_count` points, 3 floats each, finite; `vertex_count` must equal the body's vertex
+/// count. Animated targets become the new positions; carried friction impulses are cleared.
+///
+/// # Safety
+/// `world` is NULL or a live world; `positions` is NULL or valid for `3 * vertex_count`
+/// reads.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_set_positions(
+    world: *mut ScWorld,
+    body: ScBodyId,
+    positions: *const f32,
+    vertex_count: usize,
+) -> ScStatus {
+    guard("sc_body_set_positions", || {
+        let w = world_mut(world, "world")?;
+        require_buffer(positions, vertex_count, "positions", "vertex_count")?;
+        let (id, n) = check_body(w, body, "body")?;
+        check_vertex_count(vertex_count, n, "vertex_count")?;
+        w.set_positions(id, &read_points(positions, vertex_count))?;
+        Ok(())
+    })
+}
+
+/// Per-vertex external forces (N), applied in every step until replaced: `vertex_count`
+/// points, 3 floats each, finite; `vertex_count` must equal the body's vertex count.
+/// `forces` NULL clears them (then `vertex_count` may be 0 or the body's vertex count).
+///
+/// # Safety
+/// `world` is NULL or a live world; `forces` is NULL or valid for `3 * vertex_count` reads.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_set_external_forces(
+    world: *mut ScWorld,
+    body: ScBodyId,
+    forces: *const f32,
+    vertex_count: usize,
+) -> ScStatus {
+    guard("sc_body_set_external_forces", || {
+        let w = world_mut(world, "world")?;
+        let (id, n) = check_body(w, body, "body")?;
+        if forces.is_null() {
+            if vertex_count != 0 {
+                check_vertex_count(vertex_count, n, "vertex_count")?;
+            }
+            w.set_external_forces(id, None)?;
+        } else {
+            check_vertex_count(vertex_count, n, "vertex_count")?;
+            w.set_external_forces(id, Some(&read_points(forces, vertex_count)))?;
+        }
+        Ok(())
+    })
+}
+
+/// The outward boundary triangles of a body (a solid's surface, or a mesh's own triangles),
+/// for drawing: 3 vertex indices each. `*out_count` receives the number of triangles (not
+/// indices). With `out_triangles` NULL only `*out_count` is written; otherwise `capacity`
+/// (in triangles) must be at least that number, else SC_ERROR_INVALID_ARGUMENT. On failure
+/// `*out_count` is 0 and the buffer is not written.
+///
+/// # Safety
+/// `world` is NULL or a live world; `out_triangles` is NULL or valid for `3 * capacity`
+/// writes; `out_count` is NULL or valid for a write.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_get_surface_triangles(
+    world: *const ScWorld,
+    body: ScBodyId,
+    out_triangles: *mut u32,
+    capacity: usize,
+    out_count: *mut usize,
+) -> ScStatus {
+    clear(out_count, 0);
+    guard("sc_body_get_surface_triangles", || {
+        let w = world_ref(world, "world")?;
+        require(out_count, "out_count")?;
+        let (id, _) = check_body(w, body, "body")?;
+        let triangles = w.surface_triangles(id)?;
+        if !out_triangles.is_null() {
+            if capacity < triangles.len() {
+                return Err(Failure::invalid_argument(format!(
+                    "capacity = {capacity} triangles, but the body has {} surface triangles",
+                    triangles.len()
+                )));
+            }
+            write_elements(out_triangles, triangles);
+        }
+        out_count.write(triangles.len());
+        Ok(())
+    })
+}

@@ -1,0 +1,257 @@
+//! Status codes, the thread's last error message, version queries and the panic boundary.
+//!
+//! Every fallible exported function runs its body through [`guard`]: the body returns
+//! `Result<(), Failure>`; `guard` turns that (or a panic) into an [`ScStatus`] and sets the
+//! thread's last error message ("" on success). Query functions use [`guard_query`], which
+//! also catches panics but leaves the message alone unless something panicked.
+
+use std::any::Any;
+use std::cell::RefCell;
+use std::ffi::{c_char, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::error::{Error, ErrorKind};
+
+/// The result of every fallible function: `SC_OK` (0) or one of the `SC_ERROR_*` codes.
+/// On any value other than `SC_OK` nothing was changed, out-parameters were set to
+/// NULL / {0, 0} / 0 (output buffers are not written), and `sc_last_error_message()` says
+/// what was wrong.
+///
+/// Spelled as a `uint32_t` typedef with `SC_*` constants rather than a C enum, so that any
+/// integer can be passed to `sc_status_string` without undefined behaviour on either side.
+/// The values are fixed.
+pub type ScStatus = u32;
+
+/// Success.
+pub const SC_OK: ScStatus = 0;
+/// A required pointer was NULL.
+pub const SC_ERROR_NULL_ARGUMENT: ScStatus = 1;
+/// A count, index list, value or enum out of range, or not finite.
+pub const SC_ERROR_INVALID_ARGUMENT: ScStatus = 2;
+/// Element buffer contents: an index >= vertex_count, a repeated index in one element, a
+/// zero-volume tet, a vertex of a solid that no tet uses.
+pub const SC_ERROR_INVALID_MESH: ScStatus = 3;
+/// An unknown, removed or foreign body.
+pub const SC_ERROR_INVALID_HANDLE: ScStatus = 4;
+/// A def that was not made by its sc_default_*_def function.
+pub const SC_ERROR_UNINITIALIZED_DEF: ScStatus = 5;
+/// The step did not converge; the world is unchanged.
+pub const SC_ERROR_SOLVER_FAILED: ScStatus = 6;
+/// A bug in the library; the message says where.
+pub const SC_ERROR_INTERNAL: ScStatus = 7;
+
+/// Why an exported function failed: the status it returns and the message it leaves.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    pub status: ScStatus,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn new(status: ScStatus, message: impl Into<String>) -> Failure {
+        Failure { status, message: message.into() }
+    }
+    pub fn null_argument(name: &str) -> Failure {
+        Failure::new(SC_ERROR_NULL_ARGUMENT, format!("{name} is NULL"))
+    }
+    pub fn invalid_argument(message: impl Into<String>) -> Failure {
+        Failure::new(SC_ERROR_INVALID_ARGUMENT, message)
+    }
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Failure {
+        let status = match e.kind {
+            ErrorKind::InvalidArgument => SC_ERROR_INVALID_ARGUMENT,
+            ErrorKind::InvalidMesh => SC_ERROR_INVALID_MESH,
+            ErrorKind::InvalidHandle => SC_ERROR_INVALID_HANDLE,
+            ErrorKind::SolverFailed => SC_ERROR_SOLVER_FAILED,
+            ErrorKind::Internal => SC_ERROR_INTERNAL,
+        };
+        Failure { status, message: e.message }
+    }
+}
+
+pub(crate) type FfiResult<T = ()> = std::result::Result<T, Failure>;
+
+thread_local! {
+    /// The message of the last fallible call on this thread; "" after a success.
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(message: &str) {
+    // An interior NUL would cut the C string short: show it instead.
+    let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+    // `try_with`: during thread teardown the slot may be gone; then there is nowhere to put it.
+    let _ = LAST_ERROR.try_with(|slot| *slot.borrow_mut() = text);
+}
+
+fn panic_text(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(a panic without a message)".to_string()
+    }
+}
+
+/// Records a caught panic as the last error and returns `SC_ERROR_INTERNAL`.
+fn record_panic(function: &str, payload: Box<dyn Any + Send>) -> ScStatus {
+    let text = panic_text(&*payload);
+    // Dropping the payload runs foreign code; a second panic there must not escape either.
+    let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
+    set_last_error(&format!("{function}: internal error (a Rust panic, please report it): {text}"));
+    SC_ERROR_INTERNAL
+}
+
+/// The panic boundary of a fallible function named `function`: runs `body`, sets the last
+/// error message ("" on success, else "function: reason") and returns the status.
+pub(crate) fn guard(function: &str, body: impl FnOnce() -> FfiResult) -> ScStatus {
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(Ok(())) => {
+            set_last_error("");
+            SC_OK
+        }
+        Ok(Err(failure)) => {
+            let message = if failure.message.is_empty() {
+                format!("{function}: {}", status_text(failure.status))
+            } else {
+                format!("{function}: {}", failure.message)
+            };
+            set_last_error(&message);
+            failure.status
+        }
+        Err(payload) => record_panic(function, payload),
+    }
+}
+
+/// The panic boundary of a query function: the last error message is left as it is unless
+/// `body` panics, in which case it says so and `fallback` is returned.
+pub(crate) fn guard_query<T>(function: &str, fallback: T, body: impl FnOnce() -> T) -> T {
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(value) => value,
+        Err(payload) => {
+            record_panic(function, payload);
+            fallback
+        }
+    }
+}
+
+fn status_text(status: ScStatus) -> &'static str {
+    status_cstr(status).to_str().unwrap_or("")
+}
+
+fn status_cstr(status: ScStatus) -> &'static std::ffi::CStr {
+    match status {
+        SC_OK => c"ok",
+        SC_ERROR_NULL_ARGUMENT => c"a required pointer was NULL",
+        SC_ERROR_INVALID_ARGUMENT => c"an argument is out of range or not finite",
+        SC_ERROR_INVALID_MESH => c"invalid mesh: bad index or degenerate element",
+        SC_ERROR_INVALID_HANDLE => c"unknown, removed or foreign body",
+        SC_ERROR_UNINITIALIZED_DEF => c"def not made by its sc_default_*_def function",
+        SC_ERROR_SOLVER_FAILED => c"the step did not converge; the world is unchanged",
+        SC_ERROR_INTERNAL => c"internal error",
+        _ => c"unknown status",
+    }
+}
+
+/// A static, NUL-terminated description of `status`. Any integer is accepted: unknown
+/// values give "unknown status". Never NULL; does not change the last error message.
+#[no_mangle]
+pub extern "C" fn sc_status_string(status: ScStatus) -> *const c_char {
+    status_cstr(status).as_ptr()
+}
+
+/// What the last fallible call on this thread got wrong, in words (which function, argument,
+/// index and value); "" when it succeeded. Never NULL. The text stays valid until the next
+/// fallible call on the same thread.
+#[no_mangle]
+pub extern "C" fn sc_last_error_message() -> *const c_char {
+    guard_query("sc_last_error_message", c"".as_ptr(), || {
+        LAST_ERROR
+            .try_with(|slot| slot.borrow().as_ptr())
+            .unwrap_or(c"".as_ptr())
+    })
+}
+
+const VERSION: &std::ffi::CStr = match std::ffi::CStr::from_bytes_with_nul(
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes(),
+) {
+    Ok(s) => s,
+    Err(_) => panic!("the crate version contains a NUL"),
+};
+
+/// The library version at run time, "MAJOR.MINOR.PATCH"; compare it with the
+/// `SC_VERSION_*` macros the host was compiled with (before 1.0 a minor release may change
+/// the ABI). Static, never NULL.
+#[no_mangle]
+pub extern "C" fn sc_version_string() -> *const c_char {
+    VERSION.as_ptr()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::CStr;
+
+    fn last() -> String {
+        unsafe { CStr::from_ptr(sc_last_error_message()) }.to_str().unwrap().to_string()
+    }
+
+    #[test]
+    fn guard_sets_and_clears_the_message() {
+        let st = guard("f", || Err(Failure::invalid_argument("x = 3 is bad")));
+        assert_eq!(st, SC_ERROR_INVALID_ARGUMENT);
+        assert_eq!(last(), "f: x = 3 is bad");
+        // Queries leave it.
+        let _ = sc_status_string(99);
+        let _ = sc_version_string();
+        assert_eq!(last(), "f: x = 3 is bad");
+        assert_eq!(guard("f", || Ok(())), SC_OK);
+        assert_eq!(last(), "");
+    }
+
+    #[test]
+    fn errors_map_one_to_one() {
+        let kinds = [
+            (ErrorKind::InvalidArgument, SC_ERROR_INVALID_ARGUMENT),
+            (ErrorKind::InvalidMesh, SC_ERROR_INVALID_MESH),
+            (ErrorKind::InvalidHandle, SC_ERROR_INVALID_HANDLE),
+            (ErrorKind::SolverFailed, SC_ERROR_SOLVER_FAILED),
+            (ErrorKind::Internal, SC_ERROR_INTERNAL),
+        ];
+        for (kind, status) in kinds {
+            assert_eq!(guard("g", || Err(Error::new(kind, "m").into())), status);
+        }
+    }
+
+    #[test]
+    fn a_panic_becomes_internal_and_names_the_function() {
+        let st = guard("sc_something", || panic!("boom at step 3"));
+        assert_eq!(st, SC_ERROR_INTERNAL);
+        let m = last();
+        assert!(m.starts_with("sc_something: internal error") && m.contains("boom at step 3"), "{m}");
+        assert_eq!(guard_query("q", 5, || panic!("x")), 5);
+    }
+
+    #[test]
+    fn status_strings_cover_every_code_and_any_integer() {
+        for s in 0..=7 {
+            let text = unsafe { CStr::from_ptr(sc_status_string(s)) }.to_str().unwrap();
+            assert!(!text.is_empty() && text != "unknown status");
+        }
+        for s in [8, 100, u32::MAX] {
+            let text = unsafe { CStr::from_ptr(sc_status_string(s)) };
+            assert_eq!(text.to_str().unwrap(), "unknown status");
+        }
+        let v = unsafe { CStr::from_ptr(sc_version_string()) }.to_str().unwrap();
+        assert_eq!(v, env!("CARGO_PKG_VERSION"));
+    }
+
+    #[test]
+    fn interior_nul_does_not_lose_the_message() {
+        guard("f", || Err(Failure::invalid_argument("a\0b")));
+        assert_eq!(last(), "f: a\\0b");
+    }
+}
