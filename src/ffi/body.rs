@@ -11,7 +11,7 @@ use super::args::{
 };
 use super::status::{guard, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
 use super::world::{world_mut, world_ref, ScWorld};
-use crate::world::{BodyId, World};
+use crate::{BodyId, World};
 
 /// A body of a world, by value. Generation 0 is never valid; generations are unique in the
 /// process, so a removed body's id or an id from another world is refused with

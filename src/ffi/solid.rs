@@ -5,7 +5,8 @@ use super::body::ScBodyId;
 use super::defs::{check_def, Def};
 use super::status::{guard, guard_query, Failure, FfiResult, ScStatus};
 use super::world::{world_mut, ScWorld};
-use crate::world::{ElasticModel, SolidParams};
+use crate::world::ElasticModel;
+use crate::SolidParams;
 
 /// The elastic energy of a solid. Read as a 32-bit integer; unknown values are refused with
 /// SC_ERROR_INVALID_ARGUMENT. (A `uint32_t` typedef with constants, so that no value is

@@ -4,7 +4,7 @@ use super::args::{clear, require};
 use super::defs::{check_def, Def};
 use super::status::{guard, guard_query, FfiResult, ScStatus};
 use crate::math::Vec3;
-use crate::world::{StepStats, World, WorldSettings};
+use crate::{StepStats, World, WorldSettings};
 
 /// A simulation world (opaque). Made by `sc_world_create`, freed by `sc_world_destroy`.
 /// One world is mutated by one thread at a time; `const ScWorld*` calls may run
