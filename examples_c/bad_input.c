@@ -393,6 +393,10 @@ static void add_solid(void) {
   MESSAGE_HAS("model");
   def.model = 0xFFFFFFFFu;
   BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));
+  def.density = -1.0; /* fields left to right: density before model */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));
+  MESSAGE_HAS("density");
+  def.density = 1000.0;
   def.model = SC_ELASTIC_NEO_HOOKEAN; /* needs poisson_ratio >= 0 */
   def.poisson_ratio = -0.2;
   BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, tet_t, 1));

@@ -23,3 +23,6 @@ pub use kinematic::*;
 pub use solid::*;
 pub use status::*;
 pub use world::*;
+
+#[cfg(test)]
+mod tests;

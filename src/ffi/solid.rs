@@ -64,14 +64,24 @@ fn model_to_c(model: ElasticModel) -> ScElasticModel {
 }
 
 impl ScSolidDef {
+    /// The Rust parameters, checked field by field in declaration order (the first bad field
+    /// is reported): the doubles, then `model`, then the combination (NEO_HOOKEAN needs
+    /// poisson_ratio >= 0).
     fn to_params(self) -> FfiResult<SolidParams> {
-        Ok(SolidParams {
+        let model = model_from_c(self.model);
+        let mut params = SolidParams {
             density: self.density,
             youngs_modulus: self.youngs_modulus,
             poisson_ratio: self.poisson_ratio,
             damping: self.damping,
-            model: model_from_c(self.model)?,
-        })
+            model: ElasticModel::StableNeoHookean,
+        };
+        if model.is_err() {
+            params.validate()?;
+        }
+        params.model = model?;
+        params.validate()?;
+        Ok(params)
     }
 }
 
