@@ -13,6 +13,8 @@ fn main() {
     println!("cargo:rerun-if-changed=cbindgen.toml");
     println!("cargo:rerun-if-changed=src/ffi");
     println!("cargo:rerun-if-env-changed=SC_BLESS");
+    // So that `SC_BLESS=1 cargo build` also repairs a hand-edited checked-in header.
+    println!("cargo:rerun-if-changed=include/smoothcontact.h");
 
     let mut config = cbindgen::Config::from_file(root.join("cbindgen.toml"))
         .unwrap_or_else(|e| panic!("cbindgen.toml: {e}"));

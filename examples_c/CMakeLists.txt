@@ -67,6 +67,20 @@ else()
   message(STATUS "No C++ compiler: header_cpp is not built")
 endif()
 
+# The static library links with the line the header documents (-lpthread -ldl -lm).
+find_library(SMOOTHCONTACT_STATIC_LIBRARY
+  NAMES ${CMAKE_STATIC_LIBRARY_PREFIX}smoothcontact${CMAKE_STATIC_LIBRARY_SUFFIX}
+  PATHS "${SMOOTHCONTACT_LIB_DIR}" NO_DEFAULT_PATH)
+if(SMOOTHCONTACT_STATIC_LIBRARY)
+  add_executable(header_c_static header_c.c)
+  target_compile_options(header_c_static PRIVATE ${WARNINGS})
+  target_include_directories(header_c_static PRIVATE "${SMOOTHCONTACT_INCLUDE_DIR}")
+  target_link_libraries(header_c_static PRIVATE "${SMOOTHCONTACT_STATIC_LIBRARY}" pthread dl m)
+  add_test(NAME header_c_static COMMAND header_c_static)
+else()
+  message(STATUS "No static smoothcontact library: header_c_static is not built")
+endif()
+
 # Every exported function with every kind of bad argument.
 sc_example(bad_input bad_input.c)
 
