@@ -170,7 +170,11 @@ mod tests {
         assert!(check_point_count(MAX_POINTS, "n").is_ok());
         let e = check_point_count(usize::MAX, "vertex_count").unwrap_err();
         assert_eq!(e.status, SC_ERROR_INVALID_ARGUMENT);
-        assert!(e.message.contains("vertex_count = 18446744073709551615"), "{}", e.message);
+        assert!(
+            e.message.contains("vertex_count = 18446744073709551615"),
+            "{}",
+            e.message
+        );
         assert!(check_element_count::<4>(usize::MAX / 4 + 1, "tet_count").is_err());
         assert!(check_element_count::<4>(1000, "tet_count").is_ok());
     }
@@ -192,7 +196,10 @@ mod tests {
         unsafe { write_points(back.as_mut_ptr(), &p) };
         assert_eq!(back, f);
         let t = [0u32, 1, 2, 3, 4, 5, 6, 7];
-        assert_eq!(unsafe { read_elements::<4>(t.as_ptr(), 2) }, vec![[0, 1, 2, 3], [4, 5, 6, 7]]);
+        assert_eq!(
+            unsafe { read_elements::<4>(t.as_ptr(), 2) },
+            vec![[0, 1, 2, 3], [4, 5, 6, 7]]
+        );
         assert!(unsafe { read_points(std::ptr::null(), 0) }.is_empty());
     }
 }

@@ -25,13 +25,19 @@ pub struct ScBodyId {
 
 impl From<ScBodyId> for BodyId {
     fn from(b: ScBodyId) -> BodyId {
-        BodyId { index: b.index, generation: b.generation }
+        BodyId {
+            index: b.index,
+            generation: b.generation,
+        }
     }
 }
 
 impl From<BodyId> for ScBodyId {
     fn from(b: BodyId) -> ScBodyId {
-        ScBodyId { index: b.index, generation: b.generation }
+        ScBodyId {
+            index: b.index,
+            generation: b.generation,
+        }
     }
 }
 
@@ -39,7 +45,11 @@ impl From<BodyId> for ScBodyId {
 pub(crate) fn check_body(world: &World, body: ScBodyId, name: &str) -> FfiResult<(BodyId, usize)> {
     let id = BodyId::from(body);
     if !world.contains(id) {
-        let why = if body.generation == 0 { " (generation 0 is never valid)" } else { "" };
+        let why = if body.generation == 0 {
+            " (generation 0 is never valid)"
+        } else {
+            ""
+        };
         return Err(Failure::new(
             SC_ERROR_INVALID_HANDLE,
             format!(

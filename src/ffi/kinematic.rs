@@ -1,6 +1,8 @@
 //! Kinematic triangle meshes: moved only by the host.
 
-use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
+use super::args::{
+    check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer,
+};
 use super::body::ScBodyId;
 use super::status::{guard, ScStatus};
 use super::world::{world_mut, ScWorld};

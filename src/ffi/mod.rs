@@ -10,12 +10,21 @@
 //! its `mod` lines, so the header lists the modules in this order and a new file (contact,
 //! implicit surface, rigid, shell, state, callbacks) slots in by adding its line here.
 
+// One module per line, each with its own comment: rustfmt sorts adjacent `mod` lines, and
+// this order is the header's.
+
+// Status codes, last error message, versions, the panic boundary.
 pub mod status;
-mod defs;
+// Def cookies and argument/buffer helpers (nothing exported).
 mod args;
+mod defs;
+// ScWorld, ScWorldDef, ScStepStats.
 pub mod world;
+// ScBodyId and what all bodies share.
 pub mod body;
+// ScSolidDef, ScElasticModel, sc_world_add_solid.
 pub mod solid;
+// sc_world_add_kinematic_mesh.
 pub mod kinematic;
 
 pub use body::*;

@@ -49,7 +49,10 @@ pub(crate) struct Failure {
 
 impl Failure {
     pub fn new(status: ScStatus, message: impl Into<String>) -> Failure {
-        Failure { status, message: message.into() }
+        Failure {
+            status,
+            message: message.into(),
+        }
     }
     pub fn null_argument(name: &str) -> Failure {
         Failure::new(SC_ERROR_NULL_ARGUMENT, format!("{name} is NULL"))
@@ -68,7 +71,10 @@ impl From<Error> for Failure {
             ErrorKind::SolverFailed => SC_ERROR_SOLVER_FAILED,
             ErrorKind::Internal => SC_ERROR_INTERNAL,
         };
-        Failure { status, message: e.message }
+        Failure {
+            status,
+            message: e.message,
+        }
     }
 }
 
@@ -101,7 +107,9 @@ fn record_panic(function: &str, payload: Box<dyn Any + Send>) -> ScStatus {
     let text = panic_text(&*payload);
     // Dropping the payload runs foreign code; a second panic there must not escape either.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
-    set_last_error(&format!("{function}: internal error (a Rust panic, please report it): {text}"));
+    set_last_error(&format!(
+        "{function}: internal error (a Rust panic, please report it): {text}"
+    ));
     SC_ERROR_INTERNAL
 }
 
@@ -175,12 +183,11 @@ pub extern "C" fn sc_last_error_message() -> *const c_char {
     })
 }
 
-const VERSION: &std::ffi::CStr = match std::ffi::CStr::from_bytes_with_nul(
-    concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes(),
-) {
-    Ok(s) => s,
-    Err(_) => panic!("the crate version contains a NUL"),
-};
+const VERSION: &std::ffi::CStr =
+    match std::ffi::CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
+        Ok(s) => s,
+        Err(_) => panic!("the crate version contains a NUL"),
+    };
 
 /// The library version at run time, "MAJOR.MINOR.PATCH"; compare it with the
 /// `SC_VERSION_*` macros the host was compiled with (before 1.0 a minor release may change
@@ -196,7 +203,10 @@ mod tests {
     use std::ffi::CStr;
 
     fn last() -> String {
-        unsafe { CStr::from_ptr(sc_last_error_message()) }.to_str().unwrap().to_string()
+        unsafe { CStr::from_ptr(sc_last_error_message()) }
+            .to_str()
+            .unwrap()
+            .to_string()
     }
 
     #[test]
@@ -231,7 +241,10 @@ mod tests {
         let st = guard("sc_something", || panic!("boom at step 3"));
         assert_eq!(st, SC_ERROR_INTERNAL);
         let m = last();
-        assert!(m.starts_with("sc_something: internal error") && m.contains("boom at step 3"), "{m}");
+        assert!(
+            m.starts_with("sc_something: internal error") && m.contains("boom at step 3"),
+            "{m}"
+        );
         assert_eq!(guard_query("q", 5, || panic!("x")), 5);
     }
 

@@ -196,7 +196,10 @@ pub unsafe extern "C" fn sc_world_set_gravity(world: *mut ScWorld, gx: f64, gy: 
 /// # Safety
 /// `world` is NULL or a live world; `out_stats` is NULL or valid for a write.
 #[no_mangle]
-pub unsafe extern "C" fn sc_world_get_step_stats(world: *const ScWorld, out_stats: *mut ScStepStats) -> ScStatus {
+pub unsafe extern "C" fn sc_world_get_step_stats(
+    world: *const ScWorld,
+    out_stats: *mut ScStepStats,
+) -> ScStatus {
     clear(out_stats, ScStepStats::default());
     guard("sc_world_get_step_stats", || {
         let w = world_ref(world, "world")?;
