@@ -1,1 +1,37 @@
-//! (module under construction in this commit series)
+//! The C layer: everything `include/smoothcontact.h` declares, and nothing else.
+//!
+//! Each exported function null-checks its pointers, checks handles, def cookies and enum
+//! values, converts the `float` buffers to `f64`, calls the Rust API ([`crate::world`]) and
+//! maps its [`crate::ErrorKind`] to an [`ScStatus`]. The checks run in the order of the
+//! contract: NULL pointers, handles, def cookies, argument values, mesh contents; arguments
+//! left to right. A panic never crosses the boundary (see [`status`]).
+//!
+//! One file per exported type or concern. `build.rs` has cbindgen read this file and follow
+//! its `mod` lines, so the header lists the modules in this order and a new file (contact,
+//! implicit surface, rigid, shell, state, callbacks) slots in by adding its line here.
+
+// One module per line, each with its own comment: rustfmt sorts adjacent `mod` lines, and
+// this order is the header's.
+
+// Status codes, last error message, versions, the panic boundary.
+pub mod status;
+// Def cookies and argument/buffer helpers (nothing exported).
+mod args;
+mod defs;
+// ScWorld, ScWorldDef, ScStepStats.
+pub mod world;
+// ScBodyId and what all bodies share.
+pub mod body;
+// ScSolidDef, ScElasticModel, sc_world_add_solid.
+pub mod solid;
+// sc_world_add_kinematic_mesh.
+pub mod kinematic;
+
+pub use body::*;
+pub use kinematic::*;
+pub use solid::*;
+pub use status::*;
+pub use world::*;
+
+#[cfg(test)]
+mod tests;
