@@ -284,11 +284,12 @@ impl World {
             cache.matrix = asm.new_matrix();
         }
         let mut x = terms.x_ref.clone();
-        // Start from xhat; if that is outside the energy's domain (an inverted classic
-        // neo-Hookean element), from x0.
+        // Start from xhat (the answer in free flight); with contact constraints, or where
+        // xhat is outside the energy's domain (an inverted classic neo-Hookean element),
+        // from x0, which satisfies the constraints linearised there.
         {
             let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
-            if !objective.energy(&x).is_finite() {
+            if !set.is_empty() || !objective.energy(&x).is_finite() {
                 for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
                     let p = bodies[s as usize].as_ref().expect("live").positions[v as usize];
                     x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
