@@ -85,6 +85,33 @@ fn cpu_report() {
             m(rate(&qs, |q| poly.signed_distance_gradient(q).0)),
             m(rate(&coherent, |q| poly.signed_distance_gradient(q).0)));
     }
+    println!("\nother queries (per CPU-second, random order) and rebuilds (CPU ms per update)");
+    println!("{:<14} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9}", "mesh", "potential", "hessian", "jacobian", "weights", "smooth-up", "poly-up");
+    for (name, p, t) in meshes() {
+        let mut surf = ImplicitSurface::new(&p, &t, KernelParams::default());
+        let mut poly = PolygonalSurface::new(&p, &t);
+        let qs = queries(&surf, QUERIES);
+        let m = |x: f64| format!("{:.2}M", x / 1e6);
+        let mut jac = Vec::new();
+        let mut w = Vec::new();
+        let line = format!("{:<14} | {:>9} {:>9} {:>9} {:>9} |", name,
+            m(rate(&qs, |q| surf.potential(q))),
+            m(rate(&qs, |q| surf.potential_hessian(q).2[(0, 0)])),
+            m(rate(&qs, |q| { surf.vertex_jacobian(q, &mut jac); jac.len() as f64 })),
+            m(rate(&qs, |q| { surf.weights(q, &mut w); w.len() as f64 })));
+        let ups = |f: &mut dyn FnMut()| {
+            let mut best = f64::INFINITY;
+            for _ in 0..5 {
+                let t0 = cpu_seconds();
+                f();
+                best = best.min(cpu_seconds() - t0);
+            }
+            best * 1e3
+        };
+        let su = ups(&mut || surf.update(black_box(&p)));
+        let pu = ups(&mut || poly.update(black_box(&p)));
+        println!("{line} {su:>9.2} {pu:>9.2}");
+    }
     println!();
 }
 

@@ -106,15 +106,17 @@ impl PointGrid {
             if n == 0 {
                 return;
             }
-            let a = ((q[k] - radius - self.origin[k]) * self.inv_cell).floor();
-            let b = ((q[k] + radius - self.origin[k]) * self.inv_cell).floor();
+            // In cell units; floor() is a libm call on baseline x86-64, but for x >= 0 the
+            // truncating cast is the floor.
+            let a = (q[k] - radius - self.origin[k]) * self.inv_cell;
+            let b = (q[k] + radius - self.origin[k]) * self.inv_cell;
             // `!(..)` also rejects NaN queries.
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(b >= 0.0 && a < n as f64) {
                 return;
             }
             lo[k] = if a <= 0.0 { 0 } else { a as usize };
-            hi[k] = if b >= (n - 1) as f64 { n - 1 } else { b as usize };
+            hi[k] = (b as usize).min(n - 1);
         }
         let [nx, ny, _] = self.dims;
         for k in lo[2]..=hi[2] {

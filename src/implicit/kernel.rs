@@ -60,8 +60,10 @@ pub(crate) struct Kernel {
     inv_r: f64,
     inv_r2: f64,
     eps: f64,
-    /// 1 + eps
+    /// 1 + eps, its inverse and inverse cube
     b: f64,
+    inv_b: f64,
+    inv_b3: f64,
     /// 1 / g(0)
     inv_g0: f64,
 }
@@ -78,7 +80,8 @@ impl Kernel {
             KernelKind::Cubic => 1.0,
         };
         let (inv_r, inv_r2) = if radius > 0.0 { (1.0 / radius, 1.0 / (radius * radius)) } else { (0.0, 0.0) };
-        Kernel { kind: params.kind, radius, r2: radius * radius, inv_r, inv_r2, eps, b, inv_g0 }
+        let inv_b = 1.0 / b;
+        Kernel { kind: params.kind, radius, r2: radius * radius, inv_r, inv_r2, eps, b, inv_b, inv_b3: inv_b * inv_b * inv_b, inv_g0 }
     }
 
     #[inline]
@@ -94,48 +97,46 @@ impl Kernel {
     /// The weight at squared distance `x` (callers guarantee `x < R^2`).
     #[inline]
     pub(crate) fn weight(&self, x: f64) -> f64 {
-        let u = x * self.inv_r2;
-        match self.kind {
-            KernelKind::Local => {
-                let a = u + self.eps;
-                let t = (1.0 - u) / self.b;
-                t * t * (3.0 - 2.0 * t) / (a * a) * self.inv_g0
-            }
-            KernelKind::LocalOriginal => {
-                let a = u + self.eps;
-                let t = 1.0 - u;
-                t * (a + self.b) / (a * a * self.b * self.b) * self.inv_g0
-            }
-            KernelKind::Cubic => {
-                let d = u.sqrt();
-                let t = 1.0 - d;
-                t * t * (1.0 + 2.0 * d)
-            }
-        }
+        self.weight_grad_impl::<false>(x).0
     }
 
     /// `(w, a)` with `grad_q w = a (q - s)`, at squared distance `x < R^2`.
     #[inline]
     pub(crate) fn weight_grad(&self, x: f64) -> (f64, f64) {
+        self.weight_grad_impl::<true>(x)
+    }
+
+    /// One division per call; `GRAD = false` skips `a` (returned as 0).
+    #[inline(always)]
+    fn weight_grad_impl<const GRAD: bool>(&self, x: f64) -> (f64, f64) {
         let u = x * self.inv_r2;
         match self.kind {
             KernelKind::Local => {
                 let a = u + self.eps;
-                let b = self.b;
+                let ia = 1.0 / a;
+                let ia2 = ia * ia;
                 let s = 1.0 - u;
-                let t = s / b;
-                let a2 = a * a;
-                let w = t * t * (3.0 - 2.0 * t) / a2 * self.inv_g0;
+                let t = s * self.inv_b;
+                let w = t * t * (3.0 - 2.0 * t) * ia2 * self.inv_g0;
+                if !GRAD {
+                    return (w, 0.0);
+                }
                 // g'(u) = 2 (b^-3 - a^-3) = -2 s (a^2 + a b + b^2) / (a^3 b^3)
-                let gp = -2.0 * s * (a2 + a * b + b * b) / (a2 * a * b * b * b);
+                let b = self.b;
+                let gp = -2.0 * s * (a * a + a * b + b * b) * (ia2 * ia) * self.inv_b3;
                 (w, 2.0 * gp * self.inv_r2 * self.inv_g0)
             }
             KernelKind::LocalOriginal => {
                 let a = u + self.eps;
+                let ia = 1.0 / a;
+                let ia2 = ia * ia;
                 let s = 1.0 - u;
-                let a2 = a * a;
-                let w = s * (a + self.b) / (a2 * self.b * self.b) * self.inv_g0;
-                let gp = -2.0 / (a2 * a);
+                // (a^-2 - b^-2) = s (a + b) / (a^2 b^2)
+                let w = s * (a + self.b) * ia2 * (self.inv_b * self.inv_b) * self.inv_g0;
+                if !GRAD {
+                    return (w, 0.0);
+                }
+                let gp = -2.0 * ia2 * ia;
                 (w, 2.0 * gp * self.inv_r2 * self.inv_g0)
             }
             KernelKind::Cubic => {
