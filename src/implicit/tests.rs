@@ -696,3 +696,33 @@ fn grid_resolution_does_not_change_the_neighbourhood() {
         assert!((fa - fb).abs() < 1e-13 && (ga - gb).norm() < 1e-11);
     }
 }
+
+#[test]
+fn rigid_motion_moves_the_potential_with_the_mesh() {
+    let (p, t) = icosphere(Vec3::new(0.2, 0.0, -0.1), 0.8, 2);
+    let (bp, bt) = box_surface(Vec3::new(-1.0, -0.5, -0.7), Vec3::new(1.0, 0.5, 0.7), 2);
+    let rot = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(Vec3::new(0.3, -1.0, 0.5)), 0.9);
+    let shift = Vec3::new(0.7, -1.3, 2.1);
+    for kind in KINDS {
+        for (pos, tris) in [(&p, &t), (&bp, &bt)] {
+            let mut surf = ImplicitSurface::new(pos, tris, params(kind));
+            let mut poly = PolygonalSurface::new(pos, tris);
+            let r = surf.radius();
+            let mut rng = Rng(13);
+            let qs: Vec<Vec3> = (0..300).map(|_| Vec3::new(rng.range(-1.2, 1.2), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))).collect();
+            let before: Vec<_> = qs.iter().map(|q| (surf.potential_gradient(q), poly.signed_distance_gradient(q))).collect();
+            let moved: Vec<Vec3> = pos.iter().map(|x| rot * x + shift).collect();
+            surf.update(&moved);
+            poly.update(&moved);
+            assert_eq!(surf.radius(), r);
+            for (q, ((f, g), (d, dg))) in qs.iter().zip(before) {
+                let qm = rot * q + shift;
+                let (fm, gm) = surf.potential_gradient(&qm);
+                assert!((fm - f).abs() < 1e-12, "{kind:?}: {fm} vs {f}");
+                assert!((gm - rot * g).norm() < 1e-9 * (1.0 + g.norm()), "{kind:?}: {gm:?} vs {:?}", rot * g);
+                let (dm, dgm) = poly.signed_distance_gradient(&qm);
+                assert!((dm - d).abs() < 1e-12 && (dgm - rot * dg).norm() < 1e-9);
+            }
+        }
+    }
+}
