@@ -86,7 +86,7 @@ fn cpu_report() {
             m(rate(&coherent, |q| poly.signed_distance_gradient(q).0)));
     }
     println!("\nother queries (per CPU-second, random order) and rebuilds (CPU ms per update)");
-    println!("{:<14} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9}", "mesh", "potential", "hessian", "jacobian", "weights", "smooth-up", "poly-up");
+    println!("{:<14} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9}", "mesh", "potential", "hessian", "jacobian", "weights", "smooth-up", "poly-up", "poly-refit");
     for (name, p, t) in meshes() {
         let mut surf = ImplicitSurface::new(&p, &t, KernelParams::default());
         let mut poly = PolygonalSurface::new(&p, &t);
@@ -110,7 +110,8 @@ fn cpu_report() {
         };
         let su = ups(&mut || surf.update(black_box(&p)));
         let pu = ups(&mut || poly.update(black_box(&p)));
-        println!("{line} {su:>9.2} {pu:>9.2}");
+        let pr = ups(&mut || poly.update_refit(black_box(&p)));
+        println!("{line} {su:>9.2} {pu:>9.2} {pr:>9.2}");
     }
     println!();
 }

@@ -92,6 +92,33 @@ impl Bvh {
         me
     }
 
+    /// Recomputes every box for new primitive boxes, keeping the tree (O(n)). Queries stay
+    /// exact; only their speed degrades when primitives have moved far relative to their size.
+    pub(crate) fn refit(&mut self, mut prim_box: impl FnMut(u32) -> (Vec3, Vec3)) {
+        // children come after their parent: a reverse sweep sees children first
+        for i in (0..self.nodes.len()).rev() {
+            let n = self.nodes[i];
+            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            if n.count > 0 {
+                for &id in &self.prims[n.start as usize..(n.start + n.count) as usize] {
+                    let (a, b) = prim_box(id);
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(a[k]);
+                        hi[k] = hi[k].max(b[k]);
+                    }
+                }
+            } else {
+                let (l, r) = (&self.nodes[i + 1], &self.nodes[n.start as usize]);
+                for k in 0..3 {
+                    lo[k] = l.lo[k].min(r.lo[k]);
+                    hi[k] = l.hi[k].max(r.hi[k]);
+                }
+            }
+            self.nodes[i].lo = lo;
+            self.nodes[i].hi = hi;
+        }
+    }
+
     #[inline]
     fn box_dist2(n: &Node, q: &Vec3) -> f64 {
         let mut s = 0.0;
@@ -174,6 +201,16 @@ mod tests {
             let brute = pts.iter().map(|p| (p - q).norm_squared()).fold(f64::INFINITY, f64::min);
             assert_eq!(d2, brute);
             assert_eq!((pts[id as usize] - q).norm_squared(), brute);
+        }
+        // refit after moving every point: still exact
+        let moved: Vec<Vec3> = pts.iter().map(|p| Vec3::new(p.y * 2.0, -p.x, p.z + p.x)).collect();
+        let mut refit = bvh.clone();
+        refit.refit(|i| (moved[i as usize], moved[i as usize]));
+        for _ in 0..200 {
+            let q = Vec3::new(rnd() * 3.0 - 1.0, rnd() * 3.0 - 1.0, rnd() * 2.0 - 1.0);
+            let (_, d2) = refit.nearest(&q, f64::INFINITY, |i| (moved[i as usize] - q).norm_squared()).unwrap();
+            let brute = moved.iter().map(|p| (p - q).norm_squared()).fold(f64::INFINITY, f64::min);
+            assert_eq!(d2, brute);
         }
         // bounded: nothing closer than the bound
         assert!(bvh.nearest(&Vec3::new(10.0, 10.0, 10.0), 1.0, |i| (pts[i as usize] - Vec3::new(10.0, 10.0, 10.0)).norm_squared()).is_none());

@@ -157,6 +157,26 @@ impl PolygonalSurface {
 
     /// Moves the surface (same topology): recomputes the pseudo-normals, rebuilds the BVH.
     pub fn update(&mut self, positions: &[Vec3]) {
+        self.update_normals(positions);
+        self.bvh = Bvh::build(self.triangles.iter().enumerate().map(|(t, tri)| {
+            let [a, b, c] = tri.map(|i| positions[i as usize]);
+            (t as u32, a.inf(&b).inf(&c), a.sup(&b).sup(&c))
+        }));
+    }
+
+    /// Like [`update`](Self::update), but refits the BVH boxes instead of rebuilding the
+    /// tree: cheaper per step, the same results; queries slow down if the mesh has moved
+    /// far (relative to its triangles) from where the tree was last built.
+    pub fn update_refit(&mut self, positions: &[Vec3]) {
+        self.update_normals(positions);
+        let (tris, pos) = (&self.triangles, &self.positions);
+        self.bvh.refit(|t| {
+            let [a, b, c] = tris[t as usize].map(|i| pos[i as usize]);
+            (a.inf(&b).inf(&c), a.sup(&b).sup(&c))
+        });
+    }
+
+    fn update_normals(&mut self, positions: &[Vec3]) {
         assert_eq!(positions.len(), self.positions.len(), "update: vertex count changed");
         self.positions.copy_from_slice(positions);
         let nt = self.triangles.len();
@@ -180,10 +200,6 @@ impl PolygonalSurface {
                 self.vertex_normals[tri[k] as usize] += angle * n;
             }
         }
-        self.bvh = Bvh::build(self.triangles.iter().enumerate().map(|(t, tri)| {
-            let [a, b, c] = tri.map(|i| positions[i as usize]);
-            (t as u32, a.inf(&b).inf(&c), a.sup(&b).sup(&c))
-        }));
     }
 
     pub fn triangles(&self) -> &[[u32; 3]] {

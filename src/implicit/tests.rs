@@ -713,6 +713,8 @@ fn rigid_motion_moves_the_potential_with_the_mesh() {
             let before: Vec<_> = qs.iter().map(|q| (surf.potential_gradient(q), poly.signed_distance_gradient(q))).collect();
             let moved: Vec<Vec3> = pos.iter().map(|x| rot * x + shift).collect();
             surf.update(&moved);
+            let mut refit = poly.clone();
+            refit.update_refit(&moved);
             poly.update(&moved);
             assert_eq!(surf.radius(), r);
             for (q, ((f, g), (d, dg))) in qs.iter().zip(before) {
@@ -722,6 +724,7 @@ fn rigid_motion_moves_the_potential_with_the_mesh() {
                 assert!((gm - rot * g).norm() < 1e-9 * (1.0 + g.norm()), "{kind:?}: {gm:?} vs {:?}", rot * g);
                 let (dm, dgm) = poly.signed_distance_gradient(&qm);
                 assert!((dm - d).abs() < 1e-12 && (dgm - rot * dg).norm() < 1e-9);
+                assert_eq!(refit.signed_distance(&qm), dm, "refit and rebuilt trees agree");
             }
         }
     }
