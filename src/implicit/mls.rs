@@ -363,7 +363,9 @@ impl ImplicitSurface {
             swp += w * (psi - psi_ref);
         });
         if sw > 0.0 {
-            return psi_ref + swp / sw;
+            // the same operations as potential_gradient: bitwise the same phi
+            let inv = 1.0 / sw;
+            return psi_ref + swp * inv;
         }
         match self.background(q) {
             Some((_, sign, _, r)) => sign * r,

@@ -123,7 +123,7 @@ fn gradient_and_hessian_match_finite_differences_for_all_kernels() {
                 let (phi2, g2) = surf.potential_gradient(&q);
                 assert_eq!(phi, phi2);
                 assert_eq!(g, g2);
-                assert!((surf.potential(&q) - phi).abs() <= 1e-15 * (1.0 + phi.abs()));
+                assert_eq!(surf.potential(&q).to_bits(), phi.to_bits());
                 let h = 1e-6 * r;
                 let mut gfd = Vec3::zeros();
                 let mut hfd = Mat3::zeros();
@@ -661,6 +661,7 @@ fn batch_queries_equal_single_queries_bitwise_for_any_thread_count() {
             assert_eq!(phi[i].to_bits(), single[i].0.to_bits(), "{threads} threads, point {i}");
             assert_eq!(bits(&grad[i]), bits(&single[i].1));
             assert_eq!(phi_only[i].to_bits(), single_phi[i].to_bits());
+            assert_eq!(phi_only[i].to_bits(), phi[i].to_bits(), "potential and potential_gradient agree bitwise");
             assert_eq!(d[i].to_bits(), single_poly[i].0.to_bits());
             assert_eq!(d_only[i].to_bits(), single_poly[i].0.to_bits());
             assert_eq!(bits(&dg[i]), bits(&single_poly[i].1));
