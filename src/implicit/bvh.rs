@@ -134,6 +134,19 @@ impl Bvh {
     /// Ties go to the first primitive met in a fixed traversal order.
     #[inline]
     pub(crate) fn nearest(&self, q: &Vec3, bound2: f64, mut dist2: impl FnMut(u32) -> f64) -> Option<(u32, f64)> {
+        let prims = &self.prims;
+        self.nearest_slot(q, bound2, |slot| dist2(prims[slot])).map(|(slot, d)| (prims[slot], d))
+    }
+
+    /// Primitive ids in leaf order (slot -> id): callers may keep primitive data in this
+    /// order for [`nearest_slot`](Self::nearest_slot).
+    pub(crate) fn prims(&self) -> &[u32] {
+        &self.prims
+    }
+
+    /// As [`nearest`](Self::nearest), with primitives named by their leaf slot.
+    #[inline]
+    pub(crate) fn nearest_slot(&self, q: &Vec3, bound2: f64, mut dist2: impl FnMut(usize) -> f64) -> Option<(usize, f64)> {
         if self.nodes.is_empty() {
             return None;
         }
@@ -145,11 +158,11 @@ impl Bvh {
         loop {
             let n = &self.nodes[node];
             if n.count > 0 {
-                for &id in &self.prims[n.start as usize..(n.start + n.count) as usize] {
-                    let d = dist2(id);
+                for slot in n.start as usize..(n.start + n.count) as usize {
+                    let d = dist2(slot);
                     if d < best {
                         best = d;
-                        best_id = Some(id);
+                        best_id = Some(slot);
                     }
                 }
             } else {

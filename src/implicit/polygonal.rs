@@ -123,6 +123,8 @@ pub struct PolygonalSurface {
     edge_normals: Vec<Vec3>,
     vertex_normals: Vec<Vec3>,
     bvh: Bvh,
+    /// Corners of the triangles in BVH leaf order.
+    leaf_corners: Vec<[Vec3; 3]>,
 }
 
 impl PolygonalSurface {
@@ -149,6 +151,7 @@ impl PolygonalSurface {
             edge_normals: Vec::new(),
             vertex_normals: Vec::new(),
             bvh: Bvh::default(),
+            leaf_corners: Vec::new(),
         };
         me.positions = vec![Vec3::zeros(); positions.len()];
         me.update(positions);
@@ -162,6 +165,14 @@ impl PolygonalSurface {
             let [a, b, c] = tri.map(|i| positions[i as usize]);
             (t as u32, a.inf(&b).inf(&c), a.sup(&b).sup(&c))
         }));
+        self.copy_leaf_corners();
+    }
+
+    /// Triangle corners in BVH leaf order, so that a query reads them contiguously.
+    fn copy_leaf_corners(&mut self) {
+        self.leaf_corners.clear();
+        let (tris, pos) = (&self.triangles, &self.positions);
+        self.leaf_corners.extend(self.bvh.prims().iter().map(|&t| tris[t as usize].map(|i| pos[i as usize])));
     }
 
     /// Like [`update`](Self::update), but refits the BVH boxes instead of rebuilding the
@@ -174,6 +185,7 @@ impl PolygonalSurface {
             let [a, b, c] = tris[t as usize].map(|i| pos[i as usize]);
             (a.inf(&b).inf(&c), a.sup(&b).sup(&c))
         });
+        self.copy_leaf_corners();
     }
 
     fn update_normals(&mut self, positions: &[Vec3]) {
@@ -225,10 +237,12 @@ impl PolygonalSurface {
     pub fn closest_point_within(&self, q: &Vec3, max_distance: f64) -> Option<ClosestPoint> {
         let corners = |t: u32| self.triangles[t as usize].map(|i| self.positions[i as usize]);
         let bound2 = if max_distance.is_finite() { max_distance * max_distance } else { f64::INFINITY };
-        let (t, _) = self.bvh.nearest(q, bound2, |t| {
-            let [a, b, c] = corners(t);
-            (q - closest_point_on_triangle(q, &a, &b, &c).0).norm_squared()
+        let leaf = &self.leaf_corners[..];
+        let (slot, _) = self.bvh.nearest_slot(q, bound2, |slot| {
+            let [a, b, c] = &leaf[slot];
+            (q - closest_point_on_triangle(q, a, b, c).0).norm_squared()
         })?;
+        let t = self.bvh.prims()[slot];
         let [a, b, c] = corners(t);
         let (point, barycentric, feature) = closest_point_on_triangle(q, &a, &b, &c);
         let d = q - point;
