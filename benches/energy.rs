@@ -59,6 +59,28 @@ fn single_element(c: &mut Criterion) {
     g.bench_function("snh_dpdf", |b| b.iter(|| m.dpdf(black_box(&f))));
     g.bench_function("snh_dpdf_projected", |b| b.iter(|| m.dpdf_projected(black_box(&f))));
     g.bench_function("snh_gradient", |b| b.iter(|| el.gradient(black_box(&m), black_box(&x))));
+    // Structured exact Hessian against the naive dense V B^T S B (B precomputed, 9x12).
+    let mut bmat = nalgebra::SMatrix::<f64, 9, 12>::zeros();
+    for c in 0..12 {
+        let mut dx = [Vec3::zeros(); 4];
+        dx[c / 3][c % 3] = 1.0;
+        let df = Mat3::from_columns(&[dx[1] - dx[0], dx[2] - dx[0], dx[3] - dx[0]]) * el.dm_inv;
+        bmat.set_column(c, &smoothcontact::math::vec9(&df));
+    }
+    g.bench_function("snh_hessian_exact_structured", |b| b.iter(|| el.hessian(black_box(&m), black_box(&x), false)));
+    g.bench_function("snh_hessian_exact_dense_BtSB", |b| {
+        b.iter(|| {
+            let f = el.deformation_gradient(black_box(&x));
+            bmat.transpose() * m.dpdf(&f) * bmat * el.rest_volume
+        })
+    });
+    g.bench_function("snh_hessian_projected_analytic", |b| b.iter(|| el.hessian(black_box(&m), black_box(&x), true)));
+    g.bench_function("snh_hessian_projected_dense_BtSB", |b| {
+        b.iter(|| {
+            let f = el.deformation_gradient(black_box(&x));
+            bmat.transpose() * m.dpdf_projected(&f) * bmat * el.rest_volume
+        })
+    });
     g.finish();
 }
 

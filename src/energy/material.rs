@@ -258,6 +258,24 @@ impl Material {
         Material { model, lame: Lame::from_young_poisson(youngs_modulus, poisson_ratio) }
     }
 
+    /// Checks the parameters: E > 0 finite, -1 < nu < 1/2 (i.e. mu > 0 and lambda > -2 mu / 3,
+    /// finite), and for NeoHookean nu >= 0 (lambda >= 0; with lambda < 0 it is unbounded below).
+    pub fn validate(&self) -> crate::Result<()> {
+        let Lame { mu, lambda } = self.lame;
+        if !(mu.is_finite() && lambda.is_finite() && mu > 0.0 && 3.0 * lambda + 2.0 * mu > 0.0) {
+            return Err(crate::Error::invalid_argument(format!(
+                "material: Lamé parameters mu = {mu}, lambda = {lambda} need mu > 0 and lambda > -2 mu / 3, \
+                 i.e. Young's modulus > 0 and -1 < Poisson ratio < 0.5"
+            )));
+        }
+        if self.model == ElasticModel::NeoHookean && lambda < 0.0 {
+            return Err(crate::Error::invalid_argument(format!(
+                "material: NeoHookean needs Poisson ratio >= 0 (lambda = {lambda} < 0 makes it unbounded below)"
+            )));
+        }
+        Ok(())
+    }
+
     /// Psi and its invariant derivatives. NeoHookean with J <= 0: psi = +inf, derivatives NaN.
     #[inline]
     pub(crate) fn derivs(&self, k: &Kinematics) -> Derivs {

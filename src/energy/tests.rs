@@ -306,6 +306,20 @@ fn small_uniaxial_stretch_reproduces_e_and_nu() {
     }
 }
 
+#[test]
+fn material_validation() {
+    use ElasticModel::*;
+    assert!(Material::new(StableNeoHookean, 1e6, 0.4).validate().is_ok());
+    assert!(Material::new(StableNeoHookean, 1e6, -0.3).validate().is_ok());
+    assert!(Material::new(NeoHookean, 1e6, 0.0).validate().is_ok());
+    assert!(Material::new(NeoHookean, 1e6, -0.1).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 1e6, 0.5).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 1e6, 0.7).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 1e6, -1.0).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 0.0, 0.3).validate().is_err());
+    assert!(Material::new(StableNeoHookean, f64::NAN, 0.3).validate().is_err());
+}
+
 // ---------------------------------------------------------------- element level
 
 #[test]
@@ -464,3 +478,4 @@ fn element_projected_hessian_psd_and_analytic_matches_generic() {
         }
     }
 }
+
