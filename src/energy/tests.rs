@@ -393,6 +393,7 @@ fn element_derivatives_match_finite_differences() {
             let (e0, g, h) = el.energy_gradient_hessian(&m, &x, false);
             assert!((e0 - el.energy(&m, &x)).abs() <= 1e-14 * e0.abs().max(1.0));
             assert!((g - el.gradient(&m, &x)).amax() == 0.0);
+            assert_eq!(el.energy_gradient(&m, &x), (e0, g));
             assert!((h - el.hessian(&m, &x, false)).amax() == 0.0);
             let step = 1e-6 * size;
             let x0 = flatten(&x);

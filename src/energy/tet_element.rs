@@ -104,6 +104,14 @@ impl TetElement {
         Self::spread(&(p * self.dm_inv.transpose() * self.rest_volume))
     }
 
+    /// Energy and gradient together (line searches, residual norms), F and its invariants once.
+    pub fn energy_gradient(&self, m: &Material, x: &[Vec3; 4]) -> (f64, Vec12) {
+        let k = Kinematics::new(&self.deformation_gradient(x));
+        let d = m.derivs(&k);
+        let p = Material::pk1_from(&k, &d);
+        (self.rest_volume * d.psi, Self::spread(&(p * self.dm_inv.transpose() * self.rest_volume)))
+    }
+
     /// d^2E/dx^2, 12x12; `projected` = true gives the PSD-projected Hessian (V B^T S+ B) from
     /// the analytic eigensystem. NeoHookean with det F <= 0: NaN.
     pub fn hessian(&self, m: &Material, x: &[Vec3; 4], projected: bool) -> Mat12 {
