@@ -306,6 +306,20 @@ fn small_uniaxial_stretch_reproduces_e_and_nu() {
     }
 }
 
+#[test]
+fn material_validation() {
+    use ElasticModel::*;
+    assert!(Material::new(StableNeoHookean, 1e6, 0.4).validate().is_ok());
+    assert!(Material::new(StableNeoHookean, 1e6, -0.3).validate().is_ok());
+    assert!(Material::new(NeoHookean, 1e6, 0.0).validate().is_ok());
+    assert!(Material::new(NeoHookean, 1e6, -0.1).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 1e6, 0.5).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 1e6, 0.7).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 1e6, -1.0).validate().is_err());
+    assert!(Material::new(StableNeoHookean, 0.0, 0.3).validate().is_err());
+    assert!(Material::new(StableNeoHookean, f64::NAN, 0.3).validate().is_err());
+}
+
 // ---------------------------------------------------------------- element level
 
 #[test]
@@ -379,6 +393,7 @@ fn element_derivatives_match_finite_differences() {
             let (e0, g, h) = el.energy_gradient_hessian(&m, &x, false);
             assert!((e0 - el.energy(&m, &x)).abs() <= 1e-14 * e0.abs().max(1.0));
             assert!((g - el.gradient(&m, &x)).amax() == 0.0);
+            assert_eq!(el.energy_gradient(&m, &x), (e0, g));
             assert!((h - el.hessian(&m, &x, false)).amax() == 0.0);
             let step = 1e-6 * size;
             let x0 = flatten(&x);
@@ -464,3 +479,4 @@ fn element_projected_hessian_psd_and_analytic_matches_generic() {
         }
     }
 }
+
