@@ -70,6 +70,16 @@ impl ContactSurface {
         }
     }
 
+    /// phi and its gradient at any q: beyond the kernel radius the smooth model gives the
+    /// background potential (signed distance to the closest sample); the polygonal model
+    /// is the signed distance to the mesh everywhere.
+    pub fn potential_gradient(&self, q: &Vec3) -> (f64, Vec3) {
+        match self {
+            ContactSurface::Smooth(s) => s.potential_gradient(q),
+            ContactSurface::Polygonal { surface, .. } => surface.signed_distance_gradient(q),
+        }
+    }
+
     /// phi at q when q is within R of the surface (the points whose penetration counts).
     pub fn potential_in_range(&self, q: &Vec3) -> Option<f64> {
         match self {
