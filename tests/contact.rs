@@ -68,3 +68,84 @@ fn dropped_block_never_penetrates() {
         assert!(min_y > -tol_len(&w, block) * 1.0001 && min_y < 2e-3, "{surface:?}: bottom at {min_y}");
     }
 }
+
+/// A soft ball resting on a rigid plane under its own weight, against Hertz: the contact
+/// radius `a = (3 F R / (4 E*))^(1/3)`, E* = E / (1 - nu^2), F = m g. The radius is measured
+/// from the contact impulses, whose second moment for the Hertz pressure
+/// p0 sqrt(1 - r^2 / a^2) is `a^2 (2 / 5)`. Tolerance 6%: the contact disc spans only
+/// two to three element widths at these resolutions (the coarsest, where a is smaller
+/// than one element, is reported but not held to it). The approach of the centre,
+/// reported too, falls 12-16% short of Hertz's delta: under self-weight much of the load
+/// sits close to the contact instead of far away as Hertz assumes.
+#[test]
+fn soft_ball_on_a_plane_matches_hertz_contact_radius() {
+    let (r, e, nu, rho) = (0.05f64, 1e5f64, 0.4f64, 1000.0f64);
+    let estar = e / (1.0 - nu * nu);
+    for n in [6usize, 8, 10] {
+        let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+        let (gp, gt) = ground_grid(0.0, 0.0, 0.1, 0.0, 20);
+        let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+        let (p, t, centre) = smoothcontact::mesh::generate::ball_tets(Vec3::new(0.0, r, 0.0), r, n);
+        let params = SolidParams { youngs_modulus: e, poisson_ratio: nu, density: rho, damping: 0.02, ..Default::default() };
+        let ball = w.add_solid(&params, p, t).unwrap();
+        w.add_contact(ground, ball, &ContactParams::default()).unwrap();
+        let dt = 0.05;
+        for _ in 0..30 {
+            w.step(dt).unwrap();
+        }
+        let f = w.masses(ball).unwrap().iter().sum::<f64>() * G;
+        let x = w.positions(ball).unwrap();
+        let imp = w.contact_impulses(ball).unwrap();
+        let total: f64 = imp.iter().map(|i| i.y).sum();
+        assert!((total / dt - f).abs() < 0.01 * f, "n {n}: contact force {} vs weight {f}", total / dt);
+        let c = x[centre as usize];
+        let m2 = imp.iter().zip(x).map(|(i, p)| i.y * ((p.x - c.x).powi(2) + (p.z - c.z).powi(2))).sum::<f64>() / total;
+        let a = (2.5 * m2).sqrt();
+        let a_hertz = (3.0 * f * r / (4.0 * estar)).powf(1.0 / 3.0);
+        let delta = r - c.y;
+        let delta_hertz = (3.0 * f / (4.0 * estar * r.sqrt())).powf(2.0 / 3.0);
+        eprintln!(
+            "hertz n={n}: a = {a:.4e} (Hertz {a_hertz:.4e}, {:+.1}%), centre approach {delta:.4e} (Hertz delta {delta_hertz:.4e}, {:+.1}%)",
+            100.0 * (a / a_hertz - 1.0),
+            100.0 * (delta / delta_hertz - 1.0)
+        );
+        if n >= 8 {
+            assert!((a / a_hertz - 1.0).abs() < 0.06, "n {n}: contact radius {a} vs Hertz {a_hertz}");
+        }
+        assert!((delta / delta_hertz - 1.0).abs() < 0.25, "n {n}: approach {delta} vs Hertz {delta_hertz}");
+    }
+}
+
+/// Two soft blocks stacked on the ground, solid-solid contact declared both ways: at rest
+/// each interface carries the weight above it, and nothing penetrates.
+#[test]
+fn two_soft_blocks_stack() {
+    let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 0.3, 0.0, 12);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
+    let bottom = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    // the top block is smaller and offset, so its corners do not sit on the lower block's edges
+    let (p, t) = box_tets(Vec3::new(0.02, 0.1, 0.015), Vec3::new(0.08, 0.16, 0.075), [2, 2, 2]);
+    let top = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    let cp = ContactParams::default();
+    w.add_contact(ground, bottom, &cp).unwrap();
+    w.add_contact(bottom, top, &cp).unwrap();
+    w.add_contact(top, bottom, &cp).unwrap();
+    let dt = 0.01;
+    for step in 0..80 {
+        w.step(dt).unwrap();
+        assert!(w.step_stats().max_penetration <= tol_len(&w, bottom) * 2.0, "step {step}: penetration {}", w.step_stats().max_penetration);
+    }
+    let m_top: f64 = w.masses(top).unwrap().iter().sum();
+    let m_bottom: f64 = w.masses(bottom).unwrap().iter().sum();
+    let on_top: Vec3 = w.contact_impulses(top).unwrap().iter().sum();
+    let on_bottom: Vec3 = w.contact_impulses(bottom).unwrap().iter().sum();
+    let on_ground: Vec3 = w.contact_impulses(ground).unwrap().iter().sum();
+    assert!((on_top.y - m_top * G * dt).abs() < 0.01 * m_top * G * dt, "top {} vs {}", on_top.y, m_top * G * dt);
+    assert!((on_bottom.y - m_bottom * G * dt).abs() < 0.01 * m_bottom * G * dt, "bottom net {} vs {}", on_bottom.y, m_bottom * G * dt);
+    assert!((on_ground.y + (m_top + m_bottom) * G * dt).abs() < 0.01 * (m_top + m_bottom) * G * dt);
+    let min_top = w.positions(top).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y));
+    let max_bottom = w.positions(bottom).unwrap().iter().fold(f64::NEG_INFINITY, |m, p| m.max(p.y));
+    assert!(min_top > 0.09 && max_bottom < min_top + 2e-3, "top at {min_top}, bottom up to {max_bottom}");
+}
