@@ -14,6 +14,7 @@ pub mod contact;
 pub mod energy;
 pub mod error;
 pub mod ffi;
+pub mod friction;
 pub mod implicit;
 pub mod math;
 pub mod mesh;

@@ -1,0 +1,1 @@
+//! Friction (under construction on the friction branch).
