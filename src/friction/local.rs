@@ -144,12 +144,12 @@ pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0
         let aup = a.mul(up);
         let h_tt = rho * rho * dot(up, aup) - rho * g_r;
         let active = rho >= radius && g_r < 0.0;
-        let (d_r, d_t) = if active {
+        let (d_r, d_t, convex) = if active {
             if h_tt > 0.0 {
-                (0.0, -g_t / h_tt)
+                (0.0, -g_t / h_tt, true)
             } else {
                 // Only with A = 0 along u': a gradient step scaled by the curvature bound.
-                (0.0, -g_t / (rho * rho * scale + rho * g_r.abs()).max(f64::MIN_POSITIVE))
+                (0.0, -g_t / (rho * rho * scale + rho * g_r.abs()).max(f64::MIN_POSITIVE), false)
             }
         } else {
             let h_rr = a.quad(u, u);
@@ -159,6 +159,20 @@ pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0
         let step = (d_r * d_r + rho * rho * d_t * d_t).sqrt();
         if step <= 1e-13 * radius {
             return x; // converged to rounding
+        }
+        if convex && step <= 1e-5 * radius {
+            // Quadratic regime of a convex model: the decrease of q is at rounding level
+            // here and carries no information, so take the full Newton step (the next one
+            // is ~step^2 / radius).
+            rho = (rho + d_r).clamp(0.0, radius);
+            theta += d_t;
+            let (sn, cn) = theta.sin_cos();
+            x = [rho * cn, rho * sn];
+            have_x = true;
+            if step <= 1e-9 * radius {
+                return x;
+            }
+            continue;
         }
         // Armijo backtracking along the projection arc.
         let f0 = q(a, c, x);
@@ -184,17 +198,14 @@ pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0
         theta = tn;
         x = xn;
         have_x = true;
-        // Quadratic convergence: after a full Newton step of 1e-8 the error is ~1e-16.
-        if alpha == 1.0 && step <= 1e-8 * radius {
-            return x;
-        }
     }
     x
 }
 
 /// `-H^-1 grad` with `H`'s eigenvalues replaced by `max(|lambda|, floor)`.
 #[inline]
-fn modified_newton_step(h_rr: f64, h_rt: f64, h_tt: f64, g_r: f64, g_t: f64, scale: f64) -> (f64, f64) {
+/// Also says whether `H` was positive definite (unmodified).
+fn modified_newton_step(h_rr: f64, h_rt: f64, h_tt: f64, g_r: f64, g_t: f64, scale: f64) -> (f64, f64, bool) {
     let m = 0.5 * (h_rr + h_tt);
     let d = (0.25 * (h_rr - h_tt) * (h_rr - h_tt) + h_rt * h_rt).sqrt();
     let (l1, l2) = (m + d, m - d);
@@ -214,7 +225,7 @@ fn modified_newton_step(h_rr: f64, h_rt: f64, h_tt: f64, g_r: f64, g_t: f64, sca
     let (w0, w1) = (-v1, v0);
     let p1 = (v0 * g_r + v1 * g_t) / l1.abs().max(floor);
     let p2 = (w0 * g_r + w1 * g_t) / l2.abs().max(floor);
-    (-(p1 * v0 + p2 * w0), -(p1 * v1 + p2 * w1))
+    (-(p1 * v0 + p2 * w0), -(p1 * v1 + p2 * w1), l2 > floor)
 }
 
 /// The facets of the regular `k`-gon inscribed in the unit circle: normals

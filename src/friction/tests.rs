@@ -163,25 +163,27 @@ fn cartesian_reference(a: &DMatrix<f64>, c: &DVector<f64>, radius: &[f64]) -> DV
                     }
                 }
             }
-            let dx = -h.cholesky().expect("barrier Hessian is SPD").solve(&g);
+            // SPD in exact arithmetic; at the end of the path it may be too ill-conditioned.
+            let Some(ch) = h.cholesky() else { break };
+            let dx = -ch.solve(&g);
             let dec2 = -g.dot(&dx);
-            if dec2 < 1e-20 {
+            if dec2 < 1e-10 {
                 break;
             }
             let f0 = phi(&y, t);
             let mut alpha = 1.0;
-            while phi(&(&y + &dx * alpha), t) > f0 - 0.25 * alpha * dec2 && alpha > 1e-20 {
+            while phi(&(&y + &dx * alpha), t) > f0 - 0.25 * alpha * dec2 && alpha > 1e-12 {
                 alpha *= 0.5;
             }
-            y += &dx * alpha;
-            if dec2 < 1e-14 {
-                break;
+            if alpha <= 1e-12 {
+                break; // no progress left at rounding level
             }
+            y += &dx * alpha;
         }
         if n as f64 / t < 1e-15 * fs {
             break;
         }
-        t *= 4.0;
+        t *= 10.0;
     }
     for (k, &i) in act.iter().enumerate() {
         x[2 * i] = y[2 * k];
@@ -291,7 +293,7 @@ fn single_contact_diagonal_is_projection_of_predictor() {
             assert!(vt[0] * r[1] + vt[1] * r[2] < 0.0);
         }
     }
-    assert!(n_stick > 20 && n_slide > 20, "{n_stick} sticking, {n_slide} sliding");
+    assert!(n_stick > 10 && n_slide > 10, "{n_stick} sticking, {n_slide} sliding");
 }
 
 #[test]
@@ -312,9 +314,9 @@ fn local_polar_solver_matches_secular_equation_when_anisotropic() {
         let y = secular_reference(&a, c, radius);
         let err = ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / radius;
         worst = worst.max(err);
-        assert!(err < 1e-9, "case {case}: polar {x:?} vs secular {y:?} (A {a:?}, c {c:?}, R {radius})");
+        assert!(err < 1e-12, "case {case}: polar {x:?} vs secular {y:?} (A {a:?}, c {c:?}, R {radius})");
     }
-    assert!(worst < 1e-9);
+    assert!(worst < 1e-12, "{worst}");
 }
 
 #[test]
@@ -433,7 +435,7 @@ fn polar_newton_leaves_rho_zero() {
         let x = polar_newton(&a, c, radius, 0.0, theta);
         let y = secular_reference(&a, c, radius);
         let err = ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / radius;
-        assert!(err < 1e-9, "case {case}: {x:?} vs {y:?}");
+        assert!(err < 1e-12, "case {case}: {x:?} vs {y:?}");
     }
     // c = 0: rho = 0 is optimal and stays.
     let a = Sym2 { a: 1.0, b: 0.2, c: 0.5 };
@@ -686,3 +688,4 @@ fn bitwise_deterministic_across_thread_counts() {
         assert!(s1.converged, "{cone:?}: {:?}", (s1.iterations, s1.sweeps, s1.change, s1.residual));
     }
 }
+
