@@ -15,7 +15,11 @@ use std::time::Instant;
 use crate::body::{Body, BodyKind};
 use crate::error::{Error, Result};
 use crate::math::{bounding_box, Vec3};
+use std::collections::HashMap;
+
 use crate::contact;
+use crate::friction::contact_jacobian::{self, FrictionContact};
+use crate::friction::forwarding;
 use crate::solver::interior_point::{minimize_constrained, InteriorPointSettings, InteriorPointWorkspace};
 use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, NewtonWorkspace, Objective};
 use crate::solver::{BlockSparseMatrix, SparseCholesky};
@@ -75,6 +79,7 @@ impl SubstepFailure {
 /// The dynamic state a failed step restores.
 struct Snapshot {
     warm: Vec<std::collections::HashMap<u32, f64>>,
+    carried: Vec<std::collections::HashMap<u32, forwarding::Carried>>,
     positions: Vec<Option<Vec<Vec3>>>,
     velocities: Vec<Option<Vec<Vec3>>>,
     impulses: Vec<Option<Vec<Vec3>>>,
@@ -84,14 +89,16 @@ impl Snapshot {
     fn take(bodies: &[Option<Body>], contacts: &[crate::contact::ContactPair]) -> Snapshot {
         Snapshot {
             warm: contacts.iter().map(|c| c.warm.clone()).collect(),
+            carried: contacts.iter().map(|c| c.carried.clone()).collect(),
             positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
             velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
             impulses: bodies.iter().map(|b| b.as_ref().map(|b| b.contact_impulses.clone())).collect(),
         }
     }
     fn restore(&self, bodies: &mut [Option<Body>], contacts: &mut [crate::contact::ContactPair]) {
-        for (c, w) in contacts.iter_mut().zip(&self.warm) {
+        for ((c, w), f) in contacts.iter_mut().zip(&self.warm).zip(&self.carried) {
             c.warm.clone_from(w);
+            c.carried.clone_from(f);
         }
         for (i, b) in bodies.iter_mut().enumerate() {
             if let Some(b) = b {
@@ -254,7 +261,7 @@ impl World {
         let damped = bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
         let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
         let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
-        let terms = StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 };
+        let mut terms = StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 };
         let newton_settings = NewtonSettings { max_iterations: settings.max_iterations, step_tolerance: tol_len, ..Default::default() };
         let ip_settings = InteriorPointSettings {
             max_iterations: settings.max_iterations,
@@ -283,6 +290,20 @@ impl World {
         if asm.set_extra_stencils(set.stencils()) {
             cache.matrix = asm.new_matrix();
         }
+        // friction carried from the last step, transported to the frames at x0, acts as an
+        // external force on the nodes (the forwarded impulse over h)
+        let has_friction = contacts.iter().any(|c| c.params.friction > 0.0);
+        let base_x_ref = terms.x_ref.clone();
+        let mut forwarded: HashMap<(u32, u32), Vec3> = HashMap::new();
+        if has_friction {
+            let (per_row, node_force) = forwarding::transported_forces(&set, contacts, &terms.x0, &asm.dofs);
+            for (row, f) in set.rows.iter().zip(per_row) {
+                if let Some(f) = f {
+                    forwarded.insert((row.pair, row.point), f);
+                }
+            }
+            add_node_forces(&mut terms.x_ref, &base_x_ref, &node_force, &asm.node_mass, h);
+        }
         let mut x = terms.x_ref.clone();
         // Start from xhat (the answer in free flight); with contact constraints, or where
         // xhat is outside the energy's domain (an inverted classic neo-Hookean element),
@@ -299,61 +320,116 @@ impl World {
         let mut report = SubstepReport::default();
         let mut lambda: Vec<f64> =
             set.rows.iter().map(|r| contacts[r.pair as usize].warm.get(&r.point).copied().unwrap_or(0.0)).collect();
-        for pass in 0..MAX_CONTACT_PASSES {
-            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
-            let result = if set.is_empty() {
-                minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &newton_settings)
-            } else {
-                minimize_constrained(
-                    &mut objective,
-                    &set.linear,
-                    &mut x,
-                    &mut lambda,
-                    &mut cache.matrix,
-                    &mut cache.chol,
-                    &mut cache.interior,
-                    &ip_settings,
-                )
-                .map(|r| r.newton)
-            };
-            let r = result.map_err(|f| {
-                report.newton_iterations += f.report().iterations;
-                SubstepFailure::Newton(f, report.newton_iterations)
-            })?;
-            report.newton_iterations += r.iterations;
-            report.last_step = r.last_step;
-            // the true potentials at the solution (the config now holds it)
-            objective.energy(&x);
-            if contacts.is_empty() {
+        let active = 1e-6 * force_scale;
+        let mut friction: Option<FrictionOutcome> = None;
+        for round in 0..settings.friction_iterations {
+            // solve: elasticity + inertia + forwarded friction, under the contact constraints
+            for pass in 0..MAX_CONTACT_PASSES {
+                let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+                let result = if set.is_empty() {
+                    minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &newton_settings)
+                } else {
+                    minimize_constrained(
+                        &mut objective,
+                        &set.linear,
+                        &mut x,
+                        &mut lambda,
+                        &mut cache.matrix,
+                        &mut cache.chol,
+                        &mut cache.interior,
+                        &ip_settings,
+                    )
+                    .map(|r| r.newton)
+                };
+                let r = result.map_err(|f| {
+                    report.newton_iterations += f.report().iterations;
+                    SubstepFailure::Newton(f, report.newton_iterations)
+                })?;
+                report.newton_iterations += r.iterations;
+                report.last_step = r.last_step;
+                // the true potentials at the solution (the config now holds it)
+                objective.energy(&x);
+                if contacts.is_empty() {
+                    break;
+                }
+                report.max_penetration = contact::constraints::max_penetration(contacts, &config);
+                if report.max_penetration <= tol_len {
+                    break;
+                }
+                if pass + 1 == MAX_CONTACT_PASSES {
+                    return Err(SubstepFailure::Penetration(report.max_penetration, report.newton_iterations));
+                }
+                // outer pass: re-linearise every constraint at the solution and re-solve,
+                // warm-starting the multipliers of the points that stay constrained
+                let previous: HashMap<(u32, u32), f64> =
+                    set.rows.iter().zip(&lambda).map(|(r, &l)| ((r.pair, r.point), l)).collect();
+                set = contact::constraints::linearize(contacts, bodies, &asm.dofs, &config, &config, &margins);
+                lambda = set.rows.iter().map(|r| previous.get(&(r.pair, r.point)).copied().unwrap_or(0.0)).collect();
+                if asm.set_extra_stencils(set.stencils()) {
+                    cache.matrix = asm.new_matrix();
+                }
+            }
+            if !has_friction {
                 break;
             }
-            report.max_penetration = contact::constraints::max_penetration(contacts, &config);
-            if report.max_penetration <= tol_len {
-                break;
+            // friction: staggered projections on the active contacts at the solution
+            let velocities: Vec<Vec<Vec3>> = config
+                .iter()
+                .zip(&terms.x0)
+                .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
+                .collect();
+            let outcome = friction_stage(&set, &lambda, active, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
+            let last = round + 1 == settings.friction_iterations || outcome.contacts.is_empty();
+            if !last {
+                // another round: the new friction becomes the forwarded force and the
+                // elasticity solve runs again from here
+                forwarded = outcome.forwarded(h);
+                let node_force = outcome.node_forces(h, &asm.dofs);
+                add_node_forces(&mut terms.x_ref, &base_x_ref, &node_force, &asm.node_mass, h);
+                continue;
             }
-            if pass + 1 == MAX_CONTACT_PASSES {
-                return Err(SubstepFailure::Penetration(report.max_penetration, report.newton_iterations));
-            }
-            // outer pass: re-linearise every constraint at the solution and re-solve,
-            // warm-starting the multipliers of the points that stay constrained
-            let previous: std::collections::HashMap<(u32, u32), f64> =
-                set.rows.iter().zip(&lambda).map(|(r, &l)| ((r.pair, r.point), l)).collect();
-            set = contact::constraints::linearize(contacts, bodies, &asm.dofs, &config, &config, &margins);
-            lambda = set.rows.iter().map(|r| previous.get(&(r.pair, r.point)).copied().unwrap_or(0.0)).collect();
-            if asm.set_extra_stencils(set.stencils()) {
-                cache.matrix = asm.new_matrix();
-            }
+            friction = Some(outcome);
+            break;
         }
-        report.active_contacts = lambda.iter().filter(|&&l| l > 1e-6 * force_scale).count() as u32;
+        report.active_contacts = lambda.iter().filter(|&&l| l > active).count() as u32;
         for c in contacts.iter_mut() {
             c.warm.clear();
+            c.carried.clear();
         }
         for (r, &l) in set.rows.iter().zip(&lambda) {
             contacts[r.pair as usize].warm.insert(r.point, l);
         }
-        // commit: x = x0 + h v for every vertex; contact impulses h lambda J.
+        // corrector: v += M^-1 J^T (r - r_fwd); x = x0 + h v
         let mut impulses: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
         contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
+        if let Some(f) = &friction {
+            let velocities: Vec<Vec<Vec3>> = config
+                .iter()
+                .zip(&terms.x0)
+                .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
+                .collect();
+            let change: Vec<f64> = f.r_new.iter().zip(&f.r_old).map(|(a, b)| a - b).collect();
+            let dx = contact_jacobian::implicit_position_change(&f.contacts, &change, &asm.dofs, &mut cache.chol, h);
+            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                let (s, v) = (s as usize, v as usize);
+                let xn = terms.x0[s][v] + h * velocities[s][v] + Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
+                x[3 * node..3 * node + 3].copy_from_slice(xn.as_slice());
+                config[s][v] = xn;
+            }
+            // reported impulses: the normal ones of the solve plus what friction changed
+            let mut beyond_solve = f.r_new.clone();
+            for (i, c) in f.contacts.iter().enumerate() {
+                beyond_solve[3 * i] -= h * lambda[c.row as usize];
+            }
+            contact_jacobian::add_impulses(&f.contacts, &beyond_solve, &mut impulses);
+            for ((pair, point), force) in f.forwarded(h) {
+                let c = f.contacts.iter().find(|c| c.pair == pair && c.point == point).expect("own contact");
+                let normal = c.frame.row(0).transpose();
+                contacts[pair as usize].carried.insert(point, forwarding::Carried { force, normal });
+            }
+            report.max_penetration = contact::constraints::max_penetration(contacts, &config);
+        }
+        // commit
         for (slot, body) in bodies.iter_mut().enumerate() {
             let Some(body) = body else { continue };
             for &v in &body.animated.vertices {
@@ -451,6 +527,102 @@ impl World {
         };
         self.cache = Some(cache);
         out
+    }
+}
+
+/// What the friction stage of a substep found.
+struct FrictionOutcome {
+    contacts: Vec<FrictionContact>,
+    /// Impulses (3 per contact, contact frames) already in the solved velocities: the
+    /// normal impulses h lambda and the forwarded friction.
+    r_old: Vec<f64>,
+    /// The impulses friction solved for.
+    r_new: Vec<f64>,
+}
+
+impl FrictionOutcome {
+    /// The new friction as forces (world axes) by (pair, point).
+    fn forwarded(&self, h: f64) -> HashMap<(u32, u32), Vec3> {
+        self.contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let t = Vec3::new(0.0, self.r_new[3 * i + 1], self.r_new[3 * i + 2]);
+                ((c.pair, c.point), c.frame.transpose() * t / h)
+            })
+            .collect()
+    }
+
+    /// The new friction as generalised node forces `J^T r_T / h`.
+    fn node_forces(&self, h: f64, dofs: &crate::system::DofMap) -> Vec<Vec3> {
+        let mut out = vec![Vec3::zeros(); dofs.node_count()];
+        for (i, c) in self.contacts.iter().enumerate() {
+            let f = c.frame.transpose() * Vec3::new(0.0, self.r_new[3 * i + 1], self.r_new[3 * i + 2]) / h;
+            for (s, v, b) in &c.terms {
+                let node = dofs.node_of[*s as usize][*v as usize];
+                if node != crate::system::NO_NODE {
+                    out[node as usize] += b.transpose() * f;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The friction stage (DESIGN Sec. 5): on the contacts active after the solve, the
+/// Delassus operator and the relative velocities, then staggered projections from the
+/// impulses already in the velocities (`b = v - W r_old`, so the forwarded friction is not
+/// counted twice).
+#[allow(clippy::too_many_arguments)]
+fn friction_stage(
+    set: &contact::ContactSet,
+    lambda: &[f64],
+    active: f64,
+    contacts: &mut [contact::ContactPair],
+    config: &[Vec<Vec3>],
+    velocities: &[Vec<Vec3>],
+    forwarded: &HashMap<(u32, u32), Vec3>,
+    asm: &Assembly,
+    chol: &mut SparseCholesky,
+    h: f64,
+    cone: crate::friction::ConeKind,
+) -> FrictionOutcome {
+    let fc = contact_jacobian::friction_contacts(set, lambda, active, contacts, config);
+    if fc.is_empty() {
+        return FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() };
+    }
+    let w = contact_jacobian::implicit_delassus(&fc, &asm.dofs, chol, h);
+    let v = contact_jacobian::relative_velocities(&fc, velocities);
+    let mut r_old = vec![0.0; 3 * fc.len()];
+    for (i, c) in fc.iter().enumerate() {
+        r_old[3 * i] = h * lambda[c.row as usize];
+        if let Some(f) = forwarded.get(&(c.pair, c.point)) {
+            let local = c.frame * (f * h);
+            r_old[3 * i + 1] = local.y;
+            r_old[3 * i + 2] = local.z;
+        }
+    }
+    let mut b = vec![0.0; v.len()];
+    crate::friction::Delassus::apply(&w, &r_old, &mut b);
+    for (bi, vi) in b.iter_mut().zip(&v) {
+        *bi = vi - *bi;
+    }
+    let mu: Vec<f64> = fc.iter().map(|c| c.mu).collect();
+    let fsettings = crate::friction::FrictionSettings { cone, ..Default::default() };
+    let r_new = match crate::friction::solve_tangential(&w, &b, &mu, &r_old, &fsettings) {
+        Ok(result) => result.impulses,
+        // a malformed problem (it cannot be, by construction): keep the solve's impulses
+        Err(_) => r_old.clone(),
+    };
+    FrictionOutcome { contacts: fc, r_old, r_new }
+}
+
+/// `x_ref = base + h^2 f / m` per node.
+fn add_node_forces(x_ref: &mut [f64], base: &[f64], force: &[Vec3], mass: &[f64], h: f64) {
+    for (n, f) in force.iter().enumerate() {
+        for k in 0..3 {
+            x_ref[3 * n + k] = base[3 * n + k] + h * h * f[k] / mass[n];
+        }
     }
 }
 

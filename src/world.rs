@@ -26,6 +26,9 @@ pub struct WorldSettings {
     pub friction_iterations: u32,
     /// Threads of the world's own pool; 0: the machine's available parallelism.
     pub thread_count: usize,
+    /// The friction cone (Rust-side option for comparisons): the exact circular cone by
+    /// default, or an inscribed pyramid.
+    pub friction_cone: crate::friction::ConeKind,
 }
 
 impl Default for WorldSettings {
@@ -36,6 +39,7 @@ impl Default for WorldSettings {
             max_iterations: 50,
             friction_iterations: 1,
             thread_count: 0,
+            friction_cone: crate::friction::ConeKind::Polar,
         }
     }
 }
@@ -319,6 +323,10 @@ impl World {
     pub fn set_positions(&mut self, id: BodyId, p: &[Vec3]) -> Result<()> {
         Self::check_count(self.body(id)?, p.len())?;
         check_finite_points("positions", p)?;
+        for c in self.contacts.iter_mut().filter(|c| c.surface_body == id || c.point_body == id) {
+            c.carried.clear();
+            c.warm.clear();
+        }
         let body = self.body_mut(id)?;
         body.positions.copy_from_slice(p);
         let Animated { vertices, targets, .. } = &mut body.animated;
@@ -387,7 +395,7 @@ impl World {
             BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
             BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
         };
-        self.contacts.push(ContactPair { surface_body, point_body, params: *params, surface, points, warm: Default::default() });
+        self.contacts.push(ContactPair { surface_body, point_body, params: *params, surface, points, warm: Default::default(), carried: Default::default() });
         Ok(())
     }
 

@@ -85,4 +85,6 @@ pub struct ContactPair {
     /// Multipliers (N) of the last committed substep by contact point: the next solve's
     /// warm start.
     pub warm: std::collections::HashMap<u32, f64>,
+    /// Friction carried into the next step, by contact point.
+    pub carried: std::collections::HashMap<u32, crate::friction::forwarding::Carried>,
 }

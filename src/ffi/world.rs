@@ -63,6 +63,7 @@ impl ScWorldDef {
             max_iterations: self.max_iterations,
             friction_iterations: self.friction_iterations,
             thread_count: self.thread_count as usize,
+            ..WorldSettings::default()
         }
     }
 }

@@ -64,6 +64,11 @@ mod solver;
 #[cfg(test)]
 mod tests;
 
+// The step's side of friction: contact frames and velocity maps, forwarding.
+pub mod contact_jacobian;
+pub mod forwarding;
+pub mod transport;
+
 pub use delassus::{BlockSparseDelassus, Delassus};
 pub use solver::FrictionProblem;
 

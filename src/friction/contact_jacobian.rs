@@ -1,0 +1,243 @@
+//! The friction contacts of a step: each active contact's frame, and its velocity map
+//! (the paper's parallel-transport approximation, DESIGN Sec. 5): the velocity of the
+//! implicit surface at contact point x is
+//! `u(x) = sum_s wbar_s(x) Q_s(x) (1/3) sum_{p in tri(s)} v_p`, with wbar the normalised
+//! weights and Q_s the minimal rotation taking the sample normal onto the contact normal;
+//! the relative velocity is `v_rel = v_point - u(x)`. For the polygonal baseline,
+//! u is the barycentric interpolation on the closest triangle.
+
+use crate::contact::{ContactPair, ContactSet, ContactSurface};
+use crate::math::{Mat3, Vec3};
+use crate::system::{DofMap, NO_NODE};
+
+use super::transport::{contact_frame, minimal_rotation};
+use super::BlockSparseDelassus;
+use crate::solver::SparseCholesky;
+
+/// One contact as friction sees it.
+#[derive(Clone, Debug)]
+pub struct FrictionContact {
+    /// Index of its row in the step's [`ContactSet`].
+    pub row: u32,
+    pub pair: u32,
+    /// The contact point (a vertex of the pair's point body).
+    pub point: u32,
+    /// Rows (n, t1, t2): world -> contact frame.
+    pub frame: Mat3,
+    /// Coulomb coefficient of its pair.
+    pub mu: f64,
+    /// `v_rel = sum_k B_k v_k` over (body slot, vertex, B_k), both bodies.
+    pub terms: Vec<(u32, u32, Mat3)>,
+}
+
+/// Builds the friction contacts for the rows of `set` whose multiplier exceeds
+/// `threshold` and whose pair has friction, at the configuration `at` (per body slot;
+/// each pair's surface is moved there).
+pub fn friction_contacts(
+    set: &ContactSet,
+    lambda: &[f64],
+    threshold: f64,
+    pairs: &mut [ContactPair],
+    at: &[Vec<Vec3>],
+) -> Vec<FrictionContact> {
+    for pair in pairs.iter_mut() {
+        if pair.params.friction > 0.0 {
+            let slot = pair.surface_body.index as usize;
+            pair.surface.update(&at[slot]);
+        }
+    }
+    let mut out = Vec::new();
+    let mut weights = Vec::new();
+    for (i, (row, &l)) in set.rows.iter().zip(lambda).enumerate() {
+        let pair = &pairs[row.pair as usize];
+        if l <= threshold || pair.params.friction <= 0.0 {
+            continue;
+        }
+        if let Some(c) = velocity_map(pair, row.point, at, &mut weights) {
+            out.push(FrictionContact { row: i as u32, pair: row.pair, mu: pair.params.friction, ..c });
+        }
+    }
+    out
+}
+
+/// The frame and velocity map of contact point `point` of `pair` at `at`; `None` where
+/// the normal is undefined.
+pub fn velocity_map(pair: &ContactPair, point: u32, at: &[Vec<Vec3>], weights: &mut Vec<(u32, f64)>) -> Option<FrictionContact> {
+    let (ss, ps) = (pair.surface_body.index, pair.point_body.index);
+    let q = at[ps as usize][point as usize];
+    let mut terms = vec![(ps, point, Mat3::identity())];
+    let normal = match &pair.surface {
+        ContactSurface::Smooth(s) => {
+            let (_, g) = s.potential_gradient(&q);
+            let n = g.try_normalize(1e-300)?;
+            s.weights(&q, weights);
+            let tris = s.triangles();
+            for &(t, w) in weights.iter() {
+                let qs = minimal_rotation(&s.sample_normal(t), &n) * (-w / 3.0);
+                for &v in &tris[t as usize] {
+                    terms.push((ss, v, qs));
+                }
+            }
+            n
+        }
+        ContactSurface::Polygonal { surface, .. } => {
+            let c = surface.closest_point(&q)?;
+            let tri = surface.triangles()[c.triangle as usize];
+            for k in 0..3 {
+                if c.barycentric[k] != 0.0 {
+                    terms.push((ss, tri[k], Mat3::identity() * -c.barycentric[k]));
+                }
+            }
+            c.gradient.try_normalize(1e-300)?
+        }
+    };
+    // merge repeated vertices (a vertex shared by several triangles of the neighbourhood)
+    terms[1..].sort_by_key(|t| (t.0, t.1));
+    let mut merged: Vec<(u32, u32, Mat3)> = Vec::with_capacity(terms.len());
+    for t in terms {
+        match merged.last_mut() {
+            Some(last) if last.0 == t.0 && last.1 == t.1 => last.2 += t.2,
+            _ => merged.push(t),
+        }
+    }
+    Some(FrictionContact { row: 0, pair: 0, point, frame: contact_frame(&normal), mu: 0.0, terms: merged })
+}
+
+/// Relative velocities in the contact frames (3 per contact) from per-slot vertex velocities.
+pub fn relative_velocities(contacts: &[FrictionContact], velocities: &[Vec<Vec3>]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(3 * contacts.len());
+    for c in contacts {
+        let v: Vec3 = c.terms.iter().map(|(s, v, b)| b * velocities[*s as usize][*v as usize]).sum();
+        out.extend_from_slice((c.frame * v).as_slice());
+    }
+    out
+}
+
+/// The Delassus operator `W = J M^-1 J^T` over the free nodes (lumped masses), in the
+/// contact frames. Vertices without a node (animated, kinematic) have infinite mass.
+pub fn delassus(contacts: &[FrictionContact], dofs: &DofMap, node_mass: &[f64]) -> BlockSparseDelassus {
+    // per node: the contacts touching it with their frame-rotated maps F_i B_ik
+    let mut by_node: Vec<Vec<(usize, Mat3)>> = vec![Vec::new(); dofs.node_count()];
+    for (i, c) in contacts.iter().enumerate() {
+        for (s, v, b) in &c.terms {
+            let node = dofs.node_of[*s as usize][*v as usize];
+            if node != NO_NODE {
+                by_node[node as usize].push((i, c.frame * b));
+            }
+        }
+    }
+    let mut triplets = Vec::new();
+    for (node, list) in by_node.iter().enumerate() {
+        let inv_m = 1.0 / node_mass[node];
+        for (i, fi) in list {
+            for (j, fj) in list {
+                triplets.push((*i, *j, fi * fj.transpose() * inv_m));
+            }
+        }
+    }
+    BlockSparseDelassus::from_triplets(contacts.len(), triplets).expect("consistent contact indices")
+}
+
+/// Adds `M^-1 J^T dr` to the velocities of the free nodes (`dr`: 3 per contact, in the
+/// contact frames), i.e. the velocity change of a change of contact impulse.
+pub fn apply_impulse_change(contacts: &[FrictionContact], dr: &[f64], dofs: &DofMap, node_mass: &[f64], velocities: &mut [Vec<Vec3>]) {
+    for (i, c) in contacts.iter().enumerate() {
+        let world = c.frame.transpose() * Vec3::new(dr[3 * i], dr[3 * i + 1], dr[3 * i + 2]);
+        for (s, v, b) in &c.terms {
+            let node = dofs.node_of[*s as usize][*v as usize];
+            if node != NO_NODE {
+                velocities[*s as usize][*v as usize] += b.transpose() * world / node_mass[node as usize];
+            }
+        }
+    }
+}
+
+/// Adds each contact's impulse `J^T r` (3 per contact, contact frames) to the per-vertex
+/// impulses of both bodies.
+pub fn add_impulses(contacts: &[FrictionContact], r: &[f64], impulses: &mut [Vec<Vec3>]) {
+    for (i, c) in contacts.iter().enumerate() {
+        let world = c.frame.transpose() * Vec3::new(r[3 * i], r[3 * i + 1], r[3 * i + 2]);
+        for (s, v, b) in &c.terms {
+            impulses[*s as usize][*v as usize] += b.transpose() * world;
+        }
+    }
+}
+
+/// `J^T r` over the free nodes (3 per node), `r` in the contact frames.
+fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut [f64]) {
+    out.iter_mut().for_each(|v| *v = 0.0);
+    for (i, c) in contacts.iter().enumerate() {
+        let world = c.frame.transpose() * Vec3::new(r[3 * i], r[3 * i + 1], r[3 * i + 2]);
+        if world == Vec3::zeros() {
+            continue;
+        }
+        for (s, v, b) in &c.terms {
+            let node = dofs.node_of[*s as usize][*v as usize];
+            if node != NO_NODE {
+                let f = b.transpose() * world;
+                for k in 0..3 {
+                    out[3 * node as usize + k] += f[k];
+                }
+            }
+        }
+    }
+}
+
+/// The Delassus operator of the implicit step, `W = J (M + h^2 K)^-1 J^T = J H^-1 J^T / h^2`,
+/// with H the step's Newton matrix whose factor `chol` holds (elastic stiffness and the
+/// contact barrier included): the velocity response of the contacts to an impulse once
+/// the elastic body reacts within the step. With it, friction's corrector is consistent
+/// with the solve; the lumped `J M^-1 J^T` treats contact vertices as free particles, and
+/// when `h^2 k / m` of a vertex is large (soft solids at animation time steps) the
+/// staggered scheme then pumps energy into the body (measured: a sticking block rocks with
+/// growing amplitude at dt = 0.01 s). Dense over the contacts: 3 solves per contact.
+pub fn implicit_delassus(contacts: &[FrictionContact], dofs: &DofMap, chol: &mut SparseCholesky, h: f64) -> BlockSparseDelassus {
+    let m = contacts.len();
+    let n = dofs.node_count();
+    let mut rhs = vec![0.0; 3 * n];
+    let mut unit = vec![0.0; 3 * m];
+    // columns[j][d]: contact-frame responses of every contact to a unit impulse e_d at j
+    let mut triplets = Vec::with_capacity(m * m);
+    let mut cols: Vec<[Vec3; 3]> = vec![[Vec3::zeros(); 3]; m];
+    for j in 0..m {
+        for d in 0..3 {
+            unit.iter_mut().for_each(|v| *v = 0.0);
+            unit[3 * j + d] = 1.0;
+            generalized(contacts, &unit, dofs, &mut rhs);
+            chol.solve_in_place(&mut rhs);
+            for (i, c) in contacts.iter().enumerate() {
+                let mut v = Vec3::zeros();
+                for (s, vtx, b) in &c.terms {
+                    let node = dofs.node_of[*s as usize][*vtx as usize];
+                    if node != NO_NODE {
+                        let k = 3 * node as usize;
+                        v += b * Vec3::new(rhs[k], rhs[k + 1], rhs[k + 2]);
+                    }
+                }
+                cols[i][d] = c.frame * v / (h * h);
+            }
+        }
+        for (i, col) in cols.iter().enumerate() {
+            let block = Mat3::from_columns(col);
+            triplets.push((i, j, block));
+        }
+    }
+    // symmetrise the round-off
+    let mut sym: Vec<(usize, usize, Mat3)> = Vec::with_capacity(triplets.len());
+    let lookup: std::collections::HashMap<(usize, usize), Mat3> = triplets.iter().map(|(i, j, b)| ((*i, *j), *b)).collect();
+    for (i, j, b) in &triplets {
+        let bt = lookup[&(*j, *i)].transpose();
+        sym.push((*i, *j, (b + bt) * 0.5));
+    }
+    BlockSparseDelassus::from_triplets(m, sym).expect("consistent contact indices")
+}
+
+/// The implicit corrector: the position change `h dv = H^-1 J^T dr / h` of the free nodes
+/// (3 per node) for an impulse change `dr` (contact frames).
+pub fn implicit_position_change(contacts: &[FrictionContact], dr: &[f64], dofs: &DofMap, chol: &mut SparseCholesky, h: f64) -> Vec<f64> {
+    let mut rhs = vec![0.0; 3 * dofs.node_count()];
+    generalized(contacts, dr, dofs, &mut rhs);
+    chol.solve_in_place(&mut rhs);
+    rhs.iter_mut().for_each(|v| *v /= h);
+    rhs
+}
