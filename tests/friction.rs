@@ -70,3 +70,125 @@ fn block_slides_with_the_coulomb_acceleration() {
     let a = (mean_velocity(&w, block).x - v_mid) / (30.0 * dt);
     assert!((a - expect).abs() < 0.02 * expect, "a = {a}, expected {expect}");
 }
+
+/// The sliding acceleration at 35 degrees for a slope turned to `azimuths` directions.
+fn slide_accelerations(cone: smoothcontact::friction::ConeKind, azimuths: usize) -> Vec<f64> {
+    let theta = 35f64.to_radians();
+    (0..azimuths)
+        .map(|k| {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / azimuths as f64;
+            let settings =
+                WorldSettings { gravity: tilted_gravity(theta, phi), thread_count: 2, friction_cone: cone, ..Default::default() };
+            let (mut w, _, block) = block_on_plane(settings, 0.5, SurfaceModel::Smooth, 1000.0);
+            let downhill = Vec3::new(phi.cos(), 0.0, phi.sin());
+            let dt = 0.01;
+            let mut v_mid = 0.0;
+            for step in 1..=40 {
+                w.step(dt).unwrap();
+                if step == 20 {
+                    v_mid = mean_velocity(&w, block).dot(&downhill);
+                }
+            }
+            (mean_velocity(&w, block).dot(&downhill) - v_mid) / (20.0 * dt)
+        })
+        .collect()
+}
+
+/// Friction is isotropic: the slope turned to 16 azimuths gives the same acceleration
+/// within 0.5% with the polar cone, while the inscribed 4-sided pyramid shows its known
+/// anisotropy (its friction is weakest across its facets, by up to 1 - cos 45 deg = 29%).
+#[test]
+fn friction_is_isotropic_with_the_polar_cone() {
+    use smoothcontact::friction::ConeKind;
+    let theta = 35f64.to_radians();
+    let expect = G * (theta.sin() - 0.5 * theta.cos());
+    let polar = slide_accelerations(ConeKind::Polar, 16);
+    let (lo, hi) = polar.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &a| (l.min(a), h.max(a)));
+    eprintln!("polar: a in [{lo:.4}, {hi:.4}] (Coulomb {expect:.4})");
+    assert!((hi - lo) / expect < 0.005, "polar spread {lo}..{hi}");
+    assert!((lo - expect).abs() < 0.02 * expect && (hi - expect).abs() < 0.02 * expect);
+    let pyramid = slide_accelerations(ConeKind::Pyramid(4), 8);
+    let (plo, phi) = pyramid.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &a| (l.min(a), h.max(a)));
+    eprintln!("pyramid(4): a in [{plo:.4}, {phi:.4}]");
+    // across a facet the limit is mu cos(45 deg): a = g (sin - 0.707 mu cos)
+    let facet = G * (theta.sin() - 0.5 * std::f64::consts::FRAC_1_SQRT_2 * theta.cos());
+    assert!((phi - facet).abs() < 0.03 * facet, "pyramid max {phi} vs facet-direction {facet}");
+    assert!((phi - plo) / expect > 0.3, "pyramid spread {plo}..{phi} should be large");
+}
+
+/// The onset of sliding does not depend on mass: a plane tilting slowly (2 degrees per
+/// second, from 24 to 30 degrees) sets two blocks of different density sliding at
+/// atan(mu) = 26.57 degrees, within 1 degree, and within 0.5 degree of each other.
+/// Onset: the mean downhill speed first exceeds 1 mm/s (about 0.15 degree after the
+/// true onset at this tilt rate).
+#[test]
+fn onset_of_sliding_is_independent_of_mass() {
+    let onset = |density: f64| -> f64 {
+        let start = 24f64.to_radians();
+        let settings = WorldSettings { gravity: tilted_gravity(start, 0.0), thread_count: 2, ..Default::default() };
+        let (mut w, _, block) = block_on_plane(settings, 0.5, SurfaceModel::Smooth, density);
+        let dt = 0.01;
+        for _ in 0..30 {
+            w.step(dt).unwrap(); // settle at the start angle
+        }
+        let rate = 2f64.to_radians();
+        for k in 1..=300 {
+            let theta = start + rate * k as f64 * dt;
+            let g = tilted_gravity(theta, 0.0);
+            w.set_gravity(g).unwrap();
+            w.step(dt).unwrap();
+            if mean_velocity(&w, block).x > 1e-3 {
+                return theta.to_degrees();
+            }
+        }
+        panic!("no onset by 30 degrees");
+    };
+    let (a, b) = (onset(500.0), onset(2000.0));
+    let expect = 0.5f64.atan().to_degrees();
+    eprintln!("onset: {a:.2} deg (rho 500), {b:.2} deg (rho 2000), atan(mu) = {expect:.2}");
+    assert!((a - expect).abs() < 1.0 && (b - expect).abs() < 1.0);
+    assert!((a - b).abs() < 0.5);
+}
+
+/// Two-body friction between soft solids: a block pulled by a horizontal force on top of
+/// another block that rests on a frictionless floor drags it along when the force is
+/// below the threshold: both move together with a = F / (m_top + m_bottom) (2%), the
+/// relative velocity stays ~0.
+#[test]
+fn soft_block_drags_the_block_under_it() {
+    let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 1.0, 0.0, 20);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
+    let bottom = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    let (p, t) = box_tets(Vec3::new(0.02, 0.1, 0.02), Vec3::new(0.08, 0.16, 0.08), [2, 2, 2]);
+    let top = w.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
+    w.add_contact(ground, bottom, &ContactParams::default()).unwrap(); // frictionless floor
+    let rough = ContactParams { friction: 0.5, ..Default::default() };
+    w.add_contact(bottom, top, &rough).unwrap();
+    w.add_contact(top, bottom, &rough).unwrap();
+    let dt = 0.01;
+    for _ in 0..20 {
+        w.step(dt).unwrap(); // settle
+    }
+    let m_top: f64 = w.masses(top).unwrap().iter().sum();
+    let m_bottom: f64 = w.masses(bottom).unwrap().iter().sum();
+    // F = 0.3 m_top g: the bottom block needs m_b F / (m_t + m_b) = 0.26 m_t g of friction < 0.5 m_t g
+    let f_total = 0.3 * m_top * G;
+    let masses = w.masses(top).unwrap().to_vec();
+    let forces: Vec<Vec3> = masses.iter().map(|m| Vec3::new(f_total * m / m_top, 0.0, 0.0)).collect();
+    w.set_external_forces(top, Some(&forces)).unwrap();
+    let mut v_mid = (0.0, 0.0);
+    for k in 1..=40 {
+        w.step(dt).unwrap();
+        if k == 20 {
+            v_mid = (mean_velocity(&w, top).x, mean_velocity(&w, bottom).x);
+        }
+    }
+    let (vt, vb) = (mean_velocity(&w, top).x, mean_velocity(&w, bottom).x);
+    let expect = f_total / (m_top + m_bottom);
+    let (at, ab) = ((vt - v_mid.0) / (20.0 * dt), (vb - v_mid.1) / (20.0 * dt));
+    eprintln!("drag: a_top {at:.4}, a_bottom {ab:.4}, expected {expect:.4}; v {vt:.4} / {vb:.4}");
+    assert!((at - expect).abs() < 0.02 * expect && (ab - expect).abs() < 0.02 * expect);
+    assert!((vt - vb).abs() < 0.02 * vb.abs());
+}
