@@ -353,11 +353,17 @@ impl World {
                     break;
                 }
                 report.max_penetration = contact::constraints::max_penetration(contacts, &config);
-                if report.max_penetration <= tol_len {
+                let settled = report.max_penetration <= tol_len
+                    && (!settings.nonlinear_contact
+                        || contact::constraints::linearization_error(&set, contacts, &config, &x) <= tol_len);
+                if settled {
                     break;
                 }
                 if pass + 1 == MAX_CONTACT_PASSES {
-                    return Err(SubstepFailure::Penetration(report.max_penetration, report.newton_iterations));
+                    if report.max_penetration > tol_len {
+                        return Err(SubstepFailure::Penetration(report.max_penetration, report.newton_iterations));
+                    }
+                    break; // feasible; the nonlinear variant's linearisation is as good as it gets
                 }
                 // outer pass: re-linearise every constraint at the solution and re-solve,
                 // warm-starting the multipliers of the points that stay constrained

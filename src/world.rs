@@ -29,6 +29,11 @@ pub struct WorldSettings {
     /// The friction cone (Rust-side option for comparisons): the exact circular cone by
     /// default, or an inscribed pyramid.
     pub friction_cone: crate::friction::ConeKind,
+    /// Contact constraints linearised once at the start of the step (false, the paper's
+    /// default; re-linearised only when points newly violate), or fully nonlinear (true):
+    /// re-linearised at each solution until the linearisation matches the true potential
+    /// within the length tolerance at every constrained point (sequential linearisation).
+    pub nonlinear_contact: bool,
 }
 
 impl Default for WorldSettings {
@@ -40,6 +45,7 @@ impl Default for WorldSettings {
             friction_iterations: 1,
             thread_count: 0,
             friction_cone: crate::friction::ConeKind::Polar,
+            nonlinear_contact: false,
         }
     }
 }

@@ -149,3 +149,26 @@ fn two_soft_blocks_stack() {
     let max_bottom = w.positions(bottom).unwrap().iter().fold(f64::NEG_INFINITY, |m, p| m.max(p.y));
     assert!(min_top > 0.09 && max_bottom < min_top + 2e-3, "top at {min_top}, bottom up to {max_bottom}");
 }
+
+/// Both constraint variants on a curved surface: a soft block resting on a kinematic
+/// sphere. Linearised once per step (re-linearised on violation) and fully nonlinear,
+/// each keeps penetration within tolerance and carries the weight (1%).
+#[test]
+fn linearised_and_nonlinear_constraints_on_a_curved_surface() {
+    for nonlinear in [false, true] {
+        let mut w = World::new(WorldSettings { thread_count: 2, nonlinear_contact: nonlinear, ..Default::default() }).unwrap();
+        let (sp, st) = smoothcontact::mesh::generate::icosphere(Vec3::new(0.05, -0.3, 0.05), 0.3, 4);
+        let dome = w.add_kinematic_mesh(sp, st).unwrap();
+        let (p, t) = box_tets(Vec3::new(0.0, 0.001, 0.0), Vec3::new(0.1, 0.101, 0.1), [3, 3, 3]);
+        let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+        w.add_contact(dome, block, &ContactParams::default()).unwrap();
+        let dt = 0.01;
+        for step in 0..40 {
+            w.step(dt).unwrap();
+            assert!(w.step_stats().max_penetration <= tol_len(&w, block) * 1.0001, "nonlinear {nonlinear}, step {step}");
+        }
+        let mass: f64 = w.masses(block).unwrap().iter().sum();
+        let up: f64 = w.contact_impulses(block).unwrap().iter().map(|i| i.y).sum();
+        assert!((up - mass * G * dt).abs() < 0.01 * mass * G * dt, "nonlinear {nonlinear}: {up} vs {}", mass * G * dt);
+    }
+}

@@ -121,6 +121,28 @@ pub fn max_penetration(pairs: &mut [ContactPair], at: &[Vec<Vec3>]) -> f64 {
     worst
 }
 
+/// The largest gap between the linearised and the true constraint values at the
+/// configuration `at` (whose unknowns are `x`), over the rows of `set`; surfaces are moved to `at`.
+pub fn linearization_error(set: &ContactSet, pairs: &mut [ContactPair], at: &[Vec<Vec3>], x: &[f64]) -> f64 {
+    let mut lin = vec![0.0; set.linear.len()];
+    set.linear.eval(x, &mut lin);
+    for pair in pairs.iter_mut() {
+        pair.surface.update(&at[pair.surface_body.index as usize]);
+    }
+    set.rows
+        .par_iter()
+        .zip(&lin)
+        .map(|(row, c)| {
+            let pair = &pairs[row.pair as usize];
+            let q = at[pair.point_body.index as usize][row.point as usize];
+            let (phi, _) = pair.surface.potential_gradient(&q);
+            (phi - pair.params.offset - c).abs()
+        })
+        .collect::<Vec<f64>>()
+        .into_iter()
+        .fold(0.0f64, f64::max)
+}
+
 /// Adds each row's impulse `h lambda_i J_i` to the per-vertex impulses of both bodies.
 pub fn add_impulses(set: &ContactSet, pairs: &[ContactPair], lambda: &[f64], h: f64, impulses: &mut [Vec<Vec3>]) {
     for (row, &l) in set.rows.iter().zip(lambda) {
