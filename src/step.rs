@@ -321,8 +321,13 @@ impl World {
         let mut lambda: Vec<f64> =
             set.rows.iter().map(|r| contacts[r.pair as usize].warm.get(&r.point).copied().unwrap_or(0.0)).collect();
         let active = 1e-6 * force_scale;
-        let mut friction: Option<FrictionOutcome> = None;
-        for round in 0..settings.friction_iterations {
+        // `friction`: the outcome of the last friction stage, and whether its impulses are
+        // already in the solved positions (applied as forces in a final solve) or still to
+        // be applied by the corrector.
+        let mut friction: Option<(FrictionOutcome, bool)> = None;
+        let mut resolve_with: Option<FrictionOutcome> = None;
+        let mut round = 0;
+        loop {
             // solve: elasticity + inertia + forwarded friction, under the contact constraints
             for pass in 0..MAX_CONTACT_PASSES {
                 let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
@@ -375,18 +380,26 @@ impl World {
                     cache.matrix = asm.new_matrix();
                 }
             }
+            if let Some(outcome) = resolve_with.take() {
+                friction = Some((outcome, true));
+                break;
+            }
             if !has_friction {
                 break;
             }
-            // friction: staggered projections on the active contacts at the solution
+            // friction: the tangential projection on the active contacts at the solution
             let velocities: Vec<Vec<Vec3>> = config
                 .iter()
                 .zip(&terms.x0)
                 .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
                 .collect();
-            let outcome = friction_stage(&set, &lambda, active, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
-            let last = round + 1 == settings.friction_iterations || outcome.contacts.is_empty();
-            if !last {
+            let outcome =
+                friction_stage(&set, &lambda, active, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
+            round += 1;
+            if outcome.contacts.is_empty() {
+                break;
+            }
+            if round < settings.friction_iterations {
                 // another round: the new friction becomes the forwarded force and the
                 // elasticity solve runs again from here
                 forwarded = outcome.forwarded(h);
@@ -394,8 +407,30 @@ impl World {
                 add_node_forces(&mut terms.x_ref, &base_x_ref, &node_force, &asm.node_mass, h);
                 continue;
             }
-            friction = Some(outcome);
-            break;
+            // corrector: x = x0 + h (v + M^-1 J^T (r - r_old)), through the step's matrix
+            let change: Vec<f64> = outcome.r_new.iter().zip(&outcome.r_old).map(|(a, b)| a - b).collect();
+            let dx = contact_jacobian::implicit_position_change(&outcome.contacts, &change, &asm.dofs, &mut cache.chol, h);
+            let mut corrected = config.clone();
+            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                corrected[s as usize][v as usize] += Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
+            }
+            let penetration = contact::constraints::max_penetration(contacts, &corrected);
+            if penetration <= tol_len {
+                config = corrected;
+                for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                    x[3 * node..3 * node + 3].copy_from_slice(config[s as usize][v as usize].as_slice());
+                }
+                report.max_penetration = penetration;
+                friction = Some((outcome, false));
+                break;
+            }
+            // The correction would push points into a surface (its elastic response moves
+            // contact points that carry no normal force): instead solve once more with the
+            // new friction as a force, under the constraints.
+            forwarded = outcome.forwarded(h);
+            let node_force = outcome.node_forces(h, &asm.dofs);
+            add_node_forces(&mut terms.x_ref, &base_x_ref, &node_force, &asm.node_mass, h);
+            resolve_with = Some(outcome);
         }
         report.active_contacts = lambda.iter().filter(|&&l| l > active).count() as u32;
         for c in contacts.iter_mut() {
@@ -405,35 +440,21 @@ impl World {
         for (r, &l) in set.rows.iter().zip(&lambda) {
             contacts[r.pair as usize].warm.insert(r.point, l);
         }
-        // corrector: v += M^-1 J^T (r - r_fwd); x = x0 + h v
+        // impulses: the normal ones of the solve, plus friction (and, after a corrector,
+        // the normal change it made)
         let mut impulses: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
         contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
-        if let Some(f) = &friction {
-            let velocities: Vec<Vec<Vec3>> = config
-                .iter()
-                .zip(&terms.x0)
-                .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
-                .collect();
-            let change: Vec<f64> = f.r_new.iter().zip(&f.r_old).map(|(a, b)| a - b).collect();
-            let dx = contact_jacobian::implicit_position_change(&f.contacts, &change, &asm.dofs, &mut cache.chol, h);
-            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
-                let (s, v) = (s as usize, v as usize);
-                let xn = terms.x0[s][v] + h * velocities[s][v] + Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
-                x[3 * node..3 * node + 3].copy_from_slice(xn.as_slice());
-                config[s][v] = xn;
+        if let Some((f, in_solve)) = &friction {
+            let mut extra = f.r_new.clone();
+            for i in 0..f.contacts.len() {
+                extra[3 * i] = if *in_solve { 0.0 } else { f.r_new[3 * i] - f.r_old[3 * i] };
             }
-            // reported impulses: the normal ones of the solve plus what friction changed
-            let mut beyond_solve = f.r_new.clone();
-            for (i, c) in f.contacts.iter().enumerate() {
-                beyond_solve[3 * i] -= h * lambda[c.row as usize];
-            }
-            contact_jacobian::add_impulses(&f.contacts, &beyond_solve, &mut impulses);
+            contact_jacobian::add_impulses(&f.contacts, &extra, &mut impulses);
             for ((pair, point), force) in f.forwarded(h) {
                 let c = f.contacts.iter().find(|c| c.pair == pair && c.point == point).expect("own contact");
                 let normal = c.frame.row(0).transpose();
                 contacts[pair as usize].carried.insert(point, forwarding::Carried { force, normal });
             }
-            report.max_penetration = contact::constraints::max_penetration(contacts, &config);
         }
         // commit
         for (slot, body) in bodies.iter_mut().enumerate() {

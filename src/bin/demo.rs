@@ -1,13 +1,15 @@
-//! The demo scene (the README's main job): a soft beam clamped at one end swings down
-//! under gravity. Writes each frame as OBJ (surface) and VTK (tets) plus per-step stats
-//! (CSV) under `out/demo/` (or the folder given as the first argument).
+//! The demo scene (the README's main job): a soft cube is thrown onto a kinematic ground
+//! with friction (mu = 0.5): it lands, slides, tips a little and comes to rest. Writes
+//! each frame as OBJ (the cube's surface and the ground) and VTK (the cube's tets), plus
+//! per-step statistics (CSV), under `out/demo/` (or the folder given as the first argument).
 
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
+use smoothcontact::contact::ContactParams;
 use smoothcontact::math::Vec3;
-use smoothcontact::mesh::generate::box_tets;
+use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::mesh::write::{write_obj, write_vtk_tets};
 use smoothcontact::{SolidParams, World, WorldSettings};
 
@@ -15,23 +17,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "out/demo".into()));
     fs::create_dir_all(&out)?;
     let mut world = World::new(WorldSettings::default())?;
-    let (positions, tets) = box_tets(Vec3::zeros(), Vec3::new(0.4, 0.05, 0.05), [16, 2, 2]);
-    let params = SolidParams { youngs_modulus: 2e5, damping: 0.002, ..Default::default() };
-    let beam = world.add_solid(&params, positions.clone(), tets.clone())?;
-    let clamp: Vec<u32> = (0..positions.len() as u32).filter(|&i| positions[i as usize].x == 0.0).collect();
-    world.set_animated_vertices(beam, &clamp)?;
+    let (gp, gt) = ground_grid(0.5, 0.0, 1.0, 0.0, 20);
+    let ground = world.add_kinematic_mesh(gp.clone(), gt.clone())?;
+    let (positions, tets) = box_tets(Vec3::new(0.0, 0.15, -0.05), Vec3::new(0.1, 0.25, 0.05), [4, 4, 4]);
+    let cube = world.add_solid(&SolidParams::default(), positions.clone(), tets.clone())?;
+    world.set_velocities(cube, &vec![Vec3::new(1.5, 0.0, 0.0); positions.len()])?;
+    world.add_contact(ground, cube, &ContactParams { friction: 0.5, ..Default::default() })?;
+    write_obj(&mut BufWriter::new(File::create(out.join("ground.obj"))?), "ground", &gp, &gt)?;
 
     let (fps, frames, substeps) = (30.0, 60, 2);
     let dt = 1.0 / (fps * substeps as f64);
     let mut stats = BufWriter::new(File::create(out.join("stats.csv"))?);
-    writeln!(stats, "frame,step,newton_iterations,substeps,residual,seconds,tip_y")?;
-    let tip = (0..positions.len()).max_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x)).unwrap_or(0);
-    let triangles = world.surface_triangles(beam)?.to_vec();
+    writeln!(stats, "frame,step,newton_iterations,substeps,active_contacts,max_penetration,residual,seconds,centre_x,centre_y")?;
+    let triangles = world.surface_triangles(cube)?.to_vec();
     let mut total = 0.0;
+    let mut worst_penetration: f64 = 0.0;
+    let centre = |w: &World| -> Result<Vec3, smoothcontact::Error> {
+        let x = w.positions(cube)?;
+        Ok(x.iter().sum::<Vec3>() / x.len() as f64)
+    };
     for frame in 0..=frames {
-        let x = world.positions(beam)?;
-        write_obj(&mut BufWriter::new(File::create(out.join(format!("frame_{frame:04}.obj")))?), "beam", x, &triangles)?;
-        write_vtk_tets(&mut BufWriter::new(File::create(out.join(format!("frame_{frame:04}.vtk")))?), x, &tets)?;
+        let x = world.positions(cube)?;
+        write_obj(&mut BufWriter::new(File::create(out.join(format!("cube_{frame:04}.obj")))?), "cube", x, &triangles)?;
+        write_vtk_tets(&mut BufWriter::new(File::create(out.join(format!("cube_{frame:04}.vtk")))?), x, &tets)?;
         if frame == frames {
             break;
         }
@@ -39,23 +47,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             world.step(dt)?;
             let st = world.step_stats();
             total += st.seconds;
+            worst_penetration = worst_penetration.max(st.max_penetration);
+            let c = centre(&world)?;
             writeln!(
                 stats,
-                "{frame},{s},{},{},{:e},{:e},{}",
-                st.newton_iterations,
-                st.substeps,
-                st.residual,
-                st.seconds,
-                world.positions(beam)?[tip].y
+                "{frame},{s},{},{},{},{:e},{:e},{:e},{},{}",
+                st.newton_iterations, st.substeps, st.active_contacts, st.max_penetration, st.residual, st.seconds, c.x, c.y
             )?;
         }
     }
+    let c = centre(&world)?;
     println!(
-        "demo: {} tets, {} frames in {:.3} s of stepping; tip at y = {:.4} m; frames and stats.csv in {}",
+        "demo: {} tets, {} frames ({} steps) in {:.3} s of stepping; the cube came to rest at x = {:.3} m, \
+         centre height {:.4} m; worst penetration {:.2e} m; frames and stats.csv in {}",
         tets.len(),
         frames,
+        frames * substeps,
         total,
-        world.positions(beam)?[tip].y,
+        c.x,
+        c.y,
+        worst_penetration,
         out.display()
     );
     Ok(())
