@@ -40,6 +40,9 @@ pub struct StepCache {
     pub(crate) interior: InteriorPointWorkspace,
 }
 
+/// Above this many friction contacts the friction stage uses the lumped Delassus operator.
+pub const IMPLICIT_DELASSUS_MAX_CONTACTS: usize = 256;
+
 /// Outer contact passes per substep (re-linearisations when points newly violate).
 pub const MAX_CONTACT_PASSES: usize = 5;
 
@@ -52,6 +55,8 @@ pub struct SubstepReport {
     pub active_contacts: u32,
     /// m, committed positions.
     pub max_penetration: f64,
+    /// Wall time of the friction stage (s).
+    pub friction_seconds: f64,
 }
 
 /// Why a substep failed (with the Newton iterations it spent).
@@ -179,6 +184,7 @@ impl World {
                 stats.residual = report.last_step / scale;
                 stats.active_contacts = report.active_contacts;
                 stats.max_penetration = report.max_penetration;
+                stats.friction_seconds += report.friction_seconds;
                 Ok(())
             }
             Err(failure) => {
@@ -393,9 +399,11 @@ impl World {
                 .zip(&terms.x0)
                 .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
                 .collect();
+            let friction_started = Instant::now();
             let outcome =
                 friction_stage(&set, &lambda, active, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
             round += 1;
+            report.friction_seconds += friction_started.elapsed().as_secs_f64();
             if outcome.contacts.is_empty() {
                 break;
             }
@@ -408,6 +416,7 @@ impl World {
                 continue;
             }
             // corrector: x = x0 + h (v + M^-1 J^T (r - r_old)), through the step's matrix
+            let corrector_started = Instant::now();
             let change: Vec<f64> = outcome.r_new.iter().zip(&outcome.r_old).map(|(a, b)| a - b).collect();
             let dx = contact_jacobian::implicit_position_change(&outcome.contacts, &change, &asm.dofs, &mut cache.chol, h);
             let mut corrected = config.clone();
@@ -415,6 +424,7 @@ impl World {
                 corrected[s as usize][v as usize] += Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
             }
             let penetration = contact::constraints::max_penetration(contacts, &corrected);
+            report.friction_seconds += corrector_started.elapsed().as_secs_f64();
             if penetration <= tol_len {
                 config = corrected;
                 for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
@@ -618,7 +628,15 @@ fn friction_stage(
     if fc.is_empty() {
         return FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() };
     }
-    let w = contact_jacobian::implicit_delassus(&fc, &asm.dofs, chol, h);
+    // The implicit Delassus costs 3 solves per contact and is dense: beyond
+    // IMPLICIT_DELASSUS_MAX_CONTACTS the lumped one (sparse) is used; with the implicit
+    // corrector it under-corrects (the elastic body is stiffer than free particles), which
+    // is stable but needs a few steps to reach sticking.
+    let w = if fc.len() <= IMPLICIT_DELASSUS_MAX_CONTACTS {
+        contact_jacobian::implicit_delassus(&fc, &asm.dofs, chol, h)
+    } else {
+        contact_jacobian::delassus(&fc, &asm.dofs, &asm.node_mass)
+    };
     let v = contact_jacobian::relative_velocities(&fc, velocities);
     let mut r_old = vec![0.0; 3 * fc.len()];
     for (i, c) in fc.iter().enumerate() {

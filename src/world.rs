@@ -89,6 +89,9 @@ pub struct StepStats {
     pub max_penetration: f64,
     /// Wall time of the last step, all attempts (s).
     pub seconds: f64,
+    /// Of which the friction stage (frames, Delassus, projections, corrector), committed
+    /// substeps (s). Rust-side only.
+    pub friction_seconds: f64,
 }
 
 /// Process-wide generation counter: ids are never reused, across worlds too.
