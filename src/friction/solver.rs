@@ -94,33 +94,33 @@ impl FrictionProblem {
         if let Some(i) = mu.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
             return Err(Error::invalid_argument(format!("friction: mu[{i}] = {} must be finite and >= 0", mu[i])));
         }
-        // Read the rows once (in parallel, each row in its own order).
-        let rows: Vec<Vec<(u32, Mat3)>> = (0..m)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|i| {
-                let mut row = Vec::new();
-                w.row_blocks(i, &mut |j, blk| row.push((j as u32, *blk)));
-                row.sort_by_key(|&(j, _)| j);
-                row
-            })
-            .collect();
-        for (i, row) in rows.iter().enumerate() {
-            if let Some(&(j, _)) = row.iter().find(|(j, _)| *j as usize >= m) {
-                return Err(Error::invalid_argument(format!("friction: W row {i} has a block in column {j} >= {m}")));
-            }
-            if row.windows(2).any(|p| p[0].0 == p[1].0) {
-                return Err(Error::invalid_argument(format!("friction: W row {i} repeats a column")));
-            }
-            if let Some((j, _)) = row.iter().find(|(_, blk)| !blk.iter().all(|x| x.is_finite())) {
-                return Err(Error::invalid_argument(format!("friction: W block ({i}, {j}) is not finite")));
-            }
+        // Pass 1: the block pattern (column indices only), checked for range and repeats.
+        let mut pptr = Vec::with_capacity(m + 1);
+        pptr.push(0usize);
+        let mut pcols: Vec<u32> = Vec::new();
+        let mut bad: Option<String> = None;
+        let mut mark = vec![usize::MAX; m];
+        for i in 0..m {
+            w.row_blocks(i, &mut |j, _| {
+                if j >= m {
+                    bad.get_or_insert_with(|| format!("friction: W row {i} has a block in column {j} >= {m}"));
+                } else if mark[j] == i {
+                    bad.get_or_insert_with(|| format!("friction: W row {i} repeats column {j}"));
+                } else {
+                    mark[j] = i;
+                    pcols.push(j as u32);
+                }
+            });
+            pptr.push(pcols.len());
+        }
+        if let Some(msg) = bad {
+            return Err(Error::invalid_argument(msg));
         }
         // Greedy colouring in the caller's order: no two coupled contacts share a colour.
         let mut colour = vec![u32::MAX; m];
         let mut seen = Vec::<usize>::new(); // seen[c] == i + 1: colour c is taken by a neighbour of i
         for i in 0..m {
-            for &(j, _) in &rows[i] {
+            for &j in &pcols[pptr[i]..pptr[i + 1]] {
                 let cj = colour[j as usize];
                 if cj != u32::MAX {
                     seen[cj as usize] = i + 1;
@@ -146,30 +146,42 @@ impl FrictionProblem {
         for k in 0..colours {
             colour_ptr[k + 1] += colour_ptr[k];
         }
-        // Compact rows in solver order.
+        // Compact rows in solver order (blocks in the caller's column order within a row).
+        let nnz = pcols.len();
         let mut row_ptr = Vec::with_capacity(m + 1);
         row_ptr.push(0);
-        let (mut cols, mut tt, mut tn, mut nt, mut nn) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut cols = Vec::with_capacity(nnz);
+        let (mut tt, mut tn, mut nt, mut nn) =
+            (Vec::with_capacity(nnz), Vec::with_capacity(nnz), Vec::with_capacity(nnz), Vec::with_capacity(nnz));
         let (mut d_tt, mut d_tn, mut d_nn) = (Vec::with_capacity(m), Vec::with_capacity(m), Vec::with_capacity(m));
         let mut trace_sum = 0.0;
         for &orig in &perm {
             let i = orig as usize;
-            let mut row: Vec<(u32, &Mat3)> = rows[i].iter().map(|(j, blk)| (inv[*j as usize], blk)).collect();
-            row.sort_by_key(|&(j, _)| j);
             let mut diag = Mat3::zeros();
-            for (j, blk) in row {
-                if j == inv[i] {
+            let mut finite = true;
+            let mut count = 0usize;
+            // Pass 2: the values, straight into the compact rows.
+            w.row_blocks(i, &mut |j, blk| {
+                finite &= blk.iter().all(|x| x.is_finite());
+                count += 1;
+                if j == i {
                     diag = *blk;
-                    continue;
+                    return;
                 }
-                cols.push(j);
+                cols.push(inv[j]);
                 tt.push([blk[(1, 1)], blk[(1, 2)], blk[(2, 1)], blk[(2, 2)]]);
                 tn.push([blk[(1, 0)], blk[(2, 0)]]);
                 nt.push([blk[(0, 1)], blk[(0, 2)]]);
                 nn.push(blk[(0, 0)]);
+            });
+            if !finite {
+                return Err(Error::invalid_argument(format!("friction: W row {i} is not finite")));
+            }
+            if count != pptr[i + 1] - pptr[i] {
+                return Err(Error::invalid_argument(format!("friction: W row {i} changed between two reads")));
             }
             row_ptr.push(cols.len());
-            // Symmetrised diagonal tangential block.
+            // Symmetrised diagonal block parts.
             d_tt.push(Sym2 { a: diag[(1, 1)], b: 0.5 * (diag[(1, 2)] + diag[(2, 1)]), c: diag[(2, 2)] });
             d_tn.push([0.5 * (diag[(1, 0)] + diag[(0, 1)]), 0.5 * (diag[(2, 0)] + diag[(0, 2)])]);
             d_nn.push(diag[(0, 0)]);
