@@ -8,7 +8,8 @@
 //! the contacts stick). Cold start: r_N from the diagonal, r_T = 0; warm start: the
 //! previous solution with `b` perturbed by 1%.
 //!
-//! `cargo bench --bench friction` (prints medians of its own runs, then criterion's).
+//! `cargo bench --bench friction` (prints medians of its own runs on 1 and 2 threads, then
+//! criterion's on the global pool).
 
 use std::time::Instant;
 
@@ -81,9 +82,9 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn report() {
+fn report(threads: usize) {
     let settings = FrictionSettings::default();
-    println!("friction stage, polar cone, default settings {settings:?}");
+    println!("friction stage, polar cone, {threads} thread(s), default settings {settings:?}");
     println!("{:>22} {:>8} {:>7} {:>9} {:>9} {:>7} {:>9} {:>10} {:>10}", "case", "contacts", "colours", "setup ms", "solve ms", "rounds", "sweeps", "residual", "warm ms");
     for (label, n, patch) in [("grid 8-nbr", 10, 2), ("grid 8-nbr", 32, 2), ("grid 8-nbr", 100, 2), ("dense 24-nbr", 32, 3), ("dense 24-nbr", 100, 3)] {
         let (w, b, mu, r0) = problem(n, patch);
@@ -141,7 +142,10 @@ fn report() {
 }
 
 fn bench(c: &mut Criterion) {
-    report();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| report(threads));
+    }
     let settings = FrictionSettings::default();
     let mut g = c.benchmark_group("friction_staggered");
     g.sample_size(10);

@@ -86,11 +86,15 @@ pub(crate) fn disc_minimiser(a: &Sym2, c: [f64; 2], radius: f64) -> [f64; 2] {
             [-c[0], -c[1]]
         }
     };
-    polar_newton(a, c, radius, radius, start[1].atan2(start[0]))
+    let n = (start[0] * start[0] + start[1] * start[1]).sqrt();
+    polar_newton(a, c, radius, radius, [start[0] / n, start[1] / n])
 }
 
 /// Projected Newton method on `(rho, theta)`, `x = rho (cos theta, sin theta)`, with
-/// `0 <= rho <= radius` and `theta` free, from `(rho, theta)`.
+/// `0 <= rho <= radius` and `theta` free, from `rho0` and the unit vector
+/// `u0 = (cos theta0, sin theta0)`. The angle is carried as its unit vector `u` and each
+/// step `dtheta` applied as the exact rotation of `u` by `dtheta`, which saves the
+/// `atan2` and one `sin_cos` per call without changing the method.
 ///
 /// Gradient and exact Hessian, with `u = (cos, sin)`, `u' = (-sin, cos)`, `g = A x + c`:
 /// `q_rho = u.g`, `q_theta = rho u'.g`,
@@ -111,9 +115,9 @@ pub(crate) fn disc_minimiser(a: &Sym2, c: [f64; 2], radius: f64) -> [f64; 2] {
 /// `q_theta = 0` makes `g` parallel to `u`, and then `g = 0` (inside) or `g = -lambda u`,
 /// `lambda >= 0` (on the circle). The spurious stationary points of the circle alone have
 /// `q_rho > 0` and are left inwards.
-pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0: f64) -> [f64; 2] {
+pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, u0: [f64; 2]) -> [f64; 2] {
     let mut rho = rho0.clamp(0.0, radius);
-    let mut theta = theta0;
+    let mut u = u0;
     let scale = a.max_eig().max(0.0);
     let mut x = [0.0, 0.0];
     let mut have_x = false;
@@ -124,18 +128,15 @@ pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0
             if gn == 0.0 {
                 return [0.0, 0.0];
             }
-            theta = (-c[1]).atan2(-c[0]);
-            let u = [-c[0] / gn, -c[1] / gn];
+            u = [-c[0] / gn, -c[1] / gn];
             let uau = a.quad(u, u);
             rho = if uau > gn / radius { gn / uau } else { radius };
             have_x = false;
             continue;
         }
-        let (s, co) = theta.sin_cos();
-        let u = [co, s];
-        let up = [-s, co];
+        let up = [-u[1], u[0]];
         if !have_x {
-            x = [rho * co, rho * s];
+            x = [rho * u[0], rho * u[1]];
         }
         let ax = a.mul(x);
         let g = [ax[0] + c[0], ax[1] + c[1]];
@@ -165,9 +166,8 @@ pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0
             // here and carries no information, so take the full Newton step (the next one
             // is ~step^2 / radius).
             rho = (rho + d_r).clamp(0.0, radius);
-            theta += d_t;
-            let (sn, cn) = theta.sin_cos();
-            x = [rho * cn, rho * sn];
+            u = rotate(u, d_t);
+            x = [rho * u[0], rho * u[1]];
             have_x = true;
             if step <= 1e-9 * radius {
                 return x;
@@ -180,26 +180,34 @@ pub(crate) fn polar_newton(a: &Sym2, c: [f64; 2], radius: f64, rho0: f64, theta0
         let mut accepted = None;
         for _ in 0..40 {
             let rn = (rho + alpha * d_r).clamp(0.0, radius);
-            let tn = theta + alpha * d_t;
-            let (sn, cn) = tn.sin_cos();
-            let xn = [rn * cn, rn * sn];
+            let un = rotate(u, alpha * d_t);
+            let xn = [rn * un[0], rn * un[1]];
             let fnew = q(a, c, xn);
-            let pred = g_r * (rn - rho) + g_t * (tn - theta);
+            let pred = g_r * (rn - rho) + g_t * alpha * d_t;
             if fnew <= f0 + 1e-4 * pred && (pred < 0.0 || fnew < f0) {
-                accepted = Some((rn, tn, xn));
+                accepted = Some((rn, un, xn));
                 break;
             }
             alpha *= 0.5;
         }
-        let Some((rn, tn, xn)) = accepted else {
+        let Some((rn, un, xn)) = accepted else {
             return x; // no decrease left at machine precision: converged
         };
         rho = rn;
-        theta = tn;
+        u = un;
         x = xn;
         have_x = true;
     }
     x
+}
+
+/// `u` rotated by the angle `t` (renormalised against drift).
+#[inline]
+fn rotate(u: [f64; 2], t: f64) -> [f64; 2] {
+    let (s, c) = t.sin_cos();
+    let v = [c * u[0] - s * u[1], s * u[0] + c * u[1]];
+    let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    [v[0] / n, v[1] / n]
 }
 
 /// `-H^-1 grad` with `H`'s eigenvalues replaced by `max(|lambda|, floor)`.

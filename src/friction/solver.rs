@@ -249,13 +249,16 @@ impl FrictionProblem {
         while iterations < settings.max_iterations {
             iterations += 1;
             let (rn0, rt0) = (rn.clone(), rt.clone());
-            let s = self.tangential_sweeps(&rn, &mut rt, cone, settings.max_sweeps, settings.sweep_tolerance);
+            // Inexact early projections: a tenth of the last round's change is enough
+            // while the rounds still move (never looser than 1e-2, never tighter than asked).
+            let inner = settings.sweep_tolerance.max((0.1 * change).min(1e-2));
+            let s = self.tangential_sweeps(&rn, &mut rt, cone, settings.max_sweeps, inner);
             sweeps += s.count;
-            let s2 = self.normal_sweeps(&mut rn, &rt, settings.max_sweeps, settings.sweep_tolerance);
+            let s2 = self.normal_sweeps(&mut rn, &rt, settings.max_sweeps, inner);
             sweeps += s2.count;
             inner_ok = s.converged && s2.converged;
             change = self.relative_w_change(&rn0, &rt0, &rn, &rt);
-            if change <= settings.tolerance {
+            if change <= settings.tolerance && inner <= settings.sweep_tolerance.max(0.1 * settings.tolerance) {
                 converged = inner_ok;
                 break;
             }
@@ -333,7 +336,9 @@ impl FrictionProblem {
     #[inline]
     fn map_colour<T: Send>(s: usize, e: usize, out: &mut Vec<T>, f: impl Fn(usize) -> T + Sync + Send) {
         if e - s >= PARALLEL_MIN {
-            (s..e).into_par_iter().with_min_len(PARALLEL_MIN / 2).map(f).collect_into_vec(out);
+            // A few pieces per thread: each piece is cheap, and waking threads is not.
+            let piece = ((e - s) / (4 * rayon::current_num_threads())).max(PARALLEL_MIN / 2);
+            (s..e).into_par_iter().with_min_len(piece).map(f).collect_into_vec(out);
         } else {
             out.clear();
             out.extend((s..e).map(f));

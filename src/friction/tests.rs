@@ -432,14 +432,14 @@ fn polar_newton_leaves_rho_zero() {
         let radius = rng.range(0.01, 2.0);
         // Start at rho = 0 pointing the wrong way (along +c, where the theta-gradient is 0).
         let theta = c[1].atan2(c[0]) + rng.range(-0.1, 0.1);
-        let x = polar_newton(&a, c, radius, 0.0, theta);
+        let x = polar_newton(&a, c, radius, 0.0, [theta.cos(), theta.sin()]);
         let y = secular_reference(&a, c, radius);
         let err = ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / radius;
         assert!(err < 1e-12, "case {case}: {x:?} vs {y:?}");
     }
     // c = 0: rho = 0 is optimal and stays.
     let a = Sym2 { a: 1.0, b: 0.2, c: 0.5 };
-    assert_eq!(polar_newton(&a, [0.0, 0.0], 1.0, 0.0, 1.0), [0.0, 0.0]);
+    assert_eq!(polar_newton(&a, [0.0, 0.0], 1.0, 0.0, [0.6, 0.8]), [0.0, 0.0]);
 }
 
 #[test]
