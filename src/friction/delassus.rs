@@ -9,8 +9,10 @@ use crate::math::Mat3;
 /// `3m x 3m` matrix of 3x3 blocks, each contact ordered (normal, tangent 1, tangent 2).
 ///
 /// `W` may be singular (a rigid body contributes rank <= 6 over all of its contacts).
-/// The solvers read it once per solve through [`Delassus::row_blocks`] into their own
-/// compact, reordered copy, so an implementation only has to be correct, not fast.
+/// [`FrictionProblem::new`](super::FrictionProblem::new) reads it through
+/// [`Delassus::row_blocks`] only (twice: the pattern, then the values) into its own
+/// compact, colour-ordered copy, so an implementation only has to be correct, not fast.
+/// `diagonal_block` and `apply` are for callers and checks.
 pub trait Delassus: Sync {
     /// The number of contacts `m`.
     fn contact_count(&self) -> usize;

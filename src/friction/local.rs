@@ -3,6 +3,9 @@
 //! over an inscribed regular polygon (the pyramidal baseline, exact active-set enumeration),
 //! and over `x >= 0` in one dimension (the normal projection).
 
+// `!(x > 0.0)` is meant: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 /// A symmetric 2x2 matrix `[[a, b], [b, c]]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct Sym2 {

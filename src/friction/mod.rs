@@ -43,13 +43,18 @@
 //! result is from the KKT conditions.
 //!
 //! # Stopping rules
-//! * A projection stops when one sweep changes the impulses by at most
-//!   [`FrictionSettings::sweep_tolerance`] relative, in the block-diagonal W-norm
-//!   (`sqrt(sum_i d_i^T W_ii d_i)` over `sqrt(sum_i r_i^T W_ii r_i)`), or after
-//!   [`FrictionSettings::max_sweeps`] sweeps.
+//! * A projection stops when one sweep changes the impulses by at most its tolerance
+//!   relative, in the block-diagonal W-norm (`sqrt(sum_i d_i^T W_ii d_i)` over
+//!   `sqrt(sum_i r_i^T W_ii r_i)`), or after [`FrictionSettings::max_sweeps`] sweeps. The
+//!   tolerance is [`FrictionSettings::sweep_tolerance`] for a tangential projection alone;
+//!   inside staggered projections it starts at 1e-2 and is a tenth of the previous round's
+//!   change, never below `sweep_tolerance` (inexact early rounds, exact last ones).
 //! * Staggered projections stop when one round (tangential + normal projection) changes
 //!   `r` by at most [`FrictionSettings::tolerance`] relative in the W-norm
-//!   (`|r - r_prev|_W <= tol |r|_W`), or after [`FrictionSettings::max_iterations`] rounds.
+//!   (`|r - r_prev|_W <= tol |r|_W`) with inner projections at least as tight as
+//!   `max(sweep_tolerance, tolerance / 10)`, or after [`FrictionSettings::max_iterations`]
+//!   rounds; a last tangential projection then puts `r_T` in the cone of the final `r_N`.
+//! * Either way [`FrictionResult::residual`] is a stopping-rule-independent check.
 //!
 //! # Pyramidal baseline
 //! [`ConeKind::Pyramid`]`(k)` replaces each disc by the inscribed regular `k`-gon with
