@@ -326,7 +326,6 @@ impl World {
         let mut report = SubstepReport::default();
         let mut lambda: Vec<f64> =
             set.rows.iter().map(|r| contacts[r.pair as usize].warm.get(&r.point).copied().unwrap_or(0.0)).collect();
-        let active = 1e-6 * force_scale;
         // `friction`: the outcome of the last friction stage, and whether its impulses are
         // already in the solved positions (applied as forces in a final solve) or still to
         // be applied by the corrector.
@@ -400,8 +399,10 @@ impl World {
                 .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
                 .collect();
             let friction_started = Instant::now();
+            // friction acts wherever the normal impulse is not negligible (a lightly loaded
+            // contact may sit a little off the surface and still carry load)
             let outcome =
-                friction_stage(&set, &lambda, active, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
+                friction_stage(&set, &lambda, 1e-6 * force_scale, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
             round += 1;
             report.friction_seconds += friction_started.elapsed().as_secs_f64();
             if outcome.contacts.is_empty() {
@@ -442,7 +443,7 @@ impl World {
             add_node_forces(&mut terms.x_ref, &base_x_ref, &node_force, &asm.node_mass, h);
             resolve_with = Some(outcome);
         }
-        report.active_contacts = lambda.iter().filter(|&&l| l > active).count() as u32;
+        report.active_contacts = active_rows(&set, &x, &lambda, 1e-6 * force_scale, tol_len).iter().filter(|&&a| a).count() as u32;
         for c in contacts.iter_mut() {
             c.warm.clear();
             c.carried.clear();
@@ -660,6 +661,15 @@ fn friction_stage(
         Err(_) => r_old.clone(),
     };
     FrictionOutcome { contacts: fc, r_old, r_new }
+}
+
+/// The contacts counted as active at the solution `x`: a non-negligible multiplier and the
+/// point at the surface (its linearised gap within 100 length tolerances). Constraints
+/// off the surface keep only the barrier's residual multiplier `mu / s`, which is not contact.
+fn active_rows(set: &contact::ContactSet, x: &[f64], lambda: &[f64], min_lambda: f64, tol_len: f64) -> Vec<bool> {
+    let mut c = vec![0.0; set.linear.len()];
+    set.linear.eval(x, &mut c);
+    c.iter().zip(lambda).map(|(&c, &l)| l > min_lambda && c <= 100.0 * tol_len).collect()
 }
 
 /// `x_ref = base + h^2 f / m` per node.
