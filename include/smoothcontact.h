@@ -37,6 +37,14 @@
 
 
 /**
+ * A standalone implicit surface (opaque), for hosts that want the potential, e.g. to draw
+ * it. Made by `sc_implicit_surface_create`, freed by `sc_implicit_surface_destroy`.
+ * Immutable once made: `sc_implicit_surface_potential` may run on any number of threads at
+ * once on the same surface.
+ */
+typedef struct ScImplicitSurface ScImplicitSurface;
+
+/**
  * A simulation world (opaque). Made by `sc_world_create`, freed by `sc_world_destroy`.
  * One world is mutated by one thread at a time; `const ScWorld*` calls may run
  * concurrently with each other. Each world runs its parallel work on its own thread pool.
@@ -167,6 +175,46 @@ typedef struct ScSolidDef {
 } ScSolidDef;
 
 /**
+ * Which potential a contact surface uses. Read as a 32-bit integer; unknown values are
+ * refused with SC_ERROR_INVALID_ARGUMENT. (A `uint32_t` typedef with constants, so that no
+ * value is undefined behaviour.)
+ */
+typedef uint32_t ScSurfaceModel;
+
+/**
+ * Parameters of a contact pair, or of a standalone implicit surface. Make it with
+ * `sc_default_contact_def()`, then edit the fields.
+ */
+typedef struct ScContactDef {
+  /**
+   * Coulomb coefficient mu, >= 0 and finite; default 0.
+   */
+  double friction;
+  /**
+   * Kernel radius / base radius, > 0 and finite; default 1.5. The base radius is the
+   * largest centroid-to-vertex distance over the surface's triangles of positive area,
+   * in the rest shape.
+   */
+  double radius_multiplier;
+  /**
+   * eps of the local kernel, > 0 and finite; default 1e-3.
+   */
+  double kernel_tolerance;
+  /**
+   * Contact offset (m), finite; default 0: points are kept at phi >= offset.
+   */
+  double offset;
+  /**
+   * Default SC_SURFACE_SMOOTH.
+   */
+  ScSurfaceModel surface;
+  /**
+   * Set by sc_default_contact_def; do not touch.
+   */
+  uint32_t internal_cookie;
+} ScContactDef;
+
+/**
  * Success.
  */
 #define SC_OK 0
@@ -216,6 +264,16 @@ typedef struct ScSolidDef {
  * Classic neo-Hookean; needs poisson_ratio >= 0.
  */
 #define SC_ELASTIC_NEO_HOOKEAN 1
+
+/**
+ * The MLS implicit surface (the paper's method); the default.
+ */
+#define SC_SURFACE_SMOOTH 0
+
+/**
+ * Baseline: signed distance to the triangle mesh.
+ */
+#define SC_SURFACE_POLYGONAL 1
 
 #ifdef __cplusplus
 extern "C" {
@@ -464,6 +522,115 @@ ScStatus sc_world_add_kinematic_mesh(struct ScWorld *world,
                                      const uint32_t *triangles,
                                      size_t triangle_count,
                                      struct ScBodyId *out_body);
+
+/**
+ * The default contact parameters, with the cookie set. Does not change the last error
+ * message.
+ */
+struct ScContactDef sc_default_contact_def(void);
+
+/**
+ * Declares contact: the points of `point_body` (a solid's boundary vertices, or every
+ * vertex of a kinematic mesh) are kept at phi >= def->offset, phi being the potential of
+ * the surface of `surface_body` (a solid's outward boundary, or a mesh's own triangles).
+ * The surface's kernel radius is fixed from the surface body's rest shape. An ordered pair
+ * may be declared once; declare the reverse pair too for two-way surface contact. A body
+ * with itself, a second declaration, or two kinematic bodies: SC_ERROR_INVALID_ARGUMENT
+ * (checked after the def's fields).
+ *
+ * # Safety
+ * `world` is NULL or a live world; `def` is NULL or points to an `ScContactDef`.
+ */
+ScStatus sc_world_add_contact(struct ScWorld *world,
+                              struct ScBodyId surface_body,
+                              struct ScBodyId point_body,
+                              const struct ScContactDef *def);
+
+/**
+ * Removes the declared pair (surface_body, point_body); the reverse pair, if declared,
+ * stays. A pair that was not declared is SC_ERROR_INVALID_ARGUMENT. Removing a body
+ * removes its pairs by itself.
+ *
+ * # Safety
+ * `world` is NULL or a live world.
+ */
+ScStatus sc_world_remove_contact(struct ScWorld *world,
+                                 struct ScBodyId surface_body,
+                                 struct ScBodyId point_body);
+
+/**
+ * The impulse (N s, world axes) that acted on each vertex of the body during the last step:
+ * normal plus friction, summed over all its contact pairs (as points and as surface) and all
+ * committed substeps; `vertex_count` points, 3 floats each, and `vertex_count` must equal the
+ * body's vertex count. A block resting on a ground facing +y receives +y impulses summing to
+ * its weight times dt; the ground receives the opposite. Zero before the first step. On
+ * failure the buffer is not written.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `out_impulses` is NULL or valid for `3 * vertex_count`
+ * writes.
+ */
+ScStatus sc_body_get_contact_impulses(const struct ScWorld *world,
+                                      struct ScBodyId body,
+                                      float *out_impulses,
+                                      size_t vertex_count);
+
+/**
+ * Builds the implicit surface of a triangle mesh, once, from these positions: `positions`
+ * holds `vertex_count` points (m, 3 floats each), `triangles` holds `triangle_count`
+ * triangles (3 vertex indices each), counter-clockwise seen from outside (phi > 0); never
+ * reoriented. `def->surface` is honoured (SC_SURFACE_POLYGONAL: the signed distance to the
+ * mesh), as are radius_multiplier and kernel_tolerance; `def->friction` is checked but has
+ * no effect, and `def->offset` is checked but not subtracted.
+ *
+ * vertex_count 0, triangle_count 0 or a non-finite coordinate is SC_ERROR_INVALID_ARGUMENT.
+ * An index >= vertex_count or a repeated index in a triangle is SC_ERROR_INVALID_MESH.
+ * Zero-area triangles are accepted and carry no sample, but a mesh with no triangle of
+ * positive area has no surface at all: SC_ERROR_INVALID_MESH. On failure `*out_surface` is
+ * set to NULL.
+ *
+ * # Safety
+ * `positions` is NULL or valid for `3 * vertex_count` reads, `triangles` for
+ * `3 * triangle_count`; `def` is NULL or points to an `ScContactDef`; `out_surface` is NULL
+ * or valid for a write.
+ */
+ScStatus sc_implicit_surface_create(const float *positions,
+                                    size_t vertex_count,
+                                    const uint32_t *triangles,
+                                    size_t triangle_count,
+                                    const struct ScContactDef *def,
+                                    struct ScImplicitSurface **out_surface);
+
+/**
+ * Frees a surface. NULL is a no-op. Does not change the last error message.
+ *
+ * # Safety
+ * `surface` is NULL or a live surface from `sc_implicit_surface_create`, not used
+ * afterwards (and not in use by another thread).
+ */
+void sc_implicit_surface_destroy(struct ScImplicitSurface *surface);
+
+/**
+ * The potential phi (m) at each of `point_count` points (3 floats each) into
+ * `out_potentials` (one float per point) and, unless `out_gradients` is NULL, its gradient
+ * into `out_gradients` (3 floats per point). phi < 0 inside, > 0 outside. SC_SURFACE_SMOOTH:
+ * the MLS potential within the kernel radius of the samples, beyond it the background
+ * potential (the signed distance to the closest sample); SC_SURFACE_POLYGONAL: the signed
+ * distance to the mesh everywhere. def->offset is not subtracted. A non-finite point is
+ * SC_ERROR_INVALID_ARGUMENT (the message names its index). point_count 0 is fine (the
+ * pointers may then be NULL). Runs on the calling thread; any number of threads may query
+ * one surface at once. On failure the output buffers are not written.
+ *
+ * # Safety
+ * `surface` is NULL or a live surface; `points` is NULL or valid for `3 * point_count`
+ * reads; `out_potentials` is NULL or valid for `point_count` writes; `out_gradients` is
+ * NULL or valid for `3 * point_count` writes.
+ */
+ScStatus sc_implicit_surface_potential(const struct ScImplicitSurface *surface,
+                                       const float *points,
+                                       size_t point_count,
+                                       float *out_potentials,
+                                       float *out_gradients);
 
 #ifdef __cplusplus
 }  // extern "C"

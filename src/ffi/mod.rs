@@ -26,8 +26,14 @@ pub mod body;
 pub mod solid;
 // sc_world_add_kinematic_mesh.
 pub mod kinematic;
+// ScSurfaceModel, ScContactDef, contact pairs, contact impulses.
+pub mod contact;
+// ScImplicitSurface: the potential of a triangle mesh on its own.
+pub mod implicit_surface;
 
 pub use body::*;
+pub use contact::*;
+pub use implicit_surface::*;
 pub use kinematic::*;
 pub use solid::*;
 pub use status::*;

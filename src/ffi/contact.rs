@@ -1,0 +1,417 @@
+//! Contact between bodies: `ScSurfaceModel`, `ScContactDef`, `sc_world_add_contact`,
+//! `sc_world_remove_contact`, `sc_body_get_contact_impulses`.
+//!
+//! `sc_world_add_contact` checks, in order: NULL pointers (world, def), the handles
+//! (surface_body, then point_body), the def cookie, the def's fields in declaration order,
+//! then the pair itself (the same body twice, two kinematic bodies, a pair already declared;
+//! all SC_ERROR_INVALID_ARGUMENT).
+
+use super::args::{check_vertex_count, require, require_buffer, write_points};
+use super::body::{check_body, ScBodyId};
+use super::defs::{check_def, Def};
+use super::status::{guard, guard_query, Failure, FfiResult, ScStatus, SC_ERROR_INTERNAL};
+use super::world::{world_mut, world_ref, ScWorld};
+use crate::contact::{ContactParams, SurfaceModel};
+
+/// Which potential a contact surface uses. Read as a 32-bit integer; unknown values are
+/// refused with SC_ERROR_INVALID_ARGUMENT. (A `uint32_t` typedef with constants, so that no
+/// value is undefined behaviour.)
+pub type ScSurfaceModel = u32;
+
+/// The MLS implicit surface (the paper's method); the default.
+pub const SC_SURFACE_SMOOTH: ScSurfaceModel = 0;
+/// Baseline: signed distance to the triangle mesh.
+pub const SC_SURFACE_POLYGONAL: ScSurfaceModel = 1;
+
+/// Parameters of a contact pair, or of a standalone implicit surface. Make it with
+/// `sc_default_contact_def()`, then edit the fields.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScContactDef {
+    /// Coulomb coefficient mu, >= 0 and finite; default 0.
+    pub friction: f64,
+    /// Kernel radius / base radius, > 0 and finite; default 1.5. The base radius is the
+    /// largest centroid-to-vertex distance over the surface's triangles of positive area,
+    /// in the rest shape.
+    pub radius_multiplier: f64,
+    /// eps of the local kernel, > 0 and finite; default 1e-3.
+    pub kernel_tolerance: f64,
+    /// Contact offset (m), finite; default 0: points are kept at phi >= offset.
+    pub offset: f64,
+    /// Default SC_SURFACE_SMOOTH.
+    pub surface: ScSurfaceModel,
+    /// Set by sc_default_contact_def; do not touch.
+    pub internal_cookie: u32,
+}
+
+impl Def for ScContactDef {
+    const COOKIE: u32 = 0x5343_6364; // "SCcd"
+    const TYPE_NAME: &'static str = "ScContactDef";
+    const MAKER: &'static str = "sc_default_contact_def";
+    fn cookie(&self) -> u32 {
+        self.internal_cookie
+    }
+}
+
+fn surface_from_c(surface: ScSurfaceModel) -> FfiResult<SurfaceModel> {
+    match surface {
+        SC_SURFACE_SMOOTH => Ok(SurfaceModel::Smooth),
+        SC_SURFACE_POLYGONAL => Ok(SurfaceModel::Polygonal),
+        other => Err(Failure::invalid_argument(format!(
+            "def->surface = {other} is not an ScSurfaceModel (SC_SURFACE_SMOOTH = 0, \
+             SC_SURFACE_POLYGONAL = 1)"
+        ))),
+    }
+}
+
+fn surface_to_c(surface: SurfaceModel) -> ScSurfaceModel {
+    match surface {
+        SurfaceModel::Smooth => SC_SURFACE_SMOOTH,
+        SurfaceModel::Polygonal => SC_SURFACE_POLYGONAL,
+    }
+}
+
+impl ScContactDef {
+    /// The Rust parameters, checked field by field in declaration order (the first bad
+    /// field is reported): the doubles, then `surface`. The kernel is the default one (the
+    /// kernel choice is a Rust-only option).
+    pub(crate) fn to_params(self) -> FfiResult<ContactParams> {
+        let mut params = ContactParams {
+            friction: self.friction,
+            radius_multiplier: self.radius_multiplier,
+            kernel_tolerance: self.kernel_tolerance,
+            offset: self.offset,
+            ..ContactParams::default()
+        };
+        params.validate()?;
+        params.surface = surface_from_c(self.surface)?;
+        Ok(params)
+    }
+}
+
+/// The default contact parameters, with the cookie set. Does not change the last error
+/// message.
+#[no_mangle]
+pub extern "C" fn sc_default_contact_def() -> ScContactDef {
+    let broken = ScContactDef {
+        friction: 0.0,
+        radius_multiplier: 0.0,
+        kernel_tolerance: 0.0,
+        offset: 0.0,
+        surface: SC_SURFACE_SMOOTH,
+        internal_cookie: 0,
+    };
+    guard_query("sc_default_contact_def", broken, || {
+        let p = ContactParams::default();
+        ScContactDef {
+            friction: p.friction,
+            radius_multiplier: p.radius_multiplier,
+            kernel_tolerance: p.kernel_tolerance,
+            offset: p.offset,
+            surface: surface_to_c(p.surface),
+            internal_cookie: ScContactDef::COOKIE,
+        }
+    })
+}
+
+/// Declares contact: the points of `point_body` (a solid's boundary vertices, or every
+/// vertex of a kinematic mesh) are kept at phi >= def->offset, phi being the potential of
+/// the surface of `surface_body` (a solid's outward boundary, or a mesh's own triangles).
+/// The surface's kernel radius is fixed from the surface body's rest shape. An ordered pair
+/// may be declared once; declare the reverse pair too for two-way surface contact. A body
+/// with itself, a second declaration, or two kinematic bodies: SC_ERROR_INVALID_ARGUMENT
+/// (checked after the def's fields).
+///
+/// # Safety
+/// `world` is NULL or a live world; `def` is NULL or points to an `ScContactDef`.
+#[no_mangle]
+pub unsafe extern "C" fn sc_world_add_contact(
+    world: *mut ScWorld,
+    surface_body: ScBodyId,
+    point_body: ScBodyId,
+    def: *const ScContactDef,
+) -> ScStatus {
+    guard("sc_world_add_contact", || {
+        let w = world_mut(world, "world")?;
+        require(def, "def")?;
+        let (surface_id, _) = check_body(w, surface_body, "surface_body")?;
+        let (point_id, _) = check_body(w, point_body, "point_body")?;
+        let def = *def;
+        check_def(&def, "def")?;
+        let params = def.to_params()?;
+        w.add_contact(surface_id, point_id, &params)?;
+        Ok(())
+    })
+}
+
+/// Removes the declared pair (surface_body, point_body); the reverse pair, if declared,
+/// stays. A pair that was not declared is SC_ERROR_INVALID_ARGUMENT. Removing a body
+/// removes its pairs by itself.
+///
+/// # Safety
+/// `world` is NULL or a live world.
+#[no_mangle]
+pub unsafe extern "C" fn sc_world_remove_contact(
+    world: *mut ScWorld,
+    surface_body: ScBodyId,
+    point_body: ScBodyId,
+) -> ScStatus {
+    guard("sc_world_remove_contact", || {
+        let w = world_mut(world, "world")?;
+        let (surface_id, _) = check_body(w, surface_body, "surface_body")?;
+        let (point_id, _) = check_body(w, point_body, "point_body")?;
+        w.remove_contact(surface_id, point_id)?;
+        Ok(())
+    })
+}
+
+/// The impulse (N s, world axes) that acted on each vertex of the body during the last step:
+/// normal plus friction, summed over all its contact pairs (as points and as surface) and all
+/// committed substeps; `vertex_count` points, 3 floats each, and `vertex_count` must equal the
+/// body's vertex count. A block resting on a ground facing +y receives +y impulses summing to
+/// its weight times dt; the ground receives the opposite. Zero before the first step. On
+/// failure the buffer is not written.
+///
+/// # Safety
+/// `world` is NULL or a live world; `out_impulses` is NULL or valid for `3 * vertex_count`
+/// writes.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_get_contact_impulses(
+    world: *const ScWorld,
+    body: ScBodyId,
+    out_impulses: *mut f32,
+    vertex_count: usize,
+) -> ScStatus {
+    guard("sc_body_get_contact_impulses", || {
+        let w = world_ref(world, "world")?;
+        require_buffer(out_impulses, vertex_count, "out_impulses", "vertex_count")?;
+        let (id, n) = check_body(w, body, "body")?;
+        check_vertex_count(vertex_count, n, "vertex_count")?;
+        let impulses = w.contact_impulses(id)?;
+        if impulses.len() != n {
+            return Err(Failure::new(
+                SC_ERROR_INTERNAL,
+                format!("the body has {n} vertices but {} contact impulses", impulses.len()),
+            ));
+        }
+        write_points(out_impulses, impulses);
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::CStr;
+    use std::ptr::{null, null_mut};
+
+    use super::*;
+    use crate::ffi::*;
+
+    fn last() -> String {
+        unsafe { CStr::from_ptr(sc_last_error_message()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    const TET_X: [f32; 12] = [0., 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1.];
+    const TET_T: [u32; 4] = [0, 1, 2, 3];
+    const GROUND_X: [f32; 12] = [-2., -0.1, -2., 2., -0.1, -2., 2., -0.1, 2., -2., -0.1, 2.];
+    const GROUND_T: [u32; 6] = [0, 2, 1, 0, 3, 2];
+
+    /// A world with a tet, a kinematic ground and a second kinematic mesh.
+    struct Scene {
+        w: *mut ScWorld,
+        tet: ScBodyId,
+        ground: ScBodyId,
+        plate: ScBodyId,
+    }
+
+    impl Scene {
+        fn new() -> Scene {
+            let def = sc_default_world_def();
+            let mut w = null_mut();
+            let mut tet = ScBodyId::default();
+            let mut ground = ScBodyId::default();
+            let mut plate = ScBodyId::default();
+            unsafe {
+                assert_eq!(sc_world_create(&def, &mut w), SC_OK);
+                let sdef = sc_default_solid_def();
+                let st = sc_world_add_solid(w, &sdef, TET_X.as_ptr(), 4, TET_T.as_ptr(), 1, &mut tet);
+                assert_eq!(st, SC_OK, "{}", last());
+                for id in [&mut ground, &mut plate] {
+                    let st = sc_world_add_kinematic_mesh(w, GROUND_X.as_ptr(), 4, GROUND_T.as_ptr(), 2, id);
+                    assert_eq!(st, SC_OK, "{}", last());
+                }
+            }
+            Scene { w, tet, ground, plate }
+        }
+    }
+
+    impl Drop for Scene {
+        fn drop(&mut self) {
+            unsafe { sc_world_destroy(self.w) };
+        }
+    }
+
+    #[test]
+    fn default_def_matches_the_contract_and_has_its_own_cookie() {
+        let d = sc_default_contact_def();
+        assert_eq!(
+            (d.friction, d.radius_multiplier, d.kernel_tolerance, d.offset),
+            (0.0, 1.5, 1e-3, 0.0)
+        );
+        assert_eq!(d.surface, SC_SURFACE_SMOOTH);
+        assert_ne!(d.internal_cookie, 0);
+        assert_ne!(d.internal_cookie, sc_default_world_def().internal_cookie);
+        assert_ne!(d.internal_cookie, sc_default_solid_def().internal_cookie);
+        assert_eq!(std::mem::size_of::<ScContactDef>(), 40);
+        assert_eq!(d.to_params().unwrap(), ContactParams::default());
+    }
+
+    #[test]
+    fn add_contact_checks_in_the_order_of_the_contract() {
+        let s = Scene::new();
+        let good = sc_default_contact_def();
+        let mut zeroed = good;
+        zeroed.internal_cookie = 0;
+        zeroed.friction = -1.0;
+        let removed = {
+            let mut id = ScBodyId::default();
+            let st = unsafe {
+                sc_world_add_kinematic_mesh(s.w, GROUND_X.as_ptr(), 4, GROUND_T.as_ptr(), 2, &mut id)
+            };
+            assert_eq!(st, SC_OK);
+            assert_eq!(unsafe { sc_world_remove_body(s.w, id) }, SC_OK);
+            id
+        };
+        unsafe {
+            assert_eq!(sc_world_add_contact(null_mut(), s.ground, s.tet, &good), SC_ERROR_NULL_ARGUMENT);
+            assert!(last().contains("world is NULL"), "{}", last());
+            // NULL before handles, handles before the cookie, surface_body before point_body.
+            assert_eq!(sc_world_add_contact(s.w, removed, s.tet, null()), SC_ERROR_NULL_ARGUMENT);
+            assert!(last().contains("def is NULL"), "{}", last());
+            assert_eq!(sc_world_add_contact(s.w, removed, removed, &zeroed), SC_ERROR_INVALID_HANDLE);
+            assert!(last().starts_with("sc_world_add_contact: surface_body = "), "{}", last());
+            assert_eq!(sc_world_add_contact(s.w, s.ground, removed, &zeroed), SC_ERROR_INVALID_HANDLE);
+            assert!(last().contains("point_body = "), "{}", last());
+            // The cookie before values, values before the pair.
+            assert_eq!(sc_world_add_contact(s.w, s.tet, s.tet, &zeroed), SC_ERROR_UNINITIALIZED_DEF);
+            assert!(last().contains("ScContactDef"), "{}", last());
+            let mut def = good;
+            def.friction = -1.0;
+            def.surface = 9;
+            assert_eq!(sc_world_add_contact(s.w, s.tet, s.tet, &def), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("def->friction = -1"), "{}", last());
+            def.friction = 0.5;
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("def->surface = 9"), "{}", last());
+            assert_eq!(sc_world_add_contact(s.w, s.tet, s.tet, &good), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("same body"), "{}", last());
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.plate, &good), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("kinematic"), "{}", last());
+            // A good pair, then the same pair again; the reverse pair is another pair.
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &good), SC_OK, "{}", last());
+            assert_eq!(last(), "");
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &good), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("already declared"), "{}", last());
+            def.surface = SC_SURFACE_POLYGONAL;
+            assert_eq!(sc_world_add_contact(s.w, s.tet, s.ground, &def), SC_OK, "{}", last());
+        }
+    }
+
+    #[test]
+    fn remove_contact_needs_a_declared_pair_and_then_it_can_be_declared_again() {
+        let s = Scene::new();
+        let def = sc_default_contact_def();
+        unsafe {
+            assert_eq!(sc_world_remove_contact(null_mut(), s.ground, s.tet), SC_ERROR_NULL_ARGUMENT);
+            assert_eq!(sc_world_remove_contact(s.w, s.ground, s.tet), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("no contact"), "{}", last());
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK);
+            // The reverse pair was not declared.
+            assert_eq!(sc_world_remove_contact(s.w, s.tet, s.ground), SC_ERROR_INVALID_ARGUMENT);
+            assert_eq!(
+                sc_world_remove_contact(s.w, ScBodyId::default(), s.tet),
+                SC_ERROR_INVALID_HANDLE
+            );
+            assert_eq!(sc_world_remove_contact(s.w, s.ground, s.tet), SC_OK, "{}", last());
+            assert_eq!(sc_world_remove_contact(s.w, s.ground, s.tet), SC_ERROR_INVALID_ARGUMENT);
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK, "{}", last());
+            // Removing a body removes its pairs: the ground's id is gone, and a new ground
+            // can be paired with the tet again.
+            assert_eq!(sc_world_remove_body(s.w, s.ground), SC_OK);
+            assert_eq!(sc_world_remove_contact(s.w, s.ground, s.tet), SC_ERROR_INVALID_HANDLE);
+            assert_eq!(sc_world_add_contact(s.w, s.plate, s.tet, &def), SC_OK, "{}", last());
+        }
+    }
+
+    #[test]
+    fn impulses_are_zero_before_a_step_and_never_written_on_failure() {
+        let s = Scene::new();
+        let def = sc_default_contact_def();
+        let mut buf = [7.0f32; 15];
+        unsafe {
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK);
+            assert_eq!(
+                sc_body_get_contact_impulses(null(), s.tet, buf.as_mut_ptr(), 4),
+                SC_ERROR_NULL_ARGUMENT
+            );
+            assert_eq!(sc_body_get_contact_impulses(s.w, s.tet, null_mut(), 4), SC_ERROR_NULL_ARGUMENT);
+            assert!(last().contains("out_impulses is NULL but vertex_count = 4"), "{}", last());
+            assert_eq!(
+                sc_body_get_contact_impulses(s.w, ScBodyId::default(), buf.as_mut_ptr(), 4),
+                SC_ERROR_INVALID_HANDLE
+            );
+            for n in [0, 3, 5] {
+                assert_eq!(
+                    sc_body_get_contact_impulses(s.w, s.tet, buf.as_mut_ptr(), n),
+                    SC_ERROR_INVALID_ARGUMENT
+                );
+                assert!(last().contains("but the body has 4 vertices"), "{}", last());
+            }
+            assert!(buf.iter().all(|&v| v == 7.0));
+            assert_eq!(sc_body_get_contact_impulses(s.w, s.tet, buf.as_mut_ptr(), 4), SC_OK);
+            assert!(buf[..12].iter().all(|&v| v == 0.0) && buf[12..].iter().all(|&v| v == 7.0));
+        }
+    }
+
+    #[test]
+    fn a_tet_resting_on_the_ground_gets_its_weight_as_impulse() {
+        // The tet (volume 1/6 m^3, rho 1000) starts 1 mm above the ground plane y = -0.1.
+        // Over the last 100 steps the impulses sum to the weight times the time up to the
+        // change of momentum, which is small once it rests (the soft tet still vibrates a
+        // little, so single steps are not compared).
+        let s = Scene::new();
+        let mut def = sc_default_contact_def();
+        def.friction = 0.5;
+        let mut x = TET_X;
+        for v in 0..4 {
+            x[3 * v + 1] -= 0.099;
+        }
+        let dt = 0.01;
+        let mut p = [0f32; 12];
+        let mut q = [0f32; 12];
+        let mut on_tet = [0f64; 3];
+        let mut on_ground = [0f64; 3];
+        unsafe {
+            assert_eq!(sc_body_set_positions(s.w, s.tet, x.as_ptr(), 4), SC_OK);
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK);
+            for step in 0..200 {
+                assert_eq!(sc_world_step(s.w, dt), SC_OK, "{}", last());
+                if step < 100 {
+                    continue;
+                }
+                assert_eq!(sc_body_get_contact_impulses(s.w, s.tet, p.as_mut_ptr(), 4), SC_OK);
+                assert_eq!(sc_body_get_contact_impulses(s.w, s.ground, q.as_mut_ptr(), 4), SC_OK);
+                for k in 0..3 {
+                    on_tet[k] += p.chunks(3).map(|c| c[k] as f64).sum::<f64>();
+                    on_ground[k] += q.chunks(3).map(|c| c[k] as f64).sum::<f64>();
+                }
+            }
+        }
+        let weight_time = 1000.0 / 6.0 * 9.81 * dt * 100.0;
+        assert!((on_tet[1] - weight_time).abs() < 0.01 * weight_time, "{on_tet:?}");
+        assert!((on_ground[1] + weight_time).abs() < 0.01 * weight_time, "{on_ground:?}");
+        assert!(on_tet[0].abs() < 1e-3 * weight_time && on_tet[2].abs() < 1e-3 * weight_time);
+    }
+}
