@@ -86,3 +86,11 @@ sc_example(bad_input bad_input.c)
 
 # A bar hanging under gravity reaches the static elongation rho g L^2 / (2 E).
 sc_example(hanging_bar hanging_bar.c)
+
+# A soft cube dropped on a kinematic ground rests on it, within the penetration tolerance,
+# and the contact impulses balance its weight.
+sc_example(drop_on_ground drop_on_ground.c)
+
+# The implicit surface of an icosphere: the distance to the sphere near it (smooth, to the
+# mesh's resolution), the background far away, the exact distance to the mesh (polygonal).
+sc_example(implicit_sphere implicit_sphere.c)
