@@ -8,6 +8,7 @@
 #include "smoothcontact.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -69,20 +70,23 @@ static void expect_status(int line, const char *call, ScStatus got, ScStatus wan
     }                                                                                        \
   } while (0)
 
-/* ---- The scene: a soft cube with an animated top face, a kinematic ground, a removed body */
+/* ---- The scene: a soft cube with an animated top face, a kinematic ground it is in contact
+ * with, a second kinematic mesh (the plate, in contact with nothing), a removed body */
 
 #define MAXV 64
 #define MAXT 256
 
 typedef struct Scene {
   ScWorld *world;
-  ScBodyId solid, ground, removed;
+  ScBodyId solid, ground, plate, removed;
   BoxMesh cube;
   size_t solid_n, ground_n;
 } Scene;
 
-static const float ground_positions[4 * 3] = {-2, -0.1f, -2, 2, -0.1f, -2, 2, -0.1f, 2, -2, -0.1f, 2};
+/* The ground touches the bottom of the cube, so the contact impulses are not zero. */
+static const float ground_positions[4 * 3] = {-2, 0, -2, 2, 0, -2, 2, 0, 2, -2, 0, 2};
 static const uint32_t ground_triangles[2 * 3] = {0, 2, 1, 0, 3, 2}; /* facing +y */
+static const float plate_positions[4 * 3] = {-1, -5, -1, 1, -5, -1, 1, -5, 1, -1, -5, 1};
 static uint32_t top_face[9];
 
 static void must(int line, ScStatus status, const char *call) {
@@ -104,6 +108,11 @@ static void build_scene(Scene *s) {
   MUST(sc_world_add_solid(s->world, &sdef, s->cube.positions, s->cube.vertex_count, s->cube.tets,
                           s->cube.tet_count, &s->solid));
   MUST(sc_world_add_kinematic_mesh(s->world, ground_positions, 4, ground_triangles, 2, &s->ground));
+  MUST(sc_world_add_kinematic_mesh(s->world, plate_positions, 4, ground_triangles, 2, &s->plate));
+  /* The cube's points are kept above the ground. */
+  ScContactDef cdef = sc_default_contact_def();
+  cdef.friction = 0.3;
+  MUST(sc_world_add_contact(s->world, s->ground, s->solid, &cdef));
   /* A body that is removed again: its id must be refused from then on. */
   MUST(sc_world_add_solid(s->world, &sdef, s->cube.positions, s->cube.vertex_count, s->cube.tets,
                           s->cube.tet_count, &s->removed));
@@ -138,6 +147,7 @@ static void build_scene(Scene *s) {
 
 typedef struct Snapshot {
   float solid_x[MAXV * 3], solid_v[MAXV * 3], ground_x[MAXV * 3], ground_v[MAXV * 3];
+  float solid_impulses[MAXV * 3], ground_impulses[MAXV * 3];
   uint32_t triangles[MAXT * 3];
   size_t triangle_count;
   ScStepStats stats;
@@ -150,6 +160,8 @@ static void snapshot(const Scene *s, Snapshot *out) {
   MUST(sc_body_get_positions(s->world, s->ground, out->ground_x, s->ground_n));
   MUST(sc_body_get_velocities(s->world, s->ground, out->ground_v, s->ground_n));
   MUST(sc_body_get_surface_triangles(s->world, s->solid, out->triangles, MAXT, &out->triangle_count));
+  MUST(sc_body_get_contact_impulses(s->world, s->solid, out->solid_impulses, s->solid_n));
+  MUST(sc_body_get_contact_impulses(s->world, s->ground, out->ground_impulses, s->ground_n));
   MUST(sc_world_get_step_stats(s->world, &out->stats));
 }
 
@@ -172,6 +184,8 @@ static void expect_unchanged(int line) {
       memcmp(now.solid_v, baseline.solid_v, sizeof now.solid_v) != 0 ||
       memcmp(now.ground_x, baseline.ground_x, sizeof now.ground_x) != 0 ||
       memcmp(now.ground_v, baseline.ground_v, sizeof now.ground_v) != 0 ||
+      memcmp(now.solid_impulses, baseline.solid_impulses, sizeof now.solid_impulses) != 0 ||
+      memcmp(now.ground_impulses, baseline.ground_impulses, sizeof now.ground_impulses) != 0 ||
       now.triangle_count != baseline.triangle_count ||
       memcmp(now.triangles, baseline.triangles, sizeof now.triangles) != 0 ||
       !same_stats(&now.stats, &baseline.stats))
@@ -210,7 +224,9 @@ static void status_and_messages(void) {
   (void)sc_version_string();
   (void)sc_default_world_def();
   (void)sc_default_solid_def();
+  (void)sc_default_contact_def();
   sc_world_destroy(NULL);
+  sc_implicit_surface_destroy(NULL);
   (void)sc_last_error_message();
   CHECK(strcmp(sc_last_error_message(), kept) == 0);
   /* ... and a successful fallible call clears it. */
@@ -229,6 +245,11 @@ static void defaults(void) {
   CHECK(s.density == 1000.0 && s.youngs_modulus == 1e5 && s.poisson_ratio == 0.4);
   CHECK(s.damping == 0.0 && s.model == SC_ELASTIC_STABLE_NEO_HOOKEAN);
   CHECK(w.internal_cookie != 0 && s.internal_cookie != 0 && w.internal_cookie != s.internal_cookie);
+  ScContactDef c = sc_default_contact_def();
+  CHECK(c.friction == 0.0 && c.radius_multiplier == 1.5 && c.kernel_tolerance == 1e-3);
+  CHECK(c.offset == 0.0 && c.surface == SC_SURFACE_SMOOTH);
+  CHECK(c.internal_cookie != 0 && c.internal_cookie != w.internal_cookie &&
+        c.internal_cookie != s.internal_cookie);
 }
 
 static ScWorld *const NOT_NULL_WORLD = (ScWorld *)&checks; /* a sentinel, never dereferenced */
@@ -665,6 +686,342 @@ static void setters(void) {
   }
 }
 
+/* The bad values of each ScContactDef field, shared by add_contact and the implicit surface. */
+typedef struct BadField {
+  const char *name;
+  size_t offset;
+  double value;
+} BadField;
+#define FIELD(f) #f, offsetof(ScContactDef, f)
+static const BadField bad_contact_fields[] = {
+    {FIELD(friction), -0.1},         {FIELD(friction), -INFINITY},
+    {FIELD(friction), NAN},          {FIELD(friction), INFINITY},
+    {FIELD(radius_multiplier), 0.0}, {FIELD(radius_multiplier), -1.5},
+    {FIELD(radius_multiplier), NAN}, {FIELD(radius_multiplier), INFINITY},
+    {FIELD(kernel_tolerance), 0.0},  {FIELD(kernel_tolerance), -1e-3},
+    {FIELD(kernel_tolerance), NAN},  {FIELD(kernel_tolerance), INFINITY},
+    {FIELD(offset), NAN},            {FIELD(offset), INFINITY},
+    {FIELD(offset), -INFINITY},
+};
+#undef FIELD
+#define BAD_FIELD_COUNT (sizeof bad_contact_fields / sizeof *bad_contact_fields)
+
+static ScContactDef with_bad_field(size_t i) {
+  ScContactDef d = sc_default_contact_def();
+  memcpy((char *)&d + bad_contact_fields[i].offset, &bad_contact_fields[i].value, sizeof(double));
+  return d;
+}
+
+static void add_contact(void) {
+  ScWorld *w = scene.world;
+  const ScBodyId solid = scene.solid, ground = scene.ground, plate = scene.plate;
+  ScContactDef def = sc_default_contact_def();
+
+  /* NULL pointers, then handles (surface_body before point_body). */
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_contact(NULL, ground, solid, &def));
+  MESSAGE_HAS("world");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_contact(w, plate, solid, NULL));
+  MESSAGE_HAS("def");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_contact(w, bad_ids[1], solid, NULL)); /* NULL first */
+  for (int i = 0; i < 5; ++i) {
+    printf("   (handle: %s)\n", bad_id_names[i]);
+    BAD(SC_ERROR_INVALID_HANDLE, sc_world_add_contact(w, bad_ids[i], solid, &def));
+    MESSAGE_HAS("surface_body");
+    BAD(SC_ERROR_INVALID_HANDLE, sc_world_add_contact(w, plate, bad_ids[i], &def));
+    MESSAGE_HAS("point_body");
+  }
+  BAD(SC_ERROR_INVALID_HANDLE, sc_world_add_contact(w, bad_ids[2], bad_ids[1], &def));
+  MESSAGE_HAS("surface_body");
+
+  /* Cookies: after handles, before values. */
+  ScContactDef zeroed;
+  memset(&zeroed, 0, sizeof zeroed);
+  BAD(SC_ERROR_UNINITIALIZED_DEF, sc_world_add_contact(w, plate, solid, &zeroed));
+  MESSAGE_HAS("ScContactDef");
+  ScContactDef tampered = def;
+  tampered.internal_cookie ^= 1;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, sc_world_add_contact(w, plate, solid, &tampered));
+  tampered.internal_cookie = sc_default_solid_def().internal_cookie;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, sc_world_add_contact(w, plate, solid, &tampered));
+  tampered.internal_cookie = sc_default_world_def().internal_cookie;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, sc_world_add_contact(w, plate, solid, &tampered));
+  BAD(SC_ERROR_INVALID_HANDLE, sc_world_add_contact(w, bad_ids[0], solid, &zeroed));
+  zeroed.friction = -1.0;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, sc_world_add_contact(w, solid, solid, &zeroed));
+
+  /* Def values, field by field; the first bad field is reported. */
+  for (size_t i = 0; i < BAD_FIELD_COUNT; ++i) {
+    ScContactDef d = with_bad_field(i);
+    BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, plate, solid, &d));
+    MESSAGE_HAS(bad_contact_fields[i].name);
+  }
+  def.surface = 2;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, plate, solid, &def));
+  MESSAGE_HAS("surface = 2");
+  def.surface = 0xFFFFFFFFu;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, plate, solid, &def));
+  def.friction = -1.0; /* friction before surface */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, plate, solid, &def));
+  MESSAGE_HAS("friction");
+  def = sc_default_contact_def();
+
+  /* The pair: a body with itself, two kinematic bodies, a pair declared already. */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, solid, solid, &def));
+  MESSAGE_HAS("same body");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, ground, ground, &def));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, ground, plate, &def));
+  MESSAGE_HAS("kinematic");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, plate, ground, &def));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, ground, solid, &def));
+  MESSAGE_HAS("already declared");
+  def.surface = SC_SURFACE_POLYGONAL; /* another model does not make it another pair */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, ground, solid, &def));
+  def = sc_default_contact_def();
+
+  /* In another world: the reverse pair is a pair of its own; any finite offset is fine;
+   * the polygonal model; a pair removed can be declared again. */
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  ScBodyId a, b, k;
+  ScSolidDef sdef = sc_default_solid_def();
+  MUST(sc_world_add_solid(other, &sdef, tet_x, 4, tet_t, 1, &a));
+  MUST(sc_world_add_solid(other, &sdef, tet_x, 4, tet_t, 1, &b));
+  MUST(sc_world_add_kinematic_mesh(other, ground_positions, 4, ground_triangles, 2, &k));
+  EXPECT(SC_OK, sc_world_add_contact(other, a, b, &def));
+  EXPECT(SC_OK, sc_world_add_contact(other, b, a, &def));
+  def.offset = -0.01;
+  def.friction = 2.0;
+  EXPECT(SC_OK, sc_world_add_contact(other, k, a, &def));
+  def.offset = 0.01;
+  def.surface = SC_SURFACE_POLYGONAL;
+  EXPECT(SC_OK, sc_world_add_contact(other, a, k, &def));
+  EXPECT(SC_OK, sc_world_remove_contact(other, k, a));
+  EXPECT(SC_OK, sc_world_add_contact(other, k, a, &def));
+  sc_world_destroy(other);
+}
+
+static void remove_contact(void) {
+  ScWorld *w = scene.world;
+  const ScBodyId solid = scene.solid, ground = scene.ground, plate = scene.plate;
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_remove_contact(NULL, ground, solid));
+  MESSAGE_HAS("world");
+  for (int i = 0; i < 5; ++i) {
+    printf("   (handle: %s)\n", bad_id_names[i]);
+    BAD(SC_ERROR_INVALID_HANDLE, sc_world_remove_contact(w, bad_ids[i], solid));
+    MESSAGE_HAS("surface_body");
+    BAD(SC_ERROR_INVALID_HANDLE, sc_world_remove_contact(w, ground, bad_ids[i]));
+    MESSAGE_HAS("point_body");
+  }
+  /* Pairs that were never declared: the reverse of the declared one, and others. */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_remove_contact(w, solid, ground));
+  MESSAGE_HAS("no contact");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_remove_contact(w, plate, solid));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_remove_contact(w, ground, plate));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_remove_contact(w, solid, solid));
+
+  /* In another world: a pair removed twice; a pair gone with its body. */
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  ScBodyId a, k;
+  ScSolidDef sdef = sc_default_solid_def();
+  ScContactDef def = sc_default_contact_def();
+  MUST(sc_world_add_solid(other, &sdef, tet_x, 4, tet_t, 1, &a));
+  MUST(sc_world_add_kinematic_mesh(other, ground_positions, 4, ground_triangles, 2, &k));
+  MUST(sc_world_add_contact(other, k, a, &def));
+  EXPECT(SC_OK, sc_world_remove_contact(other, k, a));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_remove_contact(other, k, a));
+  MUST(sc_world_add_contact(other, k, a, &def));
+  MUST(sc_world_remove_body(other, k));
+  EXPECT(SC_ERROR_INVALID_HANDLE, sc_world_remove_contact(other, k, a));
+  sc_world_destroy(other);
+}
+
+static void contact_impulses(void) {
+  const ScWorld *w = scene.world;
+  const size_t n = scene.solid_n;
+  float buffer[(MAXV + 1) * 3];
+  for (size_t i = 0; i < sizeof buffer / sizeof *buffer; ++i) buffer[i] = 12345.0f;
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_body_get_contact_impulses(NULL, scene.solid, buffer, n));
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_contact_impulses(w, scene.solid, NULL, n));
+  MESSAGE_HAS("out_impulses");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_contact_impulses(w, bad_ids[1], NULL, n));
+  for (int i = 0; i < 5; ++i)
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_contact_impulses(w, bad_ids[i], buffer, n));
+  BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_contact_impulses(w, bad_ids[2], buffer, n + 7));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_contact_impulses(w, scene.solid, buffer, n - 1));
+  MESSAGE_HAS("vertex_count");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_contact_impulses(w, scene.solid, buffer, n + 1));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_contact_impulses(w, scene.solid, NULL, 0));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_contact_impulses(w, scene.solid, buffer, SIZE_MAX));
+  BAD(SC_ERROR_INVALID_ARGUMENT,
+      sc_body_get_contact_impulses(w, scene.ground, buffer, scene.ground_n + 1));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_contact_impulses(w, scene.plate, buffer, n));
+  CHECK(all_equal(buffer, sizeof buffer / sizeof *buffer, 12345.0f)); /* never written */
+  EXPECT(SC_OK, sc_body_get_contact_impulses(w, scene.solid, buffer, n));
+  CHECK(buffer[3 * n] == 12345.0f && memcmp(buffer, baseline.solid_impulses, 3 * n * sizeof(float)) == 0);
+  /* The plate is in contact with nothing: zero impulses. */
+  for (size_t i = 0; i < sizeof buffer / sizeof *buffer; ++i) buffer[i] = 12345.0f;
+  EXPECT(SC_OK, sc_body_get_contact_impulses(w, scene.plate, buffer, 4));
+  CHECK(all_equal(buffer, 12, 0.0f) && buffer[12] == 12345.0f);
+}
+
+/* A closed surface for the implicit-surface checks: the octahedron |x| + |y| + |z| = 1. */
+static const float octa_x[6 * 3] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+static const uint32_t octa_t[8 * 3] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
+                                       2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+
+static ScImplicitSurface *const NOT_NULL_SURFACE = (ScImplicitSurface *)&checks; /* a sentinel */
+
+static void implicit_surface_create(void) {
+  ScContactDef def = sc_default_contact_def();
+  ScImplicitSurface *s = NOT_NULL_SURFACE;
+#define CREATE(x, nv, t, nt, d) sc_implicit_surface_create((x), (nv), (t), (nt), (d), &s)
+  /* NULL pointers, left to right. */
+  EXPECT(SC_ERROR_NULL_ARGUMENT, CREATE(NULL, 6, octa_t, 8, &def));
+  CHECK(s == NULL);
+  MESSAGE_HAS("positions");
+  EXPECT(SC_ERROR_NULL_ARGUMENT, CREATE(octa_x, 6, NULL, 8, &def));
+  MESSAGE_HAS("triangles");
+  s = NOT_NULL_SURFACE;
+  EXPECT(SC_ERROR_NULL_ARGUMENT, CREATE(octa_x, 6, octa_t, 8, NULL));
+  CHECK(s == NULL);
+  MESSAGE_HAS("def");
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_implicit_surface_create(octa_x, 6, octa_t, 8, &def, NULL));
+  MESSAGE_HAS("out_surface");
+
+  /* Cookies: after NULL, before values. */
+  ScContactDef zeroed;
+  memset(&zeroed, 0, sizeof zeroed);
+  s = NOT_NULL_SURFACE;
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, CREATE(octa_x, 6, octa_t, 8, &zeroed));
+  CHECK(s == NULL);
+  ScContactDef tampered = def;
+  tampered.internal_cookie = sc_default_solid_def().internal_cookie;
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, CREATE(octa_x, 6, octa_t, 8, &tampered));
+  EXPECT(SC_ERROR_NULL_ARGUMENT, CREATE(NULL, 6, octa_t, 8, &zeroed));
+  EXPECT(SC_ERROR_UNINITIALIZED_DEF, CREATE(NULL, 0, NULL, 0, &zeroed));
+
+  /* Argument values, left to right: counts, coordinates, the def's fields. */
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(NULL, 0, octa_t, 8, &def));
+  MESSAGE_HAS("vertex_count");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, SIZE_MAX, octa_t, 8, &def));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, (size_t)UINT32_MAX + 2, octa_t, 8, &def));
+  float x[7 * 3];
+  memcpy(x, octa_x, sizeof octa_x);
+  x[3 * 4 + 2] = NAN;
+  s = NOT_NULL_SURFACE;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(x, 6, octa_t, 8, &def));
+  CHECK(s == NULL);
+  MESSAGE_HAS("positions[4]");
+  x[3 * 4 + 2] = -INFINITY;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(x, 6, octa_t, 8, &def));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, 6, NULL, 0, &def));
+  MESSAGE_HAS("triangle_count");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, 6, octa_t, SIZE_MAX / 3 + 1, &def));
+  for (size_t i = 0; i < BAD_FIELD_COUNT; ++i) {
+    ScContactDef d = with_bad_field(i);
+    s = NOT_NULL_SURFACE;
+    EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, 6, octa_t, 8, &d));
+    CHECK(s == NULL);
+    MESSAGE_HAS(bad_contact_fields[i].name);
+  }
+  def.surface = 2;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, 6, octa_t, 8, &def));
+  MESSAGE_HAS("surface");
+  def.surface = 0x80000000u;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, 6, octa_t, 8, &def));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(x, 6, octa_t, 8, &def)); /* coordinates first */
+  MESSAGE_HAS("positions[4]");
+  def = sc_default_contact_def();
+
+  /* Mesh contents, last. */
+  uint32_t t[9 * 3];
+  memcpy(t, octa_t, sizeof octa_t);
+  t[3 * 7 + 1] = 6; /* index == vertex_count */
+  s = NOT_NULL_SURFACE;
+  EXPECT(SC_ERROR_INVALID_MESH, CREATE(octa_x, 6, t, 8, &def));
+  CHECK(s == NULL);
+  MESSAGE_HAS("triangles[7]");
+  t[3 * 7 + 1] = 0xFFFFFFFFu;
+  EXPECT(SC_ERROR_INVALID_MESH, CREATE(octa_x, 6, t, 8, &def));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(x, 6, t, 8, &def)); /* values before contents */
+  def.kernel_tolerance = 0.0;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, CREATE(octa_x, 6, t, 8, &def));
+  def = sc_default_contact_def();
+  t[3 * 7 + 1] = t[3 * 7 + 2]; /* repeated index */
+  EXPECT(SC_ERROR_INVALID_MESH, CREATE(octa_x, 6, t, 8, &def));
+  /* No triangle of positive area: no surface (either model). */
+  const float flat[9] = {0, 0, 0, 1, 0, 0, 2, 0, 0};
+  const uint32_t flat_t[6] = {0, 1, 2, 2, 0, 1};
+  EXPECT(SC_ERROR_INVALID_MESH, CREATE(flat, 3, flat_t, 2, &def));
+  MESSAGE_HAS("positive area");
+  def.surface = SC_SURFACE_POLYGONAL;
+  s = NOT_NULL_SURFACE;
+  EXPECT(SC_ERROR_INVALID_MESH, CREATE(flat, 3, flat_t, 2, &def));
+  CHECK(s == NULL);
+  def = sc_default_contact_def();
+
+  /* Good: a zero-area triangle among good ones is accepted, so is an unused vertex. */
+  memcpy(x, octa_x, sizeof octa_x);
+  x[18] = 1.0f; /* vertex 6 = vertex 0 */
+  x[19] = 0.0f;
+  x[20] = 0.0f;
+  memcpy(t, octa_t, sizeof octa_t);
+  t[24] = 0;
+  t[25] = 6;
+  t[26] = 2;
+  EXPECT(SC_OK, CREATE(x, 7, t, 9, &def));
+  CHECK(s != NULL && s != NOT_NULL_SURFACE);
+  sc_implicit_surface_destroy(s);
+  EXPECT(SC_OK, CREATE(x, 7, octa_t, 8, &def));
+  sc_implicit_surface_destroy(s);
+#undef CREATE
+}
+
+static void implicit_surface_potential(void) {
+  ScContactDef def = sc_default_contact_def();
+  ScImplicitSurface *s = NULL;
+  MUST(sc_implicit_surface_create(octa_x, 6, octa_t, 8, &def, &s));
+  float q[4 * 3] = {0, 0, 0, 2, 0, 0, 0.2f, 0.3f, -0.1f, 0, -3, 0};
+  float phi[5], grad[5 * 3];
+  for (int i = 0; i < 5; ++i) phi[i] = 777.0f;
+  for (int i = 0; i < 15; ++i) grad[i] = 777.0f;
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_implicit_surface_potential(NULL, q, 4, phi, grad));
+  MESSAGE_HAS("surface");
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_implicit_surface_potential(s, NULL, 4, phi, grad));
+  MESSAGE_HAS("points");
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_implicit_surface_potential(s, q, 4, NULL, grad));
+  MESSAGE_HAS("out_potentials");
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_implicit_surface_potential(NULL, NULL, 4, NULL, NULL));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_implicit_surface_potential(s, q, SIZE_MAX, phi, grad));
+  /* A non-finite point: its index is named, nothing is written. */
+  q[3 * 2 + 1] = NAN;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_implicit_surface_potential(s, q, 4, phi, grad));
+  MESSAGE_HAS("points[2]");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_implicit_surface_potential(s, q, 4, phi, NULL));
+  q[3 * 2 + 1] = 0.3f;
+  q[3 * 3 + 0] = -INFINITY;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_implicit_surface_potential(s, q, 4, phi, grad));
+  MESSAGE_HAS("points[3]");
+  CHECK(all_equal(phi, 5, 777.0f) && all_equal(grad, 15, 777.0f));
+  q[3 * 3 + 0] = 0.0f;
+  /* Good calls: out_gradients NULL; no points at all. */
+  EXPECT(SC_OK, sc_implicit_surface_potential(s, q, 4, phi, NULL));
+  CHECK(phi[0] < 0.0f && phi[1] > 0.0f && phi[3] > 0.0f && phi[4] == 777.0f);
+  CHECK(all_equal(grad, 15, 777.0f));
+  EXPECT(SC_OK, sc_implicit_surface_potential(s, q, 4, phi, grad));
+  CHECK(grad[3] > 0.9f && grad[3 * 3 + 1] < -0.9f && grad[12] == 777.0f);
+  EXPECT(SC_OK, sc_implicit_surface_potential(s, NULL, 0, NULL, NULL));
+  /* The message of a failure stays through destroy. */
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_implicit_surface_potential(NULL, q, 4, phi, grad));
+  char kept[512];
+  snprintf(kept, sizeof kept, "%s", sc_last_error_message());
+  sc_implicit_surface_destroy(s);
+  CHECK(strcmp(sc_last_error_message(), kept) == 0);
+}
+
 /* After all that, the scene steps exactly like its twin. */
 static void still_steps(void) {
   for (int s = 0; s < 3; ++s) {
@@ -678,6 +1035,8 @@ static void still_steps(void) {
   CHECK(memcmp(a.solid_v, b.solid_v, sizeof a.solid_v) == 0);
   CHECK(memcmp(a.ground_x, b.ground_x, sizeof a.ground_x) == 0);
   CHECK(a.stats.newton_iterations == b.stats.newton_iterations);
+  CHECK(memcmp(a.solid_impulses, b.solid_impulses, sizeof a.solid_impulses) == 0);
+  CHECK(memcmp(a.ground_impulses, b.ground_impulses, sizeof a.ground_impulses) == 0);
   /* The animated top face reached its lifted target and stays there. */
   for (int v = 0; v < 9; ++v) {
     const float *x = a.solid_x + 3 * top_face[v];
@@ -703,6 +1062,10 @@ int main(void) {
   bad_ids[3] = (ScBodyId){12345, 0xFFFFFFF0u};
   bad_ids[4] = (ScBodyId){scene.solid.index, 0};
   snapshot(&scene, &baseline);
+  /* The cube presses on the ground, so "unchanged" covers non-zero contact impulses. */
+  double pressed = 0.0;
+  for (size_t v = 0; v < scene.solid_n; ++v) pressed += baseline.solid_impulses[3 * v + 1];
+  CHECK(pressed > 1.0);
 
   status_and_messages();
   defaults();
@@ -714,6 +1077,11 @@ int main(void) {
   animated();
   getters();
   setters();
+  add_contact();
+  remove_contact();
+  contact_impulses();
+  implicit_surface_create();
+  implicit_surface_potential();
   expect_unchanged(__LINE__);
   still_steps();
 

@@ -15,6 +15,11 @@ _Static_assert(offsetof(ScWorldDef, internal_cookie) == 44, "ScWorldDef layout")
 _Static_assert(offsetof(ScSolidDef, model) == 32, "ScSolidDef layout");
 _Static_assert(offsetof(ScSolidDef, internal_cookie) == 36, "ScSolidDef layout");
 _Static_assert(offsetof(ScStepStats, residual) == 16, "ScStepStats layout");
+_Static_assert(sizeof(ScSurfaceModel) == 4, "ScSurfaceModel is a 32-bit integer");
+_Static_assert(SC_SURFACE_SMOOTH == 0 && SC_SURFACE_POLYGONAL == 1, "surface model values");
+_Static_assert(offsetof(ScContactDef, offset) == 24, "ScContactDef layout");
+_Static_assert(offsetof(ScContactDef, surface) == 32, "ScContactDef layout");
+_Static_assert(offsetof(ScContactDef, internal_cookie) == 36, "ScContactDef layout");
 
 int main(void) {
   char expected[64];
@@ -33,7 +38,20 @@ int main(void) {
   ScStatus (*triangles)(const ScWorld *, ScBodyId, uint32_t *, size_t, size_t *) =
       sc_body_get_surface_triangles;
   const char *(*status_string)(ScStatus) = sc_status_string;
+  ScContactDef (*default_contact)(void) = sc_default_contact_def;
+  ScStatus (*add_contact)(ScWorld *, ScBodyId, ScBodyId, const ScContactDef *) =
+      sc_world_add_contact;
+  ScStatus (*remove_contact)(ScWorld *, ScBodyId, ScBodyId) = sc_world_remove_contact;
+  ScStatus (*impulses)(const ScWorld *, ScBodyId, float *, size_t) = sc_body_get_contact_impulses;
+  ScStatus (*surface_create)(const float *, size_t, const uint32_t *, size_t, const ScContactDef *,
+                             ScImplicitSurface **) = sc_implicit_surface_create;
+  void (*surface_destroy)(ScImplicitSurface *) = sc_implicit_surface_destroy;
+  ScStatus (*potential)(const ScImplicitSurface *, const float *, size_t, float *, float *) =
+      sc_implicit_surface_potential;
   if (!create || !add_solid || !triangles || !status_string) return 1;
+  if (!default_contact || !add_contact || !remove_contact || !impulses || !surface_create ||
+      !surface_destroy || !potential)
+    return 1;
   printf("header_c: smoothcontact %s, C11 OK\n", version);
   return 0;
 }
