@@ -94,3 +94,7 @@ sc_example(drop_on_ground drop_on_ground.c)
 # The implicit surface of an icosphere: the distance to the sphere near it (smooth, to the
 # mesh's resolution), the background far away, the exact distance to the mesh (polygonal).
 sc_example(implicit_sphere implicit_sphere.c)
+
+# Coulomb friction: a soft block sticks below the friction angle and slides with
+# g (sin - mu cos) above it, in any azimuth.
+sc_example(incline incline.c)
