@@ -192,44 +192,44 @@ fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut
 /// staggered scheme then pumps energy into the body (measured: a sticking block rocks with
 /// growing amplitude at dt = 0.01 s). Dense over the contacts: 3 solves per contact.
 pub fn implicit_delassus(contacts: &[FrictionContact], dofs: &DofMap, chol: &mut SparseCholesky, h: f64) -> BlockSparseDelassus {
+    /// Right-hand sides per blocked solve (bounds the workspace to CHUNK x 3 x nodes).
+    const CHUNK: usize = 48;
     let m = contacts.len();
     let n = dofs.node_count();
-    let mut rhs = vec![0.0; 3 * n];
+    let mut blocks = vec![Mat3::zeros(); m * m]; // blocks[i * m + j] = W_ij
     let mut unit = vec![0.0; 3 * m];
-    // columns[j][d]: contact-frame responses of every contact to a unit impulse e_d at j
-    let mut triplets = Vec::with_capacity(m * m);
-    let mut cols: Vec<[Vec3; 3]> = vec![[Vec3::zeros(); 3]; m];
-    for j in 0..m {
-        for d in 0..3 {
-            unit.iter_mut().for_each(|v| *v = 0.0);
-            unit[3 * j + d] = 1.0;
-            generalized(contacts, &unit, dofs, &mut rhs);
-            chol.solve_in_place(&mut rhs);
-            for (i, c) in contacts.iter().enumerate() {
+    let mut cols = vec![0.0; 3 * n * CHUNK.min(3 * m)];
+    for start in (0..3 * m).step_by(CHUNK) {
+        let k = CHUNK.min(3 * m - start);
+        // columns: J^T e_col for the unit impulses of this chunk, then H^-1 of them
+        for c in 0..k {
+            unit[start + c] = 1.0;
+            generalized(contacts, &unit, dofs, &mut cols[3 * n * c..3 * n * (c + 1)]);
+            unit[start + c] = 0.0;
+        }
+        chol.solve_many_in_place(&mut cols[..3 * n * k], k);
+        // column d of W_ij is F_i sum_k B_ik y_k / h^2, y = H^-1 J^T e_{3j+d}
+        for c in 0..k {
+            let (j, d) = ((start + c) / 3, (start + c) % 3);
+            let y = &cols[3 * n * c..3 * n * (c + 1)];
+            for (i, ci) in contacts.iter().enumerate() {
                 let mut v = Vec3::zeros();
-                for (s, vtx, b) in &c.terms {
+                for (s, vtx, b) in &ci.terms {
                     let node = dofs.node_of[*s as usize][*vtx as usize];
                     if node != NO_NODE {
-                        let k = 3 * node as usize;
-                        v += b * Vec3::new(rhs[k], rhs[k + 1], rhs[k + 2]);
+                        let q = 3 * node as usize;
+                        v += b * Vec3::new(y[q], y[q + 1], y[q + 2]);
                     }
                 }
-                cols[i][d] = c.frame * v / (h * h);
+                blocks[i * m + j].set_column(d, &(ci.frame * v / (h * h)));
             }
         }
-        for (i, col) in cols.iter().enumerate() {
-            let block = Mat3::from_columns(col);
-            triplets.push((i, j, block));
-        }
     }
-    // symmetrise the round-off
-    let mut sym: Vec<(usize, usize, Mat3)> = Vec::with_capacity(triplets.len());
-    let lookup: std::collections::HashMap<(usize, usize), Mat3> = triplets.iter().map(|(i, j, b)| ((*i, *j), *b)).collect();
-    for (i, j, b) in &triplets {
-        let bt = lookup[&(*j, *i)].transpose();
-        sym.push((*i, *j, (b + bt) * 0.5));
-    }
-    BlockSparseDelassus::from_triplets(m, sym).expect("consistent contact indices")
+    // symmetrise the round-off: W_ij <- (W_ij + W_ji^T) / 2
+    let triplets = (0..m).flat_map(|i| (0..m).map(move |j| (i, j)))
+        .map(|(i, j)| (i, j, (blocks[i * m + j] + blocks[j * m + i].transpose()) * 0.5))
+        .collect::<Vec<_>>();
+    BlockSparseDelassus::from_triplets(m, triplets).expect("consistent contact indices")
 }
 
 /// The implicit corrector: the position change `h dv = H^-1 J^T dr / h` of the free nodes

@@ -97,6 +97,22 @@ impl SparseCholesky {
         llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
     }
 
+    /// Solves A X = B in place for `k` right-hand sides stored column by column in `b`
+    /// (length `k x dim`); one blocked pass instead of `k` single solves.
+    pub fn solve_many_in_place(&mut self, b: &mut [f64], k: usize) {
+        assert!(self.factored, "solve without a factorisation");
+        if k == 0 {
+            return;
+        }
+        let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        let n = b.len() / k;
+        let req = sym.solve_in_place_scratch::<f64>(k, Par::Seq);
+        let mut buf = MemBuffer::new(req);
+        let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
+        let rhs = MatMut::from_column_major_slice_mut(b, n, k);
+        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut buf));
+    }
+
     /// Bytes held by the numeric factor.
     pub fn factor_bytes(&self) -> usize {
         self.values.len() * std::mem::size_of::<f64>()
