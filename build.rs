@@ -16,8 +16,8 @@ fn main() {
     // So that `SC_BLESS=1 cargo build` also repairs a hand-edited checked-in header.
     println!("cargo:rerun-if-changed=include/smoothcontact.h");
 
-    let mut config = cbindgen::Config::from_file(root.join("cbindgen.toml"))
-        .unwrap_or_else(|e| panic!("cbindgen.toml: {e}"));
+    let mut config =
+        cbindgen::Config::from_file(root.join("cbindgen.toml")).unwrap_or_else(|e| panic!("cbindgen.toml: {e}"));
     let version = |part: &str| env::var(format!("CARGO_PKG_VERSION_{part}")).expect("crate version");
     config.after_includes = Some(format!(
         "\n#define SC_VERSION_MAJOR {}\n#define SC_VERSION_MINOR {}\n#define SC_VERSION_PATCH {}\n",

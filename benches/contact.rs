@@ -37,8 +37,13 @@ fn bench_contact(c: &mut Criterion) {
     for _ in 0..20 {
         with.step(0.01).unwrap();
     }
-    group.bench_function(BenchmarkId::new("resting_block_step", "contact"), |bch| bch.iter(|| with.step(0.01).unwrap()));
-    eprintln!("  with contact: {} Newton iterations, {} active contacts", with.step_stats().newton_iterations, with.step_stats().active_contacts);
+    group
+        .bench_function(BenchmarkId::new("resting_block_step", "contact"), |bch| bch.iter(|| with.step(0.01).unwrap()));
+    eprintln!(
+        "  with contact: {} Newton iterations, {} active contacts",
+        with.step_stats().newton_iterations,
+        with.step_stats().active_contacts
+    );
     let mut without = world();
     let (b, p) = block(&mut without, [12, 12, 12], size);
     let bottom: Vec<u32> = (0..p.len() as u32).filter(|&i| p[i as usize].y == 0.0).collect();
@@ -46,7 +51,9 @@ fn bench_contact(c: &mut Criterion) {
     for _ in 0..20 {
         without.step(0.01).unwrap();
     }
-    group.bench_function(BenchmarkId::new("resting_block_step", "animated_bottom"), |bch| bch.iter(|| without.step(0.01).unwrap()));
+    group.bench_function(BenchmarkId::new("resting_block_step", "animated_bottom"), |bch| {
+        bch.iter(|| without.step(0.01).unwrap())
+    });
     eprintln!("  held, no contact: {} Newton iterations", without.step_stats().newton_iterations);
 
     // friction share at ~100, ~1k, ~10k contacts: slabs of n x n x 1 cells on a 20 degree slope

@@ -47,9 +47,7 @@ fn single_element(c: &mut Criterion) {
     let mut g = c.benchmark_group("energy_gradient_hessian");
     for (name, model, kind) in VARIANTS {
         let m = Material::new(model, 1e6, 0.4);
-        g.bench_function(name, |b| {
-            b.iter(|| el.energy_gradient_hessian_with(black_box(&m), black_box(&x), kind))
-        });
+        g.bench_function(name, |b| b.iter(|| el.energy_gradient_hessian_with(black_box(&m), black_box(&x), kind)));
     }
     g.finish();
     // Parts of the analytic path.
@@ -103,7 +101,8 @@ fn scene_50k() -> Scene {
         .enumerate()
         .map(|(i, p)| {
             let bend = Vec3::new(0.0, 0.1 * (p.x * 2.0).sin() * p.z, 0.05 * p.x * p.y);
-            let noise = Vec3::new(hash01(3 * i as u64), hash01(3 * i as u64 + 1), hash01(3 * i as u64 + 2)) * (0.03 * h);
+            let noise =
+                Vec3::new(hash01(3 * i as u64), hash01(3 * i as u64 + 1), hash01(3 * i as u64 + 2)) * (0.03 * h);
             p + bend + noise
         })
         .collect();

@@ -85,8 +85,17 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn report(threads: usize) {
     let settings = FrictionSettings::default();
     println!("friction stage, polar cone, {threads} thread(s), default settings {settings:?}");
-    println!("{:>22} {:>8} {:>7} {:>9} {:>9} {:>7} {:>9} {:>10} {:>10}", "case", "contacts", "colours", "setup ms", "solve ms", "rounds", "sweeps", "residual", "warm ms");
-    for (label, n, patch) in [("grid 8-nbr", 10, 2), ("grid 8-nbr", 32, 2), ("grid 8-nbr", 100, 2), ("dense 24-nbr", 32, 3), ("dense 24-nbr", 100, 3)] {
+    println!(
+        "{:>22} {:>8} {:>7} {:>9} {:>9} {:>7} {:>9} {:>10} {:>10}",
+        "case", "contacts", "colours", "setup ms", "solve ms", "rounds", "sweeps", "residual", "warm ms"
+    );
+    for (label, n, patch) in [
+        ("grid 8-nbr", 10, 2),
+        ("grid 8-nbr", 32, 2),
+        ("grid 8-nbr", 100, 2),
+        ("dense 24-nbr", 32, 3),
+        ("dense 24-nbr", 100, 3),
+    ] {
         let (w, b, mu, r0) = problem(n, patch);
         let runs = if n >= 100 { 7 } else { 21 };
         let mut setup = Vec::new();
@@ -100,7 +109,8 @@ fn report(threads: usize) {
             let res = p.solve_staggered(&r0, &settings).unwrap();
             let t2 = Instant::now();
             // Next step: b perturbed by 1%, warm start from this result.
-            let b2: Vec<f64> = b.iter().enumerate().map(|(k, x)| x * (1.0 + 0.01 * ((k % 7) as f64 - 3.0) / 3.0)).collect();
+            let b2: Vec<f64> =
+                b.iter().enumerate().map(|(k, x)| x * (1.0 + 0.01 * ((k % 7) as f64 - 3.0) / 3.0)).collect();
             let p2 = FrictionProblem::new(&w, &b2, &mu).unwrap();
             let t3 = Instant::now();
             let _ = p2.solve_staggered(&res.impulses, &settings).unwrap();

@@ -61,8 +61,10 @@ fn rate(qs: &[Vec3], mut f: impl FnMut(&Vec3) -> f64) -> f64 {
 /// A table of single-thread rates in CPU time, random and spatially coherent query order.
 fn cpu_report() {
     println!("\nqueries per CPU-second, one thread ({QUERIES} queries near the surface; M = 1e6)");
-    println!("{:<14} {:>8} {:>5} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} | {:>9} {:>9}",
-        "mesh", "tris", "nbrs", "grid", "grid/2", "kiddo", "coherent", "search", "kiddo-s", "polygonal", "coherent");
+    println!(
+        "{:<14} {:>8} {:>5} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} | {:>9} {:>9}",
+        "mesh", "tris", "nbrs", "grid", "grid/2", "kiddo", "coherent", "search", "kiddo-s", "polygonal", "coherent"
+    );
     for (name, p, t) in meshes() {
         let surf = ImplicitSurface::new(&p, &t, KernelParams::default());
         let mut half = surf.clone();
@@ -72,21 +74,38 @@ fn cpu_report() {
         let qs = queries(&surf, QUERIES);
         let coherent = coherent_queries(&surf, QUERIES);
         let mut v = Vec::new();
-        let nb = qs.iter().map(|q| { surf.samples_within(q, 0.0, &mut v); v.len() }).sum::<usize>() as f64 / qs.len() as f64;
+        let nb = qs
+            .iter()
+            .map(|q| {
+                surf.samples_within(q, 0.0, &mut v);
+                v.len()
+            })
+            .sum::<usize>() as f64
+            / qs.len() as f64;
         let m = |x: f64| format!("{:.2}M", x / 1e6);
-        println!("{:<14} {:>8} {:>5.1} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} | {:>9} {:>9}",
-            name, t.len(), nb,
+        println!(
+            "{:<14} {:>8} {:>5.1} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} | {:>9} {:>9}",
+            name,
+            t.len(),
+            nb,
             m(rate(&qs, |q| surf.potential_gradient(q).0)),
             m(rate(&qs, |q| half.potential_gradient(q).0)),
             m(rate(&qs, |q| kd.potential_gradient(q).0)),
             m(rate(&coherent, |q| surf.potential_gradient(q).0)),
-            m(rate(&qs, |q| { surf.samples_within(q, 0.0, &mut v); v.len() as f64 })),
+            m(rate(&qs, |q| {
+                surf.samples_within(q, 0.0, &mut v);
+                v.len() as f64
+            })),
             m(rate(&qs, |q| kd.count(q) as f64)),
             m(rate(&qs, |q| poly.signed_distance_gradient(q).0)),
-            m(rate(&coherent, |q| poly.signed_distance_gradient(q).0)));
+            m(rate(&coherent, |q| poly.signed_distance_gradient(q).0))
+        );
     }
     println!("\nother queries (per CPU-second, random order) and rebuilds (CPU ms per update)");
-    println!("{:<14} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9}", "mesh", "potential", "hessian", "jacobian", "weights", "smooth-up", "poly-up", "poly-refit");
+    println!(
+        "{:<14} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9}",
+        "mesh", "potential", "hessian", "jacobian", "weights", "smooth-up", "poly-up", "poly-refit"
+    );
     for (name, p, t) in meshes() {
         let mut surf = ImplicitSurface::new(&p, &t, KernelParams::default());
         let mut poly = PolygonalSurface::new(&p, &t);
@@ -94,11 +113,20 @@ fn cpu_report() {
         let m = |x: f64| format!("{:.2}M", x / 1e6);
         let mut jac = Vec::new();
         let mut w = Vec::new();
-        let line = format!("{:<14} | {:>9} {:>9} {:>9} {:>9} |", name,
+        let line = format!(
+            "{:<14} | {:>9} {:>9} {:>9} {:>9} |",
+            name,
             m(rate(&qs, |q| surf.potential(q))),
             m(rate(&qs, |q| surf.potential_hessian(q).2[(0, 0)])),
-            m(rate(&qs, |q| { surf.vertex_jacobian(q, &mut jac); jac.len() as f64 })),
-            m(rate(&qs, |q| { surf.weights(q, &mut w); w.len() as f64 })));
+            m(rate(&qs, |q| {
+                surf.vertex_jacobian(q, &mut jac);
+                jac.len() as f64
+            })),
+            m(rate(&qs, |q| {
+                surf.weights(q, &mut w);
+                w.len() as f64
+            }))
+        );
         let ups = |f: &mut dyn FnMut()| {
             let mut best = f64::INFINITY;
             for _ in 0..5 {
@@ -212,7 +240,10 @@ impl<'a> KiddoSurface<'a> {
 }
 
 fn config() -> Criterion {
-    Criterion::default().sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2))
+    Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
 }
 
 fn smooth(c: &mut Criterion) {
@@ -223,8 +254,20 @@ fn smooth(c: &mut Criterion) {
         let mut surf2 = surf.clone();
         surf2.set_cells_per_radius(2);
         let qs = queries(&surf, QUERIES);
-        let nb: usize = qs.iter().map(|q| { let mut v = Vec::new(); surf.samples_within(q, 0.0, &mut v); v.len() }).sum();
-        println!("{name}: {} triangles, R = {:.4}, mean neighbourhood {:.1} samples", t.len(), surf.radius(), nb as f64 / qs.len() as f64);
+        let nb: usize = qs
+            .iter()
+            .map(|q| {
+                let mut v = Vec::new();
+                surf.samples_within(q, 0.0, &mut v);
+                v.len()
+            })
+            .sum();
+        println!(
+            "{name}: {} triangles, R = {:.4}, mean neighbourhood {:.1} samples",
+            t.len(),
+            surf.radius(),
+            nb as f64 / qs.len() as f64
+        );
         let kd = KiddoSurface::new(&surf);
         // the kiddo variant computes the same numbers (up to summation order)
         for q in qs.iter().take(1000) {
@@ -248,7 +291,14 @@ fn smooth(c: &mut Criterion) {
         });
         g.bench_function(BenchmarkId::new("search_only/grid", name), |b| {
             let mut v = Vec::new();
-            b.iter(|| qs.iter().map(|q| { surf.samples_within(q, 0.0, &mut v); v.len() }).sum::<usize>())
+            b.iter(|| {
+                qs.iter()
+                    .map(|q| {
+                        surf.samples_within(q, 0.0, &mut v);
+                        v.len()
+                    })
+                    .sum::<usize>()
+            })
         });
         g.bench_function(BenchmarkId::new("search_only/kiddo", name), |b| {
             b.iter(|| qs.iter().map(|q| kd.count(q)).sum::<usize>())
@@ -258,7 +308,14 @@ fn smooth(c: &mut Criterion) {
         });
         g.bench_function(BenchmarkId::new("vertex_jacobian", name), |b| {
             let mut out = Vec::new();
-            b.iter(|| qs.iter().map(|q| { surf.vertex_jacobian(q, &mut out); out.len() }).sum::<usize>())
+            b.iter(|| {
+                qs.iter()
+                    .map(|q| {
+                        surf.vertex_jacobian(q, &mut out);
+                        out.len()
+                    })
+                    .sum::<usize>()
+            })
         });
         let (mut phi, mut grad) = (vec![0.0; qs.len()], vec![Vec3::zeros(); qs.len()]);
         g.bench_function(BenchmarkId::new("batch_1_thread", name), |b| {
@@ -270,7 +327,9 @@ fn smooth(c: &mut Criterion) {
         g.throughput(Throughput::Elements(1));
         let mut moving = surf.clone();
         g.bench_function(BenchmarkId::new("update", name), |b| b.iter(|| moving.update(black_box(&p))));
-        g.bench_function(BenchmarkId::new("build_kiddo_tree", name), |b| b.iter(|| black_box(KiddoSurface::new(&surf)).pos.len()));
+        g.bench_function(BenchmarkId::new("build_kiddo_tree", name), |b| {
+            b.iter(|| black_box(KiddoSurface::new(&surf)).pos.len())
+        });
         g.finish();
     }
 }

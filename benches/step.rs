@@ -73,11 +73,13 @@ fn bench_step(c: &mut Criterion) {
             x_ref[3 * k..3 * k + 3].copy_from_slice(p.as_slice());
         }
         let terms = StepTerms { h: 0.01, inertia: true, x_ref: x_ref.clone(), ..Default::default() };
-        let mut config: Vec<Vec<Vec3>> = slots.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
+        let mut config: Vec<Vec<Vec3>> =
+            slots.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
         let mut hm = asm.new_matrix();
         let mut g = vec![0.0; 3 * nn];
         {
-            let mut obj = IncrementalPotential { bodies: slots, asm: &asm, terms: &terms, config: &mut config, projected: true };
+            let mut obj =
+                IncrementalPotential { bodies: slots, asm: &asm, terms: &terms, config: &mut config, projected: true };
             w.install(|| obj.gradient_hessian(&x_ref, &mut g, &mut hm));
         }
         let mut chol = SparseCholesky::new();
@@ -90,7 +92,13 @@ fn bench_step(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(format!("assemble_{threads}_threads"), tets), &n, |b, _| {
                 b.iter(|| {
                     hm.clear();
-                    let mut obj = IncrementalPotential { bodies: slots, asm: &asm, terms: &terms, config: &mut config, projected: true };
+                    let mut obj = IncrementalPotential {
+                        bodies: slots,
+                        asm: &asm,
+                        terms: &terms,
+                        config: &mut config,
+                        projected: true,
+                    };
                     pool.install(|| obj.gradient_hessian(&x_ref, &mut g, &mut hm));
                 });
             });

@@ -61,10 +61,7 @@ pub fn check_finite_points(what: &str, points: &[crate::math::Vec3]) -> Result<(
         None => Ok(()),
         Some(i) => {
             let p = points[i];
-            Err(Error::invalid_argument(format!(
-                "{what}[{i}] = ({}, {}, {}) is not finite",
-                p.x, p.y, p.z
-            )))
+            Err(Error::invalid_argument(format!("{what}[{i}] = ({}, {}, {}) is not finite", p.x, p.y, p.z)))
         }
     }
 }

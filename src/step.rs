@@ -76,7 +76,9 @@ impl SubstepFailure {
     fn describe(&self) -> String {
         match self {
             SubstepFailure::Newton(f, _) => describe(f),
-            SubstepFailure::Penetration(d, _) => format!("points still penetrate by {d:e} m after {MAX_CONTACT_PASSES} contact passes"),
+            SubstepFailure::Penetration(d, _) => {
+                format!("points still penetrate by {d:e} m after {MAX_CONTACT_PASSES} contact passes")
+            }
         }
     }
 }
@@ -205,7 +207,14 @@ impl World {
     }
 
     /// One backward Euler substep of length `h` ending at step time `t_end`.
-    fn substep(&mut self, start: &Snapshot, h: f64, t_end: f64, dt: f64, scale: f64) -> std::result::Result<SubstepReport, SubstepFailure> {
+    fn substep(
+        &mut self,
+        start: &Snapshot,
+        h: f64,
+        t_end: f64,
+        dt: f64,
+        scale: f64,
+    ) -> std::result::Result<SubstepReport, SubstepFailure> {
         // assemble (cached while the unknowns do not change)
         if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
             let assembly = Assembly::new(&self.bodies);
@@ -214,7 +223,14 @@ impl World {
                 Some(c) => (c.chol, c.newton),
                 None => (SparseCholesky::new(), NewtonWorkspace::default()),
             };
-            self.cache = Some(StepCache { version: self.topology_version, assembly, matrix, chol, newton, interior: Default::default() });
+            self.cache = Some(StepCache {
+                version: self.topology_version,
+                assembly,
+                matrix,
+                chol,
+                newton,
+                interior: Default::default(),
+            });
         }
         let mut cache = self.cache.take().expect("cache present");
         let result = self.solve_substep(&mut cache, start, h, t_end, dt, scale);
@@ -265,10 +281,12 @@ impl World {
         }
         let force_scale = force_scale.max(1e-12);
         let damped = bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
-        let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
+        let x0: Vec<Vec<Vec3>> =
+            bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
         let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
         let mut terms = StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 };
-        let newton_settings = NewtonSettings { max_iterations: settings.max_iterations, step_tolerance: tol_len, ..Default::default() };
+        let newton_settings =
+            NewtonSettings { max_iterations: settings.max_iterations, step_tolerance: tol_len, ..Default::default() };
         let ip_settings = InteriorPointSettings {
             max_iterations: settings.max_iterations,
             step_tolerance: tol_len,
@@ -315,7 +333,8 @@ impl World {
         // xhat is outside the energy's domain (an inverted classic neo-Hookean element),
         // from x0, which satisfies the constraints linearised there.
         {
-            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+            let mut objective =
+                IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
             if !set.is_empty() || !objective.energy(&x).is_finite() {
                 for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
                     let p = bodies[s as usize].as_ref().expect("live").positions[v as usize];
@@ -335,9 +354,17 @@ impl World {
         loop {
             // solve: elasticity + inertia + forwarded friction, under the contact constraints
             for pass in 0..MAX_CONTACT_PASSES {
-                let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+                let mut objective =
+                    IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
                 let result = if set.is_empty() {
-                    minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &newton_settings)
+                    minimize(
+                        &mut objective,
+                        &mut x,
+                        &mut cache.matrix,
+                        &mut cache.chol,
+                        &mut cache.newton,
+                        &newton_settings,
+                    )
                 } else {
                     minimize_constrained(
                         &mut objective,
@@ -401,8 +428,19 @@ impl World {
             let friction_started = Instant::now();
             // friction acts wherever the normal impulse is not negligible (a lightly loaded
             // contact may sit a little off the surface and still carry load)
-            let outcome =
-                friction_stage(&set, &lambda, 1e-6 * force_scale, contacts, &config, &velocities, &forwarded, asm, &mut cache.chol, h, settings.friction_cone);
+            let outcome = friction_stage(
+                &set,
+                &lambda,
+                1e-6 * force_scale,
+                contacts,
+                &config,
+                &velocities,
+                &forwarded,
+                asm,
+                &mut cache.chol,
+                h,
+                settings.friction_cone,
+            );
             round += 1;
             report.friction_seconds += friction_started.elapsed().as_secs_f64();
             if outcome.contacts.is_empty() {
@@ -419,7 +457,8 @@ impl World {
             // corrector: x = x0 + h (v + M^-1 J^T (r - r_old)), through the step's matrix
             let corrector_started = Instant::now();
             let change: Vec<f64> = outcome.r_new.iter().zip(&outcome.r_old).map(|(a, b)| a - b).collect();
-            let dx = contact_jacobian::implicit_position_change(&outcome.contacts, &change, &asm.dofs, &mut cache.chol, h);
+            let dx =
+                contact_jacobian::implicit_position_change(&outcome.contacts, &change, &asm.dofs, &mut cache.chol, h);
             let mut corrected = config.clone();
             for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
                 corrected[s as usize][v as usize] += Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
@@ -443,7 +482,8 @@ impl World {
             add_node_forces(&mut terms.x_ref, &base_x_ref, &node_force, &asm.node_mass, h);
             resolve_with = Some(outcome);
         }
-        report.active_contacts = active_rows(&set, &x, &lambda, 1e-6 * force_scale, tol_len).iter().filter(|&&a| a).count() as u32;
+        report.active_contacts =
+            active_rows(&set, &x, &lambda, 1e-6 * force_scale, tol_len).iter().filter(|&&a| a).count() as u32;
         for c in contacts.iter_mut() {
             c.warm.clear();
             c.carried.clear();
@@ -453,7 +493,8 @@ impl World {
         }
         // impulses: the normal ones of the solve, plus friction (and, after a corrector,
         // the normal change it made)
-        let mut impulses: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
+        let mut impulses: Vec<Vec<Vec3>> =
+            bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
         contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
         if let Some((f, in_solve)) = &friction {
             let mut extra = f.r_new.clone();
@@ -540,7 +581,8 @@ impl World {
         let bodies = &self.bodies;
         let pool = self.pool.clone();
         let result = pool.install(|| {
-            let mut objective = IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+            let mut objective =
+                IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
             minimize(&mut objective, &mut x, &mut cache.matrix, &mut cache.chol, &mut cache.newton, &settings)
         });
         let out = match result {
@@ -698,7 +740,9 @@ fn damping_terms(bodies: &[Option<Body>], asm: &Assembly, x0: &[Vec<Vec3>], h: f
 
 fn describe(f: &NewtonFailure) -> String {
     match f {
-        NewtonFailure::NotConverged(r) => format!("no convergence in {} Newton iterations, last step {:e} m", r.iterations, r.last_step),
+        NewtonFailure::NotConverged(r) => {
+            format!("no convergence in {} Newton iterations, last step {:e} m", r.iterations, r.last_step)
+        }
         NewtonFailure::LineSearch(r) => format!("the line search found no decrease at iteration {}", r.iterations),
         NewtonFailure::NotFinite(r) => format!("energy or gradient not finite at iteration {}", r.iterations),
         NewtonFailure::Linear(r, e) => format!("linear solve failed at iteration {}: {e:?}", r.iterations),

@@ -58,10 +58,7 @@ impl WorldSettings {
             }
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(Error::invalid_argument(format!(
-                "def->tolerance = {} must be finite and > 0",
-                self.tolerance
-            )));
+            return Err(Error::invalid_argument(format!("def->tolerance = {} must be finite and > 0", self.tolerance)));
         }
         if self.max_iterations < 1 {
             return Err(Error::invalid_argument("def->max_iterations = 0 must be >= 1"));
@@ -189,9 +186,10 @@ impl World {
 
     /// The bodies in slot order, for the stages of a step.
     pub fn bodies(&self) -> impl Iterator<Item = (BodyId, &Body)> {
-        self.bodies.iter().enumerate().filter_map(|(i, b)| {
-            b.as_ref().map(|b| (BodyId { index: i as u32, generation: self.generations[i] }, b))
-        })
+        self.bodies
+            .iter()
+            .enumerate()
+            .filter_map(|(i, b)| b.as_ref().map(|b| (BodyId { index: i as u32, generation: self.generations[i] }, b)))
     }
 
     /// The body slots (`None` where a body was removed), for benches and diagnostics.
@@ -404,7 +402,15 @@ impl World {
             BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
             BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
         };
-        self.contacts.push(ContactPair { surface_body, point_body, params: *params, surface, points, warm: Default::default(), carried: Default::default() });
+        self.contacts.push(ContactPair {
+            surface_body,
+            point_body,
+            params: *params,
+            surface,
+            points,
+            warm: Default::default(),
+            carried: Default::default(),
+        });
         Ok(())
     }
 

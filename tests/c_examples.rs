@@ -20,11 +20,7 @@ fn library_dir() -> PathBuf {
             return dir.to_path_buf();
         }
     }
-    panic!(
-        "no {LIBRARY} in {} or {}: is crate-type cdylib set?",
-        profile.display(),
-        deps.display()
-    );
+    panic!("no {LIBRARY} in {} or {}: is crate-type cdylib set?", profile.display(), deps.display());
 }
 
 fn run(what: &str, command: &mut Command) -> String {
@@ -37,10 +33,7 @@ fn run(what: &str, command: &mut Command) -> String {
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
     if !output.status.success() {
-        panic!(
-            "{what} failed ({}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}",
-            output.status
-        );
+        panic!("{what} failed ({}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}", output.status);
     }
     format!("{stdout}{stderr}")
 }
@@ -75,23 +68,13 @@ fn c_examples_build_and_pass_under_ctest() {
             .arg("-B")
             .arg(&build)
             .arg(format!("-DSMOOTHCONTACT_LIB_DIR={}", lib_dir.display()))
-            .arg(format!(
-                "-DSMOOTHCONTACT_INCLUDE_DIR={}",
-                root.join("include").display()
-            ))
+            .arg(format!("-DSMOOTHCONTACT_INCLUDE_DIR={}", root.join("include").display()))
             .arg("-DCMAKE_BUILD_TYPE=Release"),
     );
     println!("{configure}");
-    let compile = run(
-        "cmake --build",
-        Command::new("cmake").arg("--build").arg(&build).arg("-j2"),
-    );
+    let compile = run("cmake --build", Command::new("cmake").arg("--build").arg(&build).arg("-j2"));
     println!("{compile}");
-    let tests = run(
-        "ctest",
-        Command::new("ctest")
-            .current_dir(&build)
-            .args(["--output-on-failure", "--no-tests=error"]),
-    );
+    let tests =
+        run("ctest", Command::new("ctest").current_dir(&build).args(["--output-on-failure", "--no-tests=error"]));
     println!("{tests}");
 }

@@ -35,12 +35,20 @@ fn resting_block_impulses_balance_its_weight() {
         for step in 0..60 {
             w.step(dt).unwrap();
             let st = w.step_stats();
-            assert!(st.max_penetration <= tol_len(&w, block) * 1.0001, "{surface:?} step {step}: penetration {}", st.max_penetration);
+            assert!(
+                st.max_penetration <= tol_len(&w, block) * 1.0001,
+                "{surface:?} step {step}: penetration {}",
+                st.max_penetration
+            );
             if step >= 40 {
                 let on_block: Vec3 = w.contact_impulses(block).unwrap().iter().sum();
                 let on_ground: Vec3 = w.contact_impulses(ground).unwrap().iter().sum();
                 let weight_dt = mass * G * dt;
-                assert!((on_block.y - weight_dt).abs() < 0.01 * weight_dt, "{surface:?} step {step}: {} vs {weight_dt}", on_block.y);
+                assert!(
+                    (on_block.y - weight_dt).abs() < 0.01 * weight_dt,
+                    "{surface:?} step {step}: {} vs {weight_dt}",
+                    on_block.y
+                );
                 assert!((on_block + on_ground).norm() < 1e-9 * weight_dt, "{surface:?}: not equal and opposite");
                 assert!(st.active_contacts > 0);
             }
@@ -60,7 +68,11 @@ fn dropped_block_never_penetrates() {
         for _ in 0..60 {
             w.step(1.0 / 60.0).unwrap();
             let st = w.step_stats();
-            assert!(st.max_penetration <= tol_len(&w, block) * 1.0001, "{surface:?}: penetration {}", st.max_penetration);
+            assert!(
+                st.max_penetration <= tol_len(&w, block) * 1.0001,
+                "{surface:?}: penetration {}",
+                st.max_penetration
+            );
             landed |= st.active_contacts > 0;
         }
         assert!(landed, "{surface:?}: never touched the ground");
@@ -86,7 +98,8 @@ fn soft_ball_on_a_plane_matches_hertz_contact_radius() {
         let (gp, gt) = ground_grid(0.0, 0.0, 0.1, 0.0, 20);
         let ground = w.add_kinematic_mesh(gp, gt).unwrap();
         let (p, t, centre) = smoothcontact::mesh::generate::ball_tets(Vec3::new(0.0, r, 0.0), r, n);
-        let params = SolidParams { youngs_modulus: e, poisson_ratio: nu, density: rho, damping: 0.02, ..Default::default() };
+        let params =
+            SolidParams { youngs_modulus: e, poisson_ratio: nu, density: rho, damping: 0.02, ..Default::default() };
         let ball = w.add_solid(&params, p, t).unwrap();
         w.add_contact(ground, ball, &ContactParams::default()).unwrap();
         let dt = 0.05;
@@ -135,7 +148,11 @@ fn two_soft_blocks_stack() {
     let dt = 0.01;
     for step in 0..80 {
         w.step(dt).unwrap();
-        assert!(w.step_stats().max_penetration <= tol_len(&w, bottom) * 2.0, "step {step}: penetration {}", w.step_stats().max_penetration);
+        assert!(
+            w.step_stats().max_penetration <= tol_len(&w, bottom) * 2.0,
+            "step {step}: penetration {}",
+            w.step_stats().max_penetration
+        );
     }
     let m_top: f64 = w.masses(top).unwrap().iter().sum();
     let m_bottom: f64 = w.masses(bottom).unwrap().iter().sum();
@@ -143,7 +160,12 @@ fn two_soft_blocks_stack() {
     let on_bottom: Vec3 = w.contact_impulses(bottom).unwrap().iter().sum();
     let on_ground: Vec3 = w.contact_impulses(ground).unwrap().iter().sum();
     assert!((on_top.y - m_top * G * dt).abs() < 0.01 * m_top * G * dt, "top {} vs {}", on_top.y, m_top * G * dt);
-    assert!((on_bottom.y - m_bottom * G * dt).abs() < 0.01 * m_bottom * G * dt, "bottom net {} vs {}", on_bottom.y, m_bottom * G * dt);
+    assert!(
+        (on_bottom.y - m_bottom * G * dt).abs() < 0.01 * m_bottom * G * dt,
+        "bottom net {} vs {}",
+        on_bottom.y,
+        m_bottom * G * dt
+    );
     assert!((on_ground.y + (m_top + m_bottom) * G * dt).abs() < 0.01 * (m_top + m_bottom) * G * dt);
     let min_top = w.positions(top).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y));
     let max_bottom = w.positions(bottom).unwrap().iter().fold(f64::NEG_INFINITY, |m, p| m.max(p.y));
@@ -156,7 +178,8 @@ fn two_soft_blocks_stack() {
 #[test]
 fn linearised_and_nonlinear_constraints_on_a_curved_surface() {
     for nonlinear in [false, true] {
-        let mut w = World::new(WorldSettings { thread_count: 2, nonlinear_contact: nonlinear, ..Default::default() }).unwrap();
+        let mut w =
+            World::new(WorldSettings { thread_count: 2, nonlinear_contact: nonlinear, ..Default::default() }).unwrap();
         let (sp, st) = smoothcontact::mesh::generate::icosphere(Vec3::new(0.05, -0.3, 0.05), 0.3, 4);
         let dome = w.add_kinematic_mesh(sp, st).unwrap();
         let (p, t) = box_tets(Vec3::new(0.0, 0.001, 0.0), Vec3::new(0.1, 0.101, 0.1), [3, 3, 3]);
@@ -165,7 +188,10 @@ fn linearised_and_nonlinear_constraints_on_a_curved_surface() {
         let dt = 0.01;
         for step in 0..40 {
             w.step(dt).unwrap();
-            assert!(w.step_stats().max_penetration <= tol_len(&w, block) * 1.0001, "nonlinear {nonlinear}, step {step}");
+            assert!(
+                w.step_stats().max_penetration <= tol_len(&w, block) * 1.0001,
+                "nonlinear {nonlinear}, step {step}"
+            );
         }
         let mass: f64 = w.masses(block).unwrap().iter().sum();
         let up: f64 = w.contact_impulses(block).unwrap().iter().map(|i| i.y).sum();

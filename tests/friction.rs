@@ -35,7 +35,8 @@ fn mean_velocity(w: &World, id: BodyId) -> Vec3 {
 /// its mean velocity stays below 1e-5 m/s, i.e. it creeps less than 10 um per second.
 #[test]
 fn block_sticks_below_the_friction_angle() {
-    let settings = WorldSettings { gravity: tilted_gravity(20f64.to_radians(), 0.0), thread_count: 2, ..Default::default() };
+    let settings =
+        WorldSettings { gravity: tilted_gravity(20f64.to_radians(), 0.0), thread_count: 2, ..Default::default() };
     let (mut w, _, block) = block_on_plane(settings, 0.5, SurfaceModel::Smooth, 1000.0);
     let dt = 0.01;
     for _ in 0..60 {
@@ -77,8 +78,12 @@ fn slide_accelerations(cone: smoothcontact::friction::ConeKind, azimuths: usize)
     (0..azimuths)
         .map(|k| {
             let phi = 2.0 * std::f64::consts::PI * k as f64 / azimuths as f64;
-            let settings =
-                WorldSettings { gravity: tilted_gravity(theta, phi), thread_count: 2, friction_cone: cone, ..Default::default() };
+            let settings = WorldSettings {
+                gravity: tilted_gravity(theta, phi),
+                thread_count: 2,
+                friction_cone: cone,
+                ..Default::default()
+            };
             let (mut w, _, block) = block_on_plane(settings, 0.5, SurfaceModel::Smooth, 1000.0);
             let downhill = Vec3::new(phi.cos(), 0.0, phi.sin());
             let dt = 0.01;

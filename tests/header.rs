@@ -8,16 +8,10 @@ const CHECKED_IN_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/include/smoo
 fn describe_difference(old: &str, new: &str) -> String {
     let old: Vec<&str> = old.lines().collect();
     let new: Vec<&str> = new.lines().collect();
-    let first = old
-        .iter()
-        .zip(&new)
-        .position(|(a, b)| a != b)
-        .unwrap_or(old.len().min(new.len()));
+    let first = old.iter().zip(&new).position(|(a, b)| a != b).unwrap_or(old.len().min(new.len()));
     // Lines in common at the end, so the report covers only the changed middle.
     let mut tail = 0;
-    while tail < old.len() - first
-        && tail < new.len() - first
-        && old[old.len() - 1 - tail] == new[new.len() - 1 - tail]
+    while tail < old.len() - first && tail < new.len() - first && old[old.len() - 1 - tail] == new[new.len() - 1 - tail]
     {
         tail += 1;
     }

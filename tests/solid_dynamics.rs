@@ -51,7 +51,12 @@ fn linear_momentum_is_conserved() {
     let mut w = world(Vec3::zeros());
     let id = cube(&mut w, 3, SolidParams::default());
     // A deformed start with a velocity field that is not rigid.
-    let x: Vec<Vec3> = w.positions(id).unwrap().iter().map(|p| p + Vec3::new(0.2 * p.y, 0.1 * p.x * p.x * 10.0, -0.05 * p.z)).collect();
+    let x: Vec<Vec3> = w
+        .positions(id)
+        .unwrap()
+        .iter()
+        .map(|p| p + Vec3::new(0.2 * p.y, 0.1 * p.x * p.x * 10.0, -0.05 * p.z))
+        .collect();
     let v: Vec<Vec3> = x.iter().map(|p| Vec3::new(1.0 + 5.0 * p.y, -2.0 * p.x, 0.5 + 3.0 * p.z)).collect();
     w.set_positions(id, &x).unwrap();
     w.set_velocities(id, &v).unwrap();
@@ -109,7 +114,13 @@ fn hanging_bar_reaches_the_static_elongation() {
     assert!((drop - expect).abs() < 0.01 * expect, "elongation {drop:e} vs {expect:e}");
     // And backward Euler with damping settles to the same state.
     let mut w2 = world(Vec3::new(0.0, -g, 0.0));
-    let id2 = w2.add_solid(&SolidParams { damping: 0.01, ..params }, p.clone(), box_tets(Vec3::new(0.0, -l, 0.0), Vec3::new(0.1, 0.0, 0.1), [1, 10, 1]).1).unwrap();
+    let id2 = w2
+        .add_solid(
+            &SolidParams { damping: 0.01, ..params },
+            p.clone(),
+            box_tets(Vec3::new(0.0, -l, 0.0), Vec3::new(0.1, 0.0, 0.1), [1, 10, 1]).1,
+        )
+        .unwrap();
     w2.set_animated_vertices(id2, &top).unwrap();
     for _ in 0..100 {
         w2.step(0.02).unwrap();
@@ -143,7 +154,13 @@ fn cantilever_tip_deflection_converges_to_beam_theory() {
         w.solve_quasi_static().unwrap();
         let d = tip.iter().map(|&i| p[i].y - w.positions(id).unwrap()[i].y).sum::<f64>() / tip.len() as f64;
         errors.push((d - expect).abs() / expect);
-        eprintln!("cantilever {}x{}x{}: deflection {d:.4e} (beam theory {expect:.4e}), error {:.1}%", 10 * n, n, n, 100.0 * errors.last().unwrap());
+        eprintln!(
+            "cantilever {}x{}x{}: deflection {d:.4e} (beam theory {expect:.4e}), error {:.1}%",
+            10 * n,
+            n,
+            n,
+            100.0 * errors.last().unwrap()
+        );
     }
     assert!(errors.windows(2).all(|e| e[1] < e[0]), "errors {errors:?} do not shrink");
     assert!(*errors.last().unwrap() < 0.08, "errors {errors:?}");
@@ -213,7 +230,13 @@ fn results_do_not_depend_on_the_thread_count() {
 /// bitwise unchanged and the status says so.
 #[test]
 fn failed_step_leaves_the_world_unchanged() {
-    let mut w = World::new(WorldSettings { max_iterations: 1, tolerance: 1e-300, gravity: Vec3::new(0.0, -9.81, 0.0), ..Default::default() }).unwrap();
+    let mut w = World::new(WorldSettings {
+        max_iterations: 1,
+        tolerance: 1e-300,
+        gravity: Vec3::new(0.0, -9.81, 0.0),
+        ..Default::default()
+    })
+    .unwrap();
     let id = cube(&mut w, 2, SolidParams::default());
     let x: Vec<Vec3> = w.positions(id).unwrap().iter().map(|p| Vec3::new(p.x, 0.5 * p.y, p.z)).collect();
     w.set_positions(id, &x).unwrap();

@@ -28,7 +28,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (fps, frames, substeps) = (30.0, 60, 2);
     let dt = 1.0 / (fps * substeps as f64);
     let mut stats = BufWriter::new(File::create(out.join("stats.csv"))?);
-    writeln!(stats, "frame,step,newton_iterations,substeps,active_contacts,max_penetration,residual,seconds,centre_x,centre_y")?;
+    writeln!(
+        stats,
+        "frame,step,newton_iterations,substeps,active_contacts,max_penetration,residual,seconds,centre_x,centre_y"
+    )?;
     let triangles = world.surface_triangles(cube)?.to_vec();
     let mut total = 0.0;
     let mut worst_penetration: f64 = 0.0;
@@ -52,7 +55,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             writeln!(
                 stats,
                 "{frame},{s},{},{},{},{:e},{:e},{:e},{},{}",
-                st.newton_iterations, st.substeps, st.active_contacts, st.max_penetration, st.residual, st.seconds, c.x, c.y
+                st.newton_iterations,
+                st.substeps,
+                st.active_contacts,
+                st.max_penetration,
+                st.residual,
+                st.seconds,
+                c.x,
+                c.y
             )?;
         }
     }

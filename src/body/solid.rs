@@ -34,7 +34,8 @@ impl Default for SolidParams {
 impl SolidParams {
     /// Checks every field; the message names the field and its value.
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
+        let bad =
+            |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
         if !(self.density.is_finite() && self.density > 0.0) {
             return bad("density", self.density, "finite and > 0");
         }
@@ -48,7 +49,11 @@ impl SolidParams {
             return bad("damping", self.damping, "finite and >= 0");
         }
         if self.model == ElasticModel::NeoHookean && self.poisson_ratio < 0.0 {
-            return bad("poisson_ratio", self.poisson_ratio, ">= 0 for SC_ELASTIC_NEO_HOOKEAN (lambda < 0 makes it unbounded below)");
+            return bad(
+                "poisson_ratio",
+                self.poisson_ratio,
+                ">= 0 for SC_ELASTIC_NEO_HOOKEAN (lambda < 0 makes it unbounded below)",
+            );
         }
         Ok(())
     }

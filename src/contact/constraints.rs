@@ -71,7 +71,13 @@ pub fn linearize(
             .map_init(Vec::new, |jac, &v| {
                 let q = at[ps][v as usize];
                 let (phi, grad) = surface.query(&q, m, jac)?;
-                Some(ContactRow { pair: p as u32, point: v, value: phi - offset, normal: grad, surface_jacobian: jac.clone() })
+                Some(ContactRow {
+                    pair: p as u32,
+                    point: v,
+                    value: phi - offset,
+                    normal: grad,
+                    surface_jacobian: jac.clone(),
+                })
             })
             .collect();
         for row in rows.into_iter().flatten() {

@@ -53,7 +53,8 @@ impl Default for ContactParams {
 
 impl ContactParams {
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
+        let bad =
+            |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return bad("friction", self.friction, "finite and >= 0");
         }

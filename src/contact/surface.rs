@@ -12,13 +12,20 @@ pub enum ContactSurface {
     /// Signed distance to the mesh; `range` plays the role of the kernel radius (points
     /// farther than it from the mesh are not constrained), so both models constrain the
     /// same points.
-    Polygonal { surface: PolygonalSurface, range: f64 },
+    Polygonal {
+        surface: PolygonalSurface,
+        range: f64,
+    },
 }
 
 impl ContactSurface {
     /// Built from the rest shape (`positions`), which fixes the radius for good.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> ContactSurface {
-        let kernel = KernelParams { kind: params.kernel, radius_multiplier: params.radius_multiplier, tolerance: params.kernel_tolerance };
+        let kernel = KernelParams {
+            kind: params.kernel,
+            radius_multiplier: params.radius_multiplier,
+            tolerance: params.kernel_tolerance,
+        };
         let smooth = ImplicitSurface::new(positions, triangles, kernel);
         match params.surface {
             SurfaceModel::Smooth => ContactSurface::Smooth(smooth),

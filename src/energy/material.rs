@@ -95,8 +95,7 @@ impl Kinematics {
         let g = f - Mat3::identity();
         let tr = g[(0, 0)] + g[(1, 1)] + g[(2, 2)];
         let ic_m3 = g.norm_squared() + 2.0 * tr;
-        let e2 = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)] + g[(0, 0)] * g[(2, 2)]
-            - g[(0, 2)] * g[(2, 0)]
+        let e2 = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)] + g[(0, 0)] * g[(2, 2)] - g[(0, 2)] * g[(2, 0)]
             + g[(1, 1)] * g[(2, 2)]
             - g[(1, 2)] * g[(2, 1)];
         let j_m1 = tr + e2 + g.determinant();
@@ -284,9 +283,7 @@ impl Material {
             ElasticModel::StableNeoHookean => {
                 let lp = lambda + 5.0 * mu / 6.0;
                 let d = k.ic_m3;
-                let psi = 2.0 * mu / 3.0 * (d - (0.25 * d).ln_1p())
-                    + 0.5 * lp * k.j_m1 * k.j_m1
-                    - mu * k.j_m1;
+                let psi = 2.0 * mu / 3.0 * (d - (0.25 * d).ln_1p()) + 0.5 * lp * k.j_m1 * k.j_m1 - mu * k.j_m1;
                 // 2 Psi_I = mu' (1 - 1 / (I_C + 1)) = mu (1 + d / (3 (d + 4))): exactly mu at rest.
                 let d_i = 0.5 * mu * (1.0 + d / (3.0 * (d + 4.0)));
                 let ic1 = k.ic + 1.0;
@@ -297,13 +294,7 @@ impl Material {
             }
             ElasticModel::NeoHookean => {
                 if k.j.is_nan() || k.j <= 0.0 {
-                    return Derivs {
-                        psi: f64::INFINITY,
-                        d_i: f64::NAN,
-                        d_ii: f64::NAN,
-                        d_j: f64::NAN,
-                        d_jj: f64::NAN,
-                    };
+                    return Derivs { psi: f64::INFINITY, d_i: f64::NAN, d_ii: f64::NAN, d_j: f64::NAN, d_jj: f64::NAN };
                 }
                 let log_j = k.j_m1.ln_1p();
                 let psi = 0.5 * mu * k.ic_m3 - mu * log_j + 0.5 * lambda * log_j * log_j;
@@ -347,7 +338,9 @@ impl Material {
             s[(r, r)] += w;
         }
         // Psi_J H_J: block (j, l) = -eps_jlm [f_m]x.
-        for (j, l, m, sign) in [(0, 1, 2, -1.0), (1, 2, 0, -1.0), (2, 0, 1, -1.0), (1, 0, 2, 1.0), (2, 1, 0, 1.0), (0, 2, 1, 1.0)] {
+        for (j, l, m, sign) in
+            [(0, 1, 2, -1.0), (1, 2, 0, -1.0), (2, 0, 1, -1.0), (1, 0, 2, 1.0), (2, 1, 0, 1.0), (0, 2, 1, 1.0)]
+        {
             let fm: Vec3 = k.f.column(m).into_owned();
             let blk = crate::math::skew(&fm) * (sign * d.d_j);
             for a in 0..3 {

@@ -119,11 +119,7 @@ fn svd3_impl(f: &Mat3) -> (Svd3, usize) {
     let u1 = if wn > 0.0 { w / wn } else { any_orthogonal(&u0) };
     let u2 = u0.cross(&u1);
     let sigma = Vec3::new(s0, u1.dot(&b[1]), u2.dot(&b[2]));
-    let svd = Svd3 {
-        u: Mat3::from_columns(&[u0, u1, u2]),
-        sigma,
-        v: Mat3::from_columns(&v),
-    };
+    let svd = Svd3 { u: Mat3::from_columns(&[u0, u1, u2]), sigma, v: Mat3::from_columns(&v) };
     (svd, sweeps)
 }
 

@@ -51,9 +51,7 @@ impl Rng {
             );
             let n = q.norm();
             if n > 0.1 && n <= 1.0 {
-                let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                    q[0], q[1], q[2], q[3],
-                ));
+                let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
                 return q.to_rotation_matrix().into_inner();
             }
         }

@@ -18,10 +18,7 @@ fn nh() -> Material {
 }
 
 /// max |a - b| / max |b| over the entries (norm-wise relative error).
-fn rel_err<const R: usize, const C: usize>(
-    a: &nalgebra::SMatrix<f64, R, C>,
-    b: &nalgebra::SMatrix<f64, R, C>,
-) -> f64 {
+fn rel_err<const R: usize, const C: usize>(a: &nalgebra::SMatrix<f64, R, C>, b: &nalgebra::SMatrix<f64, R, C>) -> f64 {
     (a - b).amax() / b.amax().max(1e-300)
 }
 
@@ -223,7 +220,12 @@ fn analytic_eigensystem_reproduces_exact_dpdf() {
 fn projected_dpdf_is_psd_and_matches_generic_projection() {
     let mut rng = Rng::new(23);
     let mut n_indefinite = 0;
-    for m in [snh(), nh(), Material::new(ElasticModel::StableNeoHookean, 1e5, 0.0), Material::new(ElasticModel::StableNeoHookean, 1e5, 0.49)] {
+    for m in [
+        snh(),
+        nh(),
+        Material::new(ElasticModel::StableNeoHookean, 1e5, 0.0),
+        Material::new(ElasticModel::StableNeoHookean, 1e5, 0.49),
+    ] {
         let inverted = m.model == ElasticModel::StableNeoHookean;
         for f in sample_fs(&mut rng, 30, inverted) {
             let exact = m.dpdf(&f);
@@ -260,7 +262,9 @@ fn inverted_and_degenerate_behaviour() {
         }
     }
     // Flat (det = 0) and reflected: NH infinite, SNH finite with a restoring (nonzero) stress.
-    for f in [Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 0.0)), Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0)), Mat3::zeros()] {
+    for f in
+        [Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 0.0)), Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0)), Mat3::zeros()]
+    {
         assert_eq!(n.energy_density(&f), f64::INFINITY);
         assert!(s.energy_density(&f).is_finite() && s.energy_density(&f) > 0.0);
         assert!(s.pk1(&f).iter().all(|v| v.is_finite()));
@@ -479,4 +483,3 @@ fn element_projected_hessian_psd_and_analytic_matches_generic() {
         }
     }
 }
-

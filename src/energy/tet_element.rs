@@ -13,7 +13,7 @@
 //!
 //!   The 9x9 over x1..x3 is then bordered with the x0 rows and columns (minus the block sums).
 
-use crate::math::{Mat3, Mat9, Vec12, Vec3, Mat12};
+use crate::math::{Mat12, Mat3, Mat9, Vec12, Vec3};
 
 use super::material::{modal_sym9, project_psd_eigen9, Kinematics, Material, Sym9};
 use super::svd::svd3_rv;
@@ -127,23 +127,13 @@ impl TetElement {
     }
 
     /// All three at once (the hot path of assembly): (V Psi, dE/dx, d^2E/dx^2).
-    pub fn energy_gradient_hessian(
-        &self,
-        m: &Material,
-        x: &[Vec3; 4],
-        projected: bool,
-    ) -> (f64, Vec12, Mat12) {
+    pub fn energy_gradient_hessian(&self, m: &Material, x: &[Vec3; 4], projected: bool) -> (f64, Vec12, Mat12) {
         let kind = if projected { HessianKind::ProjectedAnalytic } else { HessianKind::Exact };
         self.energy_gradient_hessian_with(m, x, kind)
     }
 
     /// As [`TetElement::energy_gradient_hessian`] with an explicit Hessian kind.
-    pub fn energy_gradient_hessian_with(
-        &self,
-        m: &Material,
-        x: &[Vec3; 4],
-        kind: HessianKind,
-    ) -> (f64, Vec12, Mat12) {
+    pub fn energy_gradient_hessian_with(&self, m: &Material, x: &[Vec3; 4], kind: HessianKind) -> (f64, Vec12, Mat12) {
         let k = Kinematics::new(&self.deformation_gradient(x));
         let d = m.derivs(&k);
         let p = Material::pk1_from(&k, &d);
@@ -185,11 +175,7 @@ impl TetElement {
                 h[r][c] = a * phi[c] + b * gam[c];
             }
         }
-        let rows = [
-            self.dm_inv.row(0).transpose(),
-            self.dm_inv.row(1).transpose(),
-            self.dm_inv.row(2).transpose(),
-        ];
+        let rows = [self.dm_inv.row(0).transpose(), self.dm_inv.row(1).transpose(), self.dm_inv.row(2).transpose()];
         for a in 0..3 {
             for b in 0..3 {
                 let iso = w * ddt[(a, b)];

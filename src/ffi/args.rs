@@ -21,10 +21,7 @@ pub(crate) fn require<T>(p: *const T, name: &str) -> FfiResult {
 /// Checks that a buffer pointer is not NULL unless its count is 0.
 pub(crate) fn require_buffer<T>(p: *const T, count: usize, name: &str, count_name: &str) -> FfiResult {
     if p.is_null() && count != 0 {
-        Err(Failure::new(
-            super::status::SC_ERROR_NULL_ARGUMENT,
-            format!("{name} is NULL but {count_name} = {count}"),
-        ))
+        Err(Failure::new(super::status::SC_ERROR_NULL_ARGUMENT, format!("{name} is NULL but {count_name} = {count}")))
     } else {
         Ok(())
     }
@@ -80,9 +77,7 @@ pub(crate) fn check_vertex_count(given: usize, actual: usize, count_name: &str) 
     if given == actual {
         Ok(())
     } else {
-        Err(Failure::invalid_argument(format!(
-            "{count_name} = {given}, but the body has {actual} vertices"
-        )))
+        Err(Failure::invalid_argument(format!("{count_name} = {given}, but the body has {actual} vertices")))
     }
 }
 
@@ -110,10 +105,7 @@ pub(crate) unsafe fn read_elements<const K: usize>(p: *const u32, count: usize) 
     if count == 0 {
         return Vec::new();
     }
-    std::slice::from_raw_parts(p, K * count)
-        .chunks_exact(K)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect()
+    std::slice::from_raw_parts(p, K * count).chunks_exact(K).map(|c| std::array::from_fn(|k| c[k])).collect()
 }
 
 /// Borrows `count` indices.
@@ -170,11 +162,7 @@ mod tests {
         assert!(check_point_count(MAX_POINTS, "n").is_ok());
         let e = check_point_count(usize::MAX, "vertex_count").unwrap_err();
         assert_eq!(e.status, SC_ERROR_INVALID_ARGUMENT);
-        assert!(
-            e.message.contains("vertex_count = 18446744073709551615"),
-            "{}",
-            e.message
-        );
+        assert!(e.message.contains("vertex_count = 18446744073709551615"), "{}", e.message);
         assert!(check_element_count::<4>(usize::MAX / 4 + 1, "tet_count").is_err());
         assert!(check_element_count::<4>(1000, "tet_count").is_ok());
     }
@@ -196,10 +184,7 @@ mod tests {
         unsafe { write_points(back.as_mut_ptr(), &p) };
         assert_eq!(back, f);
         let t = [0u32, 1, 2, 3, 4, 5, 6, 7];
-        assert_eq!(
-            unsafe { read_elements::<4>(t.as_ptr(), 2) },
-            vec![[0, 1, 2, 3], [4, 5, 6, 7]]
-        );
+        assert_eq!(unsafe { read_elements::<4>(t.as_ptr(), 2) }, vec![[0, 1, 2, 3], [4, 5, 6, 7]]);
         assert!(unsafe { read_points(std::ptr::null(), 0) }.is_empty());
     }
 }

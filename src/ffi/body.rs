@@ -6,8 +6,8 @@
 //! is touched), then values (by the Rust API).
 
 use super::args::{
-    check_point_count, check_vertex_count, clear, read_indices, read_points, require, require_buffer,
-    write_elements, write_points,
+    check_point_count, check_vertex_count, clear, read_indices, read_points, require, require_buffer, write_elements,
+    write_points,
 };
 use super::status::{guard, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
 use super::world::{world_mut, world_ref, ScWorld};
@@ -25,19 +25,13 @@ pub struct ScBodyId {
 
 impl From<ScBodyId> for BodyId {
     fn from(b: ScBodyId) -> BodyId {
-        BodyId {
-            index: b.index,
-            generation: b.generation,
-        }
+        BodyId { index: b.index, generation: b.generation }
     }
 }
 
 impl From<BodyId> for ScBodyId {
     fn from(b: BodyId) -> ScBodyId {
-        ScBodyId {
-            index: b.index,
-            generation: b.generation,
-        }
+        ScBodyId { index: b.index, generation: b.generation }
     }
 }
 
@@ -45,11 +39,7 @@ impl From<BodyId> for ScBodyId {
 pub(crate) fn check_body(world: &World, body: ScBodyId, name: &str) -> FfiResult<(BodyId, usize)> {
     let id = BodyId::from(body);
     if !world.contains(id) {
-        let why = if body.generation == 0 {
-            " (generation 0 is never valid)"
-        } else {
-            ""
-        };
+        let why = if body.generation == 0 { " (generation 0 is never valid)" } else { "" };
         return Err(Failure::new(
             SC_ERROR_INVALID_HANDLE,
             format!(

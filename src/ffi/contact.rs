@@ -208,9 +208,7 @@ mod tests {
     use crate::ffi::*;
 
     fn last() -> String {
-        unsafe { CStr::from_ptr(sc_last_error_message()) }
-            .to_string_lossy()
-            .into_owned()
+        unsafe { CStr::from_ptr(sc_last_error_message()) }.to_string_lossy().into_owned()
     }
 
     const TET_X: [f32; 12] = [0., 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1.];
@@ -256,10 +254,7 @@ mod tests {
     #[test]
     fn default_def_matches_the_contract_and_has_its_own_cookie() {
         let d = sc_default_contact_def();
-        assert_eq!(
-            (d.friction, d.radius_multiplier, d.kernel_tolerance, d.offset),
-            (0.0, 1.5, 1e-3, 0.0)
-        );
+        assert_eq!((d.friction, d.radius_multiplier, d.kernel_tolerance, d.offset), (0.0, 1.5, 1e-3, 0.0));
         assert_eq!(d.surface, SC_SURFACE_SMOOTH);
         assert_ne!(d.internal_cookie, 0);
         assert_ne!(d.internal_cookie, sc_default_world_def().internal_cookie);
@@ -277,9 +272,7 @@ mod tests {
         zeroed.friction = -1.0;
         let removed = {
             let mut id = ScBodyId::default();
-            let st = unsafe {
-                sc_world_add_kinematic_mesh(s.w, GROUND_X.as_ptr(), 4, GROUND_T.as_ptr(), 2, &mut id)
-            };
+            let st = unsafe { sc_world_add_kinematic_mesh(s.w, GROUND_X.as_ptr(), 4, GROUND_T.as_ptr(), 2, &mut id) };
             assert_eq!(st, SC_OK);
             assert_eq!(unsafe { sc_world_remove_body(s.w, id) }, SC_OK);
             id
@@ -330,10 +323,7 @@ mod tests {
             assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK);
             // The reverse pair was not declared.
             assert_eq!(sc_world_remove_contact(s.w, s.tet, s.ground), SC_ERROR_INVALID_ARGUMENT);
-            assert_eq!(
-                sc_world_remove_contact(s.w, ScBodyId::default(), s.tet),
-                SC_ERROR_INVALID_HANDLE
-            );
+            assert_eq!(sc_world_remove_contact(s.w, ScBodyId::default(), s.tet), SC_ERROR_INVALID_HANDLE);
             assert_eq!(sc_world_remove_contact(s.w, s.ground, s.tet), SC_OK, "{}", last());
             assert_eq!(sc_world_remove_contact(s.w, s.ground, s.tet), SC_ERROR_INVALID_ARGUMENT);
             assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK, "{}", last());
@@ -352,10 +342,7 @@ mod tests {
         let mut buf = [7.0f32; 15];
         unsafe {
             assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_OK);
-            assert_eq!(
-                sc_body_get_contact_impulses(null(), s.tet, buf.as_mut_ptr(), 4),
-                SC_ERROR_NULL_ARGUMENT
-            );
+            assert_eq!(sc_body_get_contact_impulses(null(), s.tet, buf.as_mut_ptr(), 4), SC_ERROR_NULL_ARGUMENT);
             assert_eq!(sc_body_get_contact_impulses(s.w, s.tet, null_mut(), 4), SC_ERROR_NULL_ARGUMENT);
             assert!(last().contains("out_impulses is NULL but vertex_count = 4"), "{}", last());
             assert_eq!(
@@ -363,10 +350,7 @@ mod tests {
                 SC_ERROR_INVALID_HANDLE
             );
             for n in [0, 3, 5] {
-                assert_eq!(
-                    sc_body_get_contact_impulses(s.w, s.tet, buf.as_mut_ptr(), n),
-                    SC_ERROR_INVALID_ARGUMENT
-                );
+                assert_eq!(sc_body_get_contact_impulses(s.w, s.tet, buf.as_mut_ptr(), n), SC_ERROR_INVALID_ARGUMENT);
                 assert!(last().contains("but the body has 4 vertices"), "{}", last());
             }
             assert!(buf.iter().all(|&v| v == 7.0));

@@ -10,8 +10,7 @@
 use std::mem::size_of;
 
 use super::args::{
-    check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer,
-    write_points,
+    check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer, write_points,
 };
 use super::contact::ScContactDef;
 use super::defs::check_def;
@@ -68,17 +67,13 @@ pub unsafe extern "C" fn sc_implicit_surface_create(
         let def = *def;
         check_def(&def, "def")?;
         if vertex_count == 0 {
-            return Err(Failure::invalid_argument(
-                "vertex_count = 0: a surface needs vertices",
-            ));
+            return Err(Failure::invalid_argument("vertex_count = 0: a surface needs vertices"));
         }
         check_point_count(vertex_count, "vertex_count")?;
         let points = read_points(positions, vertex_count);
         check_finite_points("positions", &points)?;
         if triangle_count == 0 {
-            return Err(Failure::invalid_argument(
-                "triangle_count = 0: a surface needs triangles",
-            ));
+            return Err(Failure::invalid_argument("triangle_count = 0: a surface needs triangles"));
         }
         check_element_count::<3>(triangle_count, "triangle_count")?;
         let params = def.to_params()?;
@@ -115,9 +110,7 @@ pub unsafe extern "C" fn sc_implicit_surface_destroy(surface: *mut ScImplicitSur
     if surface.is_null() {
         return;
     }
-    guard_query("sc_implicit_surface_destroy", (), || {
-        drop(Box::from_raw(surface))
-    });
+    guard_query("sc_implicit_surface_destroy", (), || drop(Box::from_raw(surface)));
 }
 
 /// The potential phi (m) at each of `point_count` points (3 floats each) into
@@ -156,8 +149,7 @@ pub unsafe extern "C" fn sc_implicit_surface_potential(
         check_finite_points("points", &queries)?;
         // Everything is computed before anything is written: a failure (even a panic)
         // leaves the output buffers alone.
-        let (phi, gradients): (Vec<f64>, Vec<Vec3>) =
-            queries.iter().map(|q| surface.potential_gradient(q)).unzip();
+        let (phi, gradients): (Vec<f64>, Vec<Vec3>) = queries.iter().map(|q| surface.potential_gradient(q)).unzip();
         if point_count != 0 {
             let out = std::slice::from_raw_parts_mut(out_potentials, point_count);
             for (o, p) in out.iter_mut().zip(&phi) {
@@ -180,22 +172,16 @@ mod tests {
     use crate::ffi::*;
 
     fn last() -> String {
-        unsafe { CStr::from_ptr(sc_last_error_message()) }
-            .to_string_lossy()
-            .into_owned()
+        unsafe { CStr::from_ptr(sc_last_error_message()) }.to_string_lossy().into_owned()
     }
 
     /// The octahedron |x| + |y| + |z| = 1, counter-clockwise seen from outside.
     const OCTA_X: [f32; 18] = [1., 0., 0., -1., 0., 0., 0., 1., 0., 0., -1., 0., 0., 0., 1., 0., 0., -1.];
-    const OCTA_T: [u32; 24] = [
-        0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5,
-    ];
+    const OCTA_T: [u32; 24] = [0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5];
 
     fn create(x: &[f32], t: &[u32], def: &ScContactDef) -> (ScStatus, *mut ScImplicitSurface) {
         let mut s = 0x10 as *mut ScImplicitSurface;
-        let st = unsafe {
-            sc_implicit_surface_create(x.as_ptr(), x.len() / 3, t.as_ptr(), t.len() / 3, def, &mut s)
-        };
+        let st = unsafe { sc_implicit_surface_create(x.as_ptr(), x.len() / 3, t.as_ptr(), t.len() / 3, def, &mut s) };
         if st != SC_OK {
             assert!(s.is_null(), "out_surface not cleared");
         }

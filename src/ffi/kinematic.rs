@@ -1,8 +1,6 @@
 //! Kinematic triangle meshes: moved only by the host.
 
-use super::args::{
-    check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer,
-};
+use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
 use super::body::ScBodyId;
 use super::status::{guard, ScStatus};
 use super::world::{world_mut, ScWorld};
@@ -34,10 +32,8 @@ pub unsafe extern "C" fn sc_world_add_kinematic_mesh(
         require(out_body, "out_body")?;
         check_point_count(vertex_count, "vertex_count")?;
         check_element_count::<3>(triangle_count, "triangle_count")?;
-        let id = w.add_kinematic_mesh(
-            read_points(positions, vertex_count),
-            read_elements(triangles, triangle_count),
-        )?;
+        let id =
+            w.add_kinematic_mesh(read_points(positions, vertex_count), read_elements(triangles, triangle_count))?;
         out_body.write(id.into());
         Ok(())
     })

@@ -1,8 +1,6 @@
 //! Elastic solids: `ScSolidDef`, `ScElasticModel`, `sc_world_add_solid`.
 
-use super::args::{
-    check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer,
-};
+use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
 use super::body::ScBodyId;
 use super::defs::{check_def, Def};
 use super::status::{guard, guard_query, Failure, FfiResult, ScStatus};
@@ -144,11 +142,7 @@ pub unsafe extern "C" fn sc_world_add_solid(
         let params = def.to_params()?;
         check_point_count(vertex_count, "vertex_count")?;
         check_element_count::<4>(tet_count, "tet_count")?;
-        let id = w.add_solid(
-            &params,
-            read_points(positions, vertex_count),
-            read_elements(tets, tet_count),
-        )?;
+        let id = w.add_solid(&params, read_points(positions, vertex_count), read_elements(tets, tet_count))?;
         out_body.write(id.into());
         Ok(())
     })

@@ -49,10 +49,7 @@ pub(crate) struct Failure {
 
 impl Failure {
     pub fn new(status: ScStatus, message: impl Into<String>) -> Failure {
-        Failure {
-            status,
-            message: message.into(),
-        }
+        Failure { status, message: message.into() }
     }
     pub fn null_argument(name: &str) -> Failure {
         Failure::new(SC_ERROR_NULL_ARGUMENT, format!("{name} is NULL"))
@@ -71,10 +68,7 @@ impl From<Error> for Failure {
             ErrorKind::SolverFailed => SC_ERROR_SOLVER_FAILED,
             ErrorKind::Internal => SC_ERROR_INTERNAL,
         };
-        Failure {
-            status,
-            message: e.message,
-        }
+        Failure { status, message: e.message }
     }
 }
 
@@ -107,9 +101,7 @@ fn record_panic(function: &str, payload: Box<dyn Any + Send>) -> ScStatus {
     let text = panic_text(&*payload);
     // Dropping the payload runs foreign code; a second panic there must not escape either.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
-    set_last_error(&format!(
-        "{function}: internal error (a Rust panic, please report it): {text}"
-    ));
+    set_last_error(&format!("{function}: internal error (a Rust panic, please report it): {text}"));
     SC_ERROR_INTERNAL
 }
 
@@ -177,9 +169,7 @@ pub extern "C" fn sc_status_string(status: ScStatus) -> *const c_char {
 #[no_mangle]
 pub extern "C" fn sc_last_error_message() -> *const c_char {
     guard_query("sc_last_error_message", c"".as_ptr(), || {
-        LAST_ERROR
-            .try_with(|slot| slot.borrow().as_ptr())
-            .unwrap_or(c"".as_ptr())
+        LAST_ERROR.try_with(|slot| slot.borrow().as_ptr()).unwrap_or(c"".as_ptr())
     })
 }
 
@@ -203,10 +193,7 @@ mod tests {
     use std::ffi::CStr;
 
     fn last() -> String {
-        unsafe { CStr::from_ptr(sc_last_error_message()) }
-            .to_str()
-            .unwrap()
-            .to_string()
+        unsafe { CStr::from_ptr(sc_last_error_message()) }.to_str().unwrap().to_string()
     }
 
     #[test]
@@ -241,10 +228,7 @@ mod tests {
         let st = guard("sc_something", || panic!("boom at step 3"));
         assert_eq!(st, SC_ERROR_INTERNAL);
         let m = last();
-        assert!(
-            m.starts_with("sc_something: internal error") && m.contains("boom at step 3"),
-            "{m}"
-        );
+        assert!(m.starts_with("sc_something: internal error") && m.contains("boom at step 3"), "{m}");
         assert_eq!(guard_query("q", 5, || panic!("x")), 5);
     }
 

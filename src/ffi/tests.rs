@@ -7,9 +7,7 @@ use std::ptr::{null, null_mut};
 use super::*;
 
 fn last() -> String {
-    unsafe { CStr::from_ptr(sc_last_error_message()) }
-        .to_string_lossy()
-        .into_owned()
+    unsafe { CStr::from_ptr(sc_last_error_message()) }.to_string_lossy().into_owned()
 }
 
 fn world() -> *mut ScWorld {
@@ -23,10 +21,7 @@ const TET_X: [f32; 12] = [0., 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1.];
 const TET_T: [u32; 4] = [0, 1, 2, 3];
 
 fn add_tet(w: *mut ScWorld, def: &ScSolidDef) -> (ScStatus, ScBodyId) {
-    let mut id = ScBodyId {
-        index: 9,
-        generation: 9,
-    };
+    let mut id = ScBodyId { index: 9, generation: 9 };
     let st = unsafe { sc_world_add_solid(w, def, TET_X.as_ptr(), 4, TET_T.as_ptr(), 1, &mut id) };
     (st, id)
 }
@@ -36,10 +31,7 @@ fn create_clears_out_world_on_failure_and_destroy_accepts_null() {
     let mut def = sc_default_world_def();
     def.tolerance = f64::NAN;
     let mut w = 0x10 as *mut ScWorld;
-    assert_eq!(
-        unsafe { sc_world_create(&def, &mut w) },
-        SC_ERROR_INVALID_ARGUMENT
-    );
+    assert_eq!(unsafe { sc_world_create(&def, &mut w) }, SC_ERROR_INVALID_ARGUMENT);
     assert!(w.is_null());
     assert!(last().contains("tolerance"), "{}", last());
     unsafe { sc_world_destroy(null_mut()) };
@@ -106,10 +98,7 @@ fn external_forces_null_clears_with_zero_or_the_vertex_count() {
         assert_eq!(sc_body_set_external_forces(w, id, f.as_ptr(), 4), SC_OK);
         assert_eq!(sc_body_set_external_forces(w, id, null(), 0), SC_OK);
         assert_eq!(sc_body_set_external_forces(w, id, null(), 4), SC_OK);
-        assert_eq!(
-            sc_body_set_external_forces(w, id, null(), 5),
-            SC_ERROR_INVALID_ARGUMENT
-        );
+        assert_eq!(sc_body_set_external_forces(w, id, null(), 5), SC_ERROR_INVALID_ARGUMENT);
         sc_world_destroy(w);
     }
 }
@@ -147,16 +136,10 @@ fn surface_triangles_count_then_fill() {
         assert_eq!(sc_body_get_surface_triangles(w, id, null_mut(), 0, &mut n), SC_OK);
         assert_eq!(n, 4);
         let mut t = [u32::MAX; 12];
-        assert_eq!(
-            sc_body_get_surface_triangles(w, id, t.as_mut_ptr(), 3, &mut n),
-            SC_ERROR_INVALID_ARGUMENT
-        );
+        assert_eq!(sc_body_get_surface_triangles(w, id, t.as_mut_ptr(), 3, &mut n), SC_ERROR_INVALID_ARGUMENT);
         assert_eq!(n, 0);
         assert!(t.iter().all(|&v| v == u32::MAX));
-        assert_eq!(
-            sc_body_get_surface_triangles(w, id, t.as_mut_ptr(), 4, &mut n),
-            SC_OK
-        );
+        assert_eq!(sc_body_get_surface_triangles(w, id, t.as_mut_ptr(), 4, &mut n), SC_OK);
         assert_eq!(n, 4);
         assert!(t.iter().all(|&v| v < 4));
         sc_world_destroy(w);

@@ -128,9 +128,7 @@ pub extern "C" fn sc_default_world_def() -> ScWorldDef {
         thread_count: 0,
         internal_cookie: 0,
     };
-    guard_query("sc_default_world_def", broken, || {
-        ScWorldDef::from_settings(&WorldSettings::default())
-    })
+    guard_query("sc_default_world_def", broken, || ScWorldDef::from_settings(&WorldSettings::default()))
 }
 
 /// Creates a world with its own thread pool. On failure `*out_world` is set to NULL.
@@ -197,10 +195,7 @@ pub unsafe extern "C" fn sc_world_set_gravity(world: *mut ScWorld, gx: f64, gy: 
 /// # Safety
 /// `world` is NULL or a live world; `out_stats` is NULL or valid for a write.
 #[no_mangle]
-pub unsafe extern "C" fn sc_world_get_step_stats(
-    world: *const ScWorld,
-    out_stats: *mut ScStepStats,
-) -> ScStatus {
+pub unsafe extern "C" fn sc_world_get_step_stats(world: *const ScWorld, out_stats: *mut ScStepStats) -> ScStatus {
     clear(out_stats, ScStepStats::default());
     guard("sc_world_get_step_stats", || {
         let w = world_ref(world, "world")?;

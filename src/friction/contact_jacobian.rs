@@ -62,7 +62,12 @@ pub fn friction_contacts(
 
 /// The frame and velocity map of contact point `point` of `pair` at `at`; `None` where
 /// the normal is undefined.
-pub fn velocity_map(pair: &ContactPair, point: u32, at: &[Vec<Vec3>], weights: &mut Vec<(u32, f64)>) -> Option<FrictionContact> {
+pub fn velocity_map(
+    pair: &ContactPair,
+    point: u32,
+    at: &[Vec<Vec3>],
+    weights: &mut Vec<(u32, f64)>,
+) -> Option<FrictionContact> {
     let (ss, ps) = (pair.surface_body.index, pair.point_body.index);
     let q = at[ps as usize][point as usize];
     let mut terms = vec![(ps, point, Mat3::identity())];
@@ -140,7 +145,13 @@ pub fn delassus(contacts: &[FrictionContact], dofs: &DofMap, node_mass: &[f64]) 
 
 /// Adds `M^-1 J^T dr` to the velocities of the free nodes (`dr`: 3 per contact, in the
 /// contact frames), i.e. the velocity change of a change of contact impulse.
-pub fn apply_impulse_change(contacts: &[FrictionContact], dr: &[f64], dofs: &DofMap, node_mass: &[f64], velocities: &mut [Vec<Vec3>]) {
+pub fn apply_impulse_change(
+    contacts: &[FrictionContact],
+    dr: &[f64],
+    dofs: &DofMap,
+    node_mass: &[f64],
+    velocities: &mut [Vec<Vec3>],
+) {
     for (i, c) in contacts.iter().enumerate() {
         let world = c.frame.transpose() * Vec3::new(dr[3 * i], dr[3 * i + 1], dr[3 * i + 2]);
         for (s, v, b) in &c.terms {
@@ -191,7 +202,12 @@ fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut
 /// when `h^2 k / m` of a vertex is large (soft solids at animation time steps) the
 /// staggered scheme then pumps energy into the body (measured: a sticking block rocks with
 /// growing amplitude at dt = 0.01 s). Dense over the contacts: 3 solves per contact.
-pub fn implicit_delassus(contacts: &[FrictionContact], dofs: &DofMap, chol: &mut SparseCholesky, h: f64) -> BlockSparseDelassus {
+pub fn implicit_delassus(
+    contacts: &[FrictionContact],
+    dofs: &DofMap,
+    chol: &mut SparseCholesky,
+    h: f64,
+) -> BlockSparseDelassus {
     /// Right-hand sides per blocked solve (bounds the workspace to CHUNK x 3 x nodes).
     const CHUNK: usize = 48;
     let m = contacts.len();
@@ -226,7 +242,8 @@ pub fn implicit_delassus(contacts: &[FrictionContact], dofs: &DofMap, chol: &mut
         }
     }
     // symmetrise the round-off: W_ij <- (W_ij + W_ji^T) / 2
-    let triplets = (0..m).flat_map(|i| (0..m).map(move |j| (i, j)))
+    let triplets = (0..m)
+        .flat_map(|i| (0..m).map(move |j| (i, j)))
         .map(|(i, j)| (i, j, (blocks[i * m + j] + blocks[j * m + i].transpose()) * 0.5))
         .collect::<Vec<_>>();
     BlockSparseDelassus::from_triplets(m, triplets).expect("consistent contact indices")
@@ -234,7 +251,13 @@ pub fn implicit_delassus(contacts: &[FrictionContact], dofs: &DofMap, chol: &mut
 
 /// The implicit corrector: the position change `h dv = H^-1 J^T dr / h` of the free nodes
 /// (3 per node) for an impulse change `dr` (contact frames).
-pub fn implicit_position_change(contacts: &[FrictionContact], dr: &[f64], dofs: &DofMap, chol: &mut SparseCholesky, h: f64) -> Vec<f64> {
+pub fn implicit_position_change(
+    contacts: &[FrictionContact],
+    dr: &[f64],
+    dofs: &DofMap,
+    chol: &mut SparseCholesky,
+    h: f64,
+) -> Vec<f64> {
     let mut rhs = vec![0.0; 3 * dofs.node_count()];
     generalized(contacts, dr, dofs, &mut rhs);
     chol.solve_in_place(&mut rhs);

@@ -43,9 +43,7 @@ impl BlockSparseDelassus {
     pub fn from_triplets(m: usize, triplets: impl IntoIterator<Item = (usize, usize, Mat3)>) -> Result<Self> {
         let mut t: Vec<(usize, usize, Mat3)> = triplets.into_iter().collect();
         if let Some(&(i, j, _)) = t.iter().find(|&&(i, j, _)| i >= m || j >= m) {
-            return Err(Error::invalid_argument(format!(
-                "Delassus triplet ({i}, {j}) out of range for {m} contacts"
-            )));
+            return Err(Error::invalid_argument(format!("Delassus triplet ({i}, {j}) out of range for {m} contacts")));
         }
         // Stable sort keeps the given order of duplicates, so their sum is reproducible.
         t.sort_by_key(|&(i, j, _)| (i, j));
@@ -72,7 +70,10 @@ impl BlockSparseDelassus {
     /// From block rows: `rows[i]` lists `(j, W_ij)`; duplicates within a row are summed.
     pub fn from_rows(rows: Vec<Vec<(usize, Mat3)>>) -> Result<Self> {
         let m = rows.len();
-        Self::from_triplets(m, rows.into_iter().enumerate().flat_map(|(i, r)| r.into_iter().map(move |(j, b)| (i, j, b))))
+        Self::from_triplets(
+            m,
+            rows.into_iter().enumerate().flat_map(|(i, r)| r.into_iter().map(move |(j, b)| (i, j, b))),
+        )
     }
 
     /// Number of stored blocks.

@@ -24,7 +24,12 @@ pub struct Carried {
 /// The carried friction of the contacts in `set` (linearised at `at`): per row, the
 /// carried force transported to the row's current normal (`None` where nothing is
 /// carried), and per node the generalised force `sum_i B_ik^T f_i` of them all.
-pub fn transported_forces(set: &ContactSet, pairs: &[ContactPair], at: &[Vec<Vec3>], dofs: &DofMap) -> (Vec<Option<Vec3>>, Vec<Vec3>) {
+pub fn transported_forces(
+    set: &ContactSet,
+    pairs: &[ContactPair],
+    at: &[Vec<Vec3>],
+    dofs: &DofMap,
+) -> (Vec<Option<Vec3>>, Vec<Vec3>) {
     let mut per_row = vec![None; set.rows.len()];
     let mut node_force = vec![Vec3::zeros(); dofs.node_count()];
     let mut weights = Vec::new();

@@ -104,7 +104,13 @@ pub struct FrictionSettings {
 
 impl Default for FrictionSettings {
     fn default() -> Self {
-        FrictionSettings { cone: ConeKind::Polar, max_iterations: 50, tolerance: 1e-6, max_sweeps: 500, sweep_tolerance: 1e-7 }
+        FrictionSettings {
+            cone: ConeKind::Polar,
+            max_iterations: 50,
+            tolerance: 1e-6,
+            max_sweeps: 500,
+            sweep_tolerance: 1e-7,
+        }
     }
 }
 

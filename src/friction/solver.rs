@@ -278,7 +278,11 @@ impl FrictionProblem {
 
     fn check(&self, r: &[f64], s: &FrictionSettings) -> Result<Option<Polygon>> {
         if r.len() != 3 * self.m {
-            return Err(Error::invalid_argument(format!("friction: r has length {}, expected 3 x {}", r.len(), self.m)));
+            return Err(Error::invalid_argument(format!(
+                "friction: r has length {}, expected 3 x {}",
+                r.len(),
+                self.m
+            )));
         }
         if let Some(i) = r.iter().position(|x| !x.is_finite()) {
             return Err(Error::invalid_argument(format!("friction: r[{i}] = {} is not finite", r[i])));
@@ -289,7 +293,9 @@ impl FrictionProblem {
         match s.cone {
             ConeKind::Polar => Ok(None),
             ConeKind::Pyramid(k) if k >= 3 => Ok(Some(Polygon::new(k))),
-            ConeKind::Pyramid(k) => Err(Error::invalid_argument(format!("friction: a pyramid needs >= 3 sides, got {k}"))),
+            ConeKind::Pyramid(k) => {
+                Err(Error::invalid_argument(format!("friction: a pyramid needs >= 3 sides, got {k}")))
+            }
         }
     }
 

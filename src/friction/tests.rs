@@ -220,7 +220,13 @@ fn secular_reference(a: &Sym2, c: [f64; 2], radius: f64) -> [f64; 2] {
 }
 
 fn tight() -> FrictionSettings {
-    FrictionSettings { max_sweeps: 200_000, sweep_tolerance: 1e-14, max_iterations: 500, tolerance: 1e-12, ..Default::default() }
+    FrictionSettings {
+        max_sweeps: 200_000,
+        sweep_tolerance: 1e-14,
+        max_iterations: 500,
+        tolerance: 1e-12,
+        ..Default::default()
+    }
 }
 
 fn objective(a: &DMatrix<f64>, c: &DVector<f64>, x: &DVector<f64>) -> f64 {
@@ -252,7 +258,10 @@ fn check_coulomb(w: &DMatrix<f64>, b: &[f64], mu: &[f64], r: &[f64], tol: f64) -
         } else if sv > tol * vscale && radius > 0.0 {
             for d in 0..2 {
                 let want = -radius * vt[d] / sv;
-                assert!((rt[d] - want).abs() <= 1e3 * tol * radius, "contact {i}: impulse {rt:?} does not oppose slip {vt:?}");
+                assert!(
+                    (rt[d] - want).abs() <= 1e3 * tol * radius,
+                    "contact {i}: impulse {rt:?} does not oppose slip {vt:?}"
+                );
             }
             slide += 1;
         }
@@ -361,7 +370,12 @@ fn compare_with_reference(w: &DMatrix<f64>, rng: &mut Rng, unique: bool, label: 
     let rmax = radius.iter().cloned().fold(0.0, f64::max);
     let scale = c.amax().max(a.amax() * rmax);
     let dv = (&vx - &vr).amax() / scale;
-    assert!(dv < 1e-6, "{label}: velocities differ by {dv} (relative); sweeps {}, residual {}", res.sweeps, res.residual);
+    assert!(
+        dv < 1e-6,
+        "{label}: velocities differ by {dv} (relative); sweeps {}, residual {}",
+        res.sweeps,
+        res.residual
+    );
     let (fx, fr) = (objective(&a, &c, &x), objective(&a, &c, &xr));
     assert!((fx - fr).abs() <= 1e-9 * scale * rmax * m as f64, "{label}: objectives {fx} vs {fr}");
     if unique {
@@ -403,7 +417,10 @@ fn zero_slip_and_zero_normal_impulse_give_zero_friction() {
     // Contact 1: r_N = 0 -> radius 0 -> r_T = 0 whatever the slip.
     let w = BlockSparseDelassus::from_triplets(
         2,
-        [(0, 0, Mat3::from_diagonal(&Vec3::new(1.0, 2.0, 0.5))), (1, 1, Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 1.0)))],
+        [
+            (0, 0, Mat3::from_diagonal(&Vec3::new(1.0, 2.0, 0.5))),
+            (1, 1, Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 1.0))),
+        ],
     )
     .unwrap();
     let b = [-1.0, 0.0, 0.0, -1.0, 3.0, -4.0];
@@ -497,9 +514,8 @@ fn grid_problem(n: usize, rng: &mut Rng) -> (BlockSparseDelassus, Vec<f64>, Vec<
     let sheet = |x: usize, y: usize| x + (n + 1) * y;
     let point_inv_mass = 1.0 / 0.01;
     let sheet_inv_mass = 1.0 / 0.02;
-    let frames: Vec<Mat3> = (0..m)
-        .map(|_| frame(Vec3::new(0.1 * rng.normal(), 0.1 * rng.normal(), 1.0).normalize()))
-        .collect();
+    let frames: Vec<Mat3> =
+        (0..m).map(|_| frame(Vec3::new(0.1 * rng.normal(), 0.1 * rng.normal(), 1.0).normalize())).collect();
     // Per contact: the sheet vertices with weights.
     let corners = |i: usize| {
         let (x, y) = (i % n, i / n);
@@ -541,7 +557,20 @@ fn grid_problem(n: usize, rng: &mut Rng) -> (BlockSparseDelassus, Vec<f64>, Vec<
 fn staggered_grid_converges_and_satisfies_coulomb() {
     let mut rng = Rng(7);
     let (w, b, mu, r0) = grid_problem(20, &mut rng);
-    let res = solve_staggered(&w, &b, &mu, &r0, &FrictionSettings { tolerance: 1e-10, sweep_tolerance: 1e-12, max_sweeps: 5000, max_iterations: 200, ..Default::default() }).unwrap();
+    let res = solve_staggered(
+        &w,
+        &b,
+        &mu,
+        &r0,
+        &FrictionSettings {
+            tolerance: 1e-10,
+            sweep_tolerance: 1e-12,
+            max_sweeps: 5000,
+            max_iterations: 200,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!(res.converged, "{:?}", (res.iterations, res.sweeps, res.change, res.residual));
     assert!(res.residual < 1e-8, "{}", res.residual);
     // Normal complementarity and Coulomb against a dense copy.
@@ -591,7 +620,9 @@ fn pyramid_anisotropy_against_polar_cone() {
         let t = sliding_threshold(ConeKind::Polar, phi);
         assert!((t - 1.0).abs() < 1e-9, "polar threshold {t} at {phi}");
     }
-    for (k, expected) in [(4u32, 1.0 - (std::f64::consts::PI / 4.0).cos()), (8, 1.0 - (std::f64::consts::PI / 8.0).cos())] {
+    for (k, expected) in
+        [(4u32, 1.0 - (std::f64::consts::PI / 4.0).cos()), (8, 1.0 - (std::f64::consts::PI / 8.0).cos())]
+    {
         let th: Vec<f64> = dirs.iter().map(|&phi| sliding_threshold(ConeKind::Pyramid(k), phi)).collect();
         let worst = 1.0 - th.iter().cloned().fold(f64::INFINITY, f64::min);
         let best = th.iter().cloned().fold(0.0, f64::max);
@@ -688,4 +719,3 @@ fn bitwise_deterministic_across_thread_counts() {
         assert!(s1.converged, "{cone:?}: {:?}", (s1.iterations, s1.sweeps, s1.change, s1.residual));
     }
 }
-

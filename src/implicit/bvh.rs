@@ -46,7 +46,8 @@ impl Bvh {
                 id,
             })
             .collect();
-        let mut bvh = Bvh { nodes: Vec::with_capacity(2 * items.len() / LEAF + 1), prims: Vec::with_capacity(items.len()) };
+        let mut bvh =
+            Bvh { nodes: Vec::with_capacity(2 * items.len() / LEAF + 1), prims: Vec::with_capacity(items.len()) };
         if !items.is_empty() {
             bvh.build_node(&mut items);
         }
@@ -146,7 +147,12 @@ impl Bvh {
 
     /// As [`nearest`](Self::nearest), with primitives named by their leaf slot.
     #[inline]
-    pub(crate) fn nearest_slot(&self, q: &Vec3, bound2: f64, mut dist2: impl FnMut(usize) -> f64) -> Option<(usize, f64)> {
+    pub(crate) fn nearest_slot(
+        &self,
+        q: &Vec3,
+        bound2: f64,
+        mut dist2: impl FnMut(usize) -> f64,
+    ) -> Option<(usize, f64)> {
         if self.nodes.is_empty() {
             return None;
         }
@@ -226,7 +232,10 @@ mod tests {
             assert_eq!(d2, brute);
         }
         // bounded: nothing closer than the bound
-        assert!(bvh.nearest(&Vec3::new(10.0, 10.0, 10.0), 1.0, |i| (pts[i as usize] - Vec3::new(10.0, 10.0, 10.0)).norm_squared()).is_none());
+        assert!(bvh
+            .nearest(&Vec3::new(10.0, 10.0, 10.0), 1.0, |i| (pts[i as usize] - Vec3::new(10.0, 10.0, 10.0))
+                .norm_squared())
+            .is_none());
         assert!(Bvh::build(std::iter::empty()).nearest(&Vec3::zeros(), f64::INFINITY, |_| 0.0).is_none());
     }
 }

@@ -81,7 +81,18 @@ impl Kernel {
         };
         let (inv_r, inv_r2) = if radius > 0.0 { (1.0 / radius, 1.0 / (radius * radius)) } else { (0.0, 0.0) };
         let inv_b = 1.0 / b;
-        Kernel { kind: params.kind, radius, r2: radius * radius, inv_r, inv_r2, eps, b, inv_b, inv_b3: inv_b * inv_b * inv_b, inv_g0 }
+        Kernel {
+            kind: params.kind,
+            radius,
+            r2: radius * radius,
+            inv_r,
+            inv_r2,
+            eps,
+            b,
+            inv_b,
+            inv_b3: inv_b * inv_b * inv_b,
+            inv_g0,
+        }
     }
 
     #[inline]
@@ -207,8 +218,7 @@ mod tests {
                     let x = (d * 2.0) * (d * 2.0);
                     let w = k.weight(x);
                     let n = naive(k.kind, eps, d);
-                    assert!((w - n).abs() < 1e-10 * n.abs() + 1e-13,
-                        "{:?} eps {eps} d {d}: {w} vs {n}", k.kind);
+                    assert!((w - n).abs() < 1e-10 * n.abs() + 1e-13, "{:?} eps {eps} d {d}: {w} vs {n}", k.kind);
                     assert!(w >= 0.0);
                 }
             }

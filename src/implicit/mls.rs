@@ -110,7 +110,11 @@ impl ImplicitSurface {
             "radius_multiplier must be > 0, got {}",
             params.radius_multiplier
         );
-        assert!(params.tolerance > 0.0 && params.tolerance.is_finite(), "tolerance must be > 0, got {}", params.tolerance);
+        assert!(
+            params.tolerance > 0.0 && params.tolerance.is_finite(),
+            "tolerance must be > 0, got {}",
+            params.tolerance
+        );
         let mut base_radius: f64 = 0.0;
         for t in triangles {
             let [a, b, c] = t.map(|i| positions[i as usize]);
@@ -325,7 +329,8 @@ impl ImplicitSurface {
 
     #[inline]
     fn sums_grad(&self, q: &Vec3) -> Option<Sums> {
-        let mut s = Sums { psi_ref: f64::NAN, w: 0.0, wpsi: 0.0, gw: Vec3::zeros(), gpsi: Vec3::zeros(), wn: Vec3::zeros() };
+        let mut s =
+            Sums { psi_ref: f64::NAN, w: 0.0, wpsi: 0.0, gw: Vec3::zeros(), gpsi: Vec3::zeros(), wn: Vec3::zeros() };
         let mut first = true;
         self.for_each_neighbour(q, |_, n, d, r2| {
             let n = *n;

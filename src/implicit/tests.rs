@@ -144,7 +144,10 @@ fn gradient_and_hessian_match_finite_differences_for_all_kernels() {
                 assert!((hess - hess.transpose()).norm() <= 1e-12 * hess.norm());
             }
             assert!(tested > 100, "{kind:?}: only {tested} points tested");
-            println!("{kind:?} ({} tris): {tested} points, max rel err gradient {worst_g:.1e}, hessian {worst_h:.1e}", tris.len());
+            println!(
+                "{kind:?} ({} tris): {tested} points, max rel err gradient {worst_g:.1e}, hessian {worst_h:.1e}",
+                tris.len()
+            );
         }
     }
 }
@@ -174,8 +177,10 @@ fn check_vertex_jacobian(surf: &ImplicitSurface, q: &Vec3, tol: f64) -> f64 {
     let mut jac = Vec::new();
     let (phi, grad) = surf.potential_gradient_vertex_jacobian(q, &mut jac);
     let (phi2, grad2) = surf.potential_gradient(q);
-    assert_eq!((phi.to_bits(), grad.x.to_bits(), grad.y.to_bits(), grad.z.to_bits()),
-        (phi2.to_bits(), grad2.x.to_bits(), grad2.y.to_bits(), grad2.z.to_bits()));
+    assert_eq!(
+        (phi.to_bits(), grad.x.to_bits(), grad.y.to_bits(), grad.z.to_bits()),
+        (phi2.to_bits(), grad2.x.to_bits(), grad2.y.to_bits(), grad2.z.to_bits())
+    );
     for w in jac.windows(2) {
         assert!(w[0].0 < w[1].0, "vertex_jacobian: vertices sorted and unique");
     }
@@ -336,7 +341,10 @@ fn c1_kernel_derivative_is_continuous_at_the_radius_and_the_original_jumps() {
             4.0 * eps * eps
         );
         assert!(predicted.norm() > 1e-8, "the test point must show a jump");
-        assert!((j_c0 - predicted).norm() < 1e-2 * predicted.norm(), "original: jump {j_c0:?} vs predicted {predicted:?}");
+        assert!(
+            (j_c0 - predicted).norm() < 1e-2 * predicted.norm(),
+            "original: jump {j_c0:?} vs predicted {predicted:?}"
+        );
         assert!(j_c1.norm() < 1e-3 * predicted.norm(), "C1 kernel: gradient jumps by {:e}", j_c1.norm());
     }
 }
@@ -404,7 +412,8 @@ fn flat_mesh_gives_the_exact_plane_distance() {
         let mut w = Vec::new();
         for _ in 0..500 {
             let lim = 1.0 - r * 1.01;
-            let q = Vec3::new(0.3 + rng.range(-lim, lim), height + rng.range(-0.99, 0.99) * r, -0.2 + rng.range(-lim, lim));
+            let q =
+                Vec3::new(0.3 + rng.range(-lim, lim), height + rng.range(-0.99, 0.99) * r, -0.2 + rng.range(-lim, lim));
             if !surf.has_neighbours(&q) {
                 continue;
             }
@@ -441,12 +450,8 @@ fn weights_are_the_normalised_kernel_weights_of_the_neighbourhood() {
 
 #[test]
 fn zero_area_triangles_carry_no_sample() {
-    let p = vec![
-        Vec3::new(0.0, 0.0, 0.0),
-        Vec3::new(1.0, 0.0, 0.0),
-        Vec3::new(0.0, 0.0, 1.0),
-        Vec3::new(2.0, 0.0, 0.0),
-    ];
+    let p =
+        vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0), Vec3::new(2.0, 0.0, 0.0)];
     // triangle 1 is collinear (zero area)
     let t = vec![[0, 2, 1], [0, 1, 3]];
     let surf = ImplicitSurface::new(&p, &t, KernelParams::default());
@@ -572,7 +577,9 @@ fn polygonal_sign_at_box_edges_and_corners_and_a_concave_edge() {
     }
     assert!(features.iter().all(|&n| n > 50), "every feature kind is exercised: {features:?}");
     // the concave edge of the L at x = y = 1: inside points close to it, and the notch outside
-    for (q, inside) in [(Vec3::new(0.95, 0.97, 0.5), true), (Vec3::new(1.05, 1.02, 0.5), false), (Vec3::new(0.99, 0.99, 0.5), true)] {
+    for (q, inside) in
+        [(Vec3::new(0.95, 0.97, 0.5), true), (Vec3::new(1.05, 1.02, 0.5), false), (Vec3::new(0.99, 0.99, 0.5), true)]
+    {
         let d = lsurf.signed_distance(&q);
         assert_eq!(d < 0.0, inside, "L at {q:?}: {d}");
     }
@@ -710,8 +717,10 @@ fn rigid_motion_moves_the_potential_with_the_mesh() {
             let mut poly = PolygonalSurface::new(pos, tris);
             let r = surf.radius();
             let mut rng = Rng(13);
-            let qs: Vec<Vec3> = (0..300).map(|_| Vec3::new(rng.range(-1.2, 1.2), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))).collect();
-            let before: Vec<_> = qs.iter().map(|q| (surf.potential_gradient(q), poly.signed_distance_gradient(q))).collect();
+            let qs: Vec<Vec3> =
+                (0..300).map(|_| Vec3::new(rng.range(-1.2, 1.2), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))).collect();
+            let before: Vec<_> =
+                qs.iter().map(|q| (surf.potential_gradient(q), poly.signed_distance_gradient(q))).collect();
             let moved: Vec<Vec3> = pos.iter().map(|x| rot * x + shift).collect();
             surf.update(&moved);
             let mut refit = poly.clone();

@@ -54,10 +54,7 @@ impl TetMesh {
             for a in 0..4 {
                 for b in a + 1..4 {
                     if tet[a] == tet[b] {
-                        return Err(Error::invalid_mesh(format!(
-                            "tets[{t}] = {:?} repeats vertex {}",
-                            tet, tet[a]
-                        )));
+                        return Err(Error::invalid_mesh(format!("tets[{t}] = {:?} repeats vertex {}", tet, tet[a])));
                     }
                 }
             }
@@ -71,10 +68,7 @@ impl TetMesh {
             }
             // 6 V of a regular tet is about 0.12 L^3; 1e-12 L^3 is a flat element.
             if !(det.abs() > 1e-12 * longest.powi(3)) {
-                return Err(Error::invalid_mesh(format!(
-                    "tets[{t}] = {:?} has zero volume (6V = {det:e})",
-                    tet
-                )));
+                return Err(Error::invalid_mesh(format!("tets[{t}] = {:?} has zero volume (6V = {det:e})", tet)));
             }
             if det < 0.0 {
                 tet.swap(2, 3);

@@ -170,7 +170,10 @@ pub fn minimize_constrained(
     }
     let tol = settings.step_tolerance;
     let mu_min = 1e-2 * tol * settings.force_scale;
-    let mut report = InteriorPointReport { newton: NewtonReport { energy: obj.energy(x), ..Default::default() }, ..Default::default() };
+    let mut report = InteriorPointReport {
+        newton: NewtonReport { energy: obj.energy(x), ..Default::default() },
+        ..Default::default()
+    };
     if !report.newton.energy.is_finite() {
         return Err(NewtonFailure::NotFinite(report.newton));
     }
@@ -297,7 +300,9 @@ pub fn minimize_constrained(
         let violation = ws.c.iter().fold(0.0f64, |a, c| a.max(-c));
         report.max_violation = violation;
         let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
-        if std::env::var("SC_TRACE").is_ok() { eprintln!("ip it {} mu {:.3e} avg {:.3e} mu_min {:.3e} alpha {:.3e} as {:.3e} al {:.3e} step {:.3e} viol {:.3e} m {}", report.newton.iterations, mu, avg, mu_min, alpha, alpha_s, alpha_l, step, violation, m); }
+        if std::env::var("SC_TRACE").is_ok() {
+            eprintln!("ip it {} mu {:.3e} avg {:.3e} mu_min {:.3e} alpha {:.3e} as {:.3e} al {:.3e} step {:.3e} viol {:.3e} m {}", report.newton.iterations, mu, avg, mu_min, alpha, alpha_s, alpha_l, step, violation, m);
+        }
         if alpha * step <= tol && violation <= tol && avg <= 10.0 * mu_min {
             report.newton.converged = true;
             return Ok(report);
@@ -340,8 +345,24 @@ mod tests {
         let mut h = BlockSparseMatrix::new(p);
         let mut x = vec![0.0; 6];
         let mut lambda = vec![0.0; 3];
-        let settings = InteriorPointSettings { max_iterations: 100, step_tolerance: 1e-9, force_scale: 1.0, armijo: 1e-4, max_halvings: 40 };
-        let r = minimize_constrained(&mut obj, &cons, &mut x, &mut lambda, &mut h, &mut SparseCholesky::new(), &mut InteriorPointWorkspace::default(), &settings).unwrap();
+        let settings = InteriorPointSettings {
+            max_iterations: 100,
+            step_tolerance: 1e-9,
+            force_scale: 1.0,
+            armijo: 1e-4,
+            max_halvings: 40,
+        };
+        let r = minimize_constrained(
+            &mut obj,
+            &cons,
+            &mut x,
+            &mut lambda,
+            &mut h,
+            &mut SparseCholesky::new(),
+            &mut InteriorPointWorkspace::default(),
+            &settings,
+        )
+        .unwrap();
         assert!(r.newton.converged);
         // KKT: x0 = (0, 1, 0), lambda0 = 1; x1 = (1, 1, 5), lambda1 = 1; lambda2 = 0.
         let expect = [0.0, 1.0, 0.0, 1.0, 1.0, 5.0];

@@ -278,7 +278,15 @@ mod tests {
         let p = BlockPattern::from_stencils(2, [&[0u32, 1][..]]);
         let mut h = BlockSparseMatrix::new(p);
         let mut x = vec![0.3, 0.2, 0.0, 3.0, 0.5, 0.1];
-        let r = minimize(&mut Spring, &mut x, &mut h, &mut SparseCholesky::new(), &mut NewtonWorkspace::default(), &NewtonSettings { step_tolerance: 1e-12, ..Default::default() }).unwrap();
+        let r = minimize(
+            &mut Spring,
+            &mut x,
+            &mut h,
+            &mut SparseCholesky::new(),
+            &mut NewtonWorkspace::default(),
+            &NewtonSettings { step_tolerance: 1e-12, ..Default::default() },
+        )
+        .unwrap();
         assert!(r.converged && r.iterations < 20, "{r:?}");
         let mut g = vec![0.0; 6];
         h.clear();

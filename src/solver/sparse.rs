@@ -183,7 +183,7 @@ mod tests {
             }
         }
         assert_eq!(m.get(3, 6), 0.0); // (1, 2) is not coupled
-        // Rows within each column ascend (faer requires sorted CSC).
+                                      // Rows within each column ascend (faer requires sorted CSC).
         for col in 0..m.dim() {
             let rows = &m.row_idx[m.col_ptr[col] as usize..m.col_ptr[col + 1] as usize];
             assert!(rows.windows(2).all(|w| w[0] < w[1]));

@@ -42,7 +42,8 @@ mod tests {
 
     #[test]
     fn stencils_of_one_color_share_no_node() {
-        let (p, t) = crate::mesh::generate::box_tets(Default::default(), crate::math::Vec3::new(1.0, 1.0, 1.0), [3, 3, 3]);
+        let (p, t) =
+            crate::mesh::generate::box_tets(Default::default(), crate::math::Vec3::new(1.0, 1.0, 1.0), [3, 3, 3]);
         let colors = color_stencils(p.len(), t.iter().map(|t| &t[..]));
         let mut seen = 0;
         for c in &colors {

@@ -103,7 +103,8 @@ impl Assembly {
 
     fn build_layout(&mut self) {
         let free = |e: &ElementRef| -> Vec<u32> { e.nodes.iter().copied().filter(|&n| n != NO_NODE).collect() };
-        let stencils: Vec<Vec<u32>> = self.elements.iter().map(free).chain(self.extra_stencils.iter().cloned()).collect();
+        let stencils: Vec<Vec<u32>> =
+            self.elements.iter().map(free).chain(self.extra_stencils.iter().cloned()).collect();
         self.pattern = BlockPattern::from_stencils(self.dofs.node_count(), stencils.iter().map(|s| &s[..]));
         let probe = BlockSparseMatrix::new(self.pattern.clone());
         for e in self.elements.iter_mut() {
@@ -242,11 +243,7 @@ impl Objective for IncrementalPotential<'_> {
         let t = self.terms;
         for n in 0..self.asm.node_count() {
             for k in 3 * n..3 * n + 3 {
-                g[k] = if t.inertia {
-                    self.asm.node_mass[n] / (t.h * t.h) * (x[k] - t.x_ref[k])
-                } else {
-                    -t.force[k]
-                };
+                g[k] = if t.inertia { self.asm.node_mass[n] / (t.h * t.h) * (x[k] - t.x_ref[k]) } else { -t.force[k] };
             }
             if t.inertia {
                 let m = Mat3::identity() * (self.asm.node_mass[n] / (t.h * t.h));
@@ -317,12 +314,19 @@ mod tests {
         let n = asm.node_count();
         assert_eq!(n, p.len() - 2);
         let wobble = |i: usize| ((i as f64) * 1.7).sin() * 2e-3;
-        let x0: Vec<Vec<Vec3>> = vec![p.iter().enumerate().map(|(i, q)| q + Vec3::new(wobble(i), wobble(i + 5), wobble(i + 9))).collect()];
+        let x0: Vec<Vec<Vec3>> =
+            vec![p.iter().enumerate().map(|(i, q)| q + Vec3::new(wobble(i), wobble(i + 5), wobble(i + 9))).collect()];
         let h = 0.01;
-        let x_ref: Vec<f64> = (0..3 * n).map(|k| wobble(k + 3)).collect::<Vec<_>>().iter().enumerate().map(|(k, d)| {
-            let (s, v) = asm.dofs.vertex_of[k / 3];
-            x0[s as usize][v as usize][k % 3] + d
-        }).collect();
+        let x_ref: Vec<f64> = (0..3 * n)
+            .map(|k| wobble(k + 3))
+            .collect::<Vec<_>>()
+            .iter()
+            .enumerate()
+            .map(|(k, d)| {
+                let (s, v) = asm.dofs.vertex_of[k / 3];
+                x0[s as usize][v as usize][k % 3] + d
+            })
+            .collect();
         let damping: Vec<Mat12> = asm
             .elements
             .iter()
@@ -333,7 +337,8 @@ mod tests {
             .collect();
         let terms = StepTerms { h, inertia: true, x_ref: x_ref.clone(), force: Vec::new(), damping, x0: x0.clone() };
         let mut config = x0.clone();
-        let mut obj = IncrementalPotential { bodies: &w.bodies, asm: &asm, terms: &terms, config: &mut config, projected: false };
+        let mut obj =
+            IncrementalPotential { bodies: &w.bodies, asm: &asm, terms: &terms, config: &mut config, projected: false };
         let x: Vec<f64> = (0..3 * n).map(|k| x_ref[k] + wobble(7 * k + 1)).collect();
         let mut g = vec![0.0; 3 * n];
         let mut hm = asm.new_matrix();
