@@ -206,6 +206,21 @@ impl World {
         }
     }
 
+    /// Rebuilds the step cache (node numbering, element stencils, matrix pattern) when the
+    /// unknowns changed; the Cholesky and Newton workspaces are kept.
+    fn ensure_cache(&mut self) {
+        if self.cache.as_ref().map(|c| c.version) == Some(self.topology_version) {
+            return;
+        }
+        let assembly = Assembly::new(&self.bodies);
+        let matrix = assembly.new_matrix();
+        let (chol, newton, interior) = match self.cache.take() {
+            Some(c) => (c.chol, c.newton, c.interior),
+            None => Default::default(),
+        };
+        self.cache = Some(StepCache { version: self.topology_version, assembly, matrix, chol, newton, interior });
+    }
+
     /// One backward Euler substep of length `h` ending at step time `t_end`.
     fn substep(
         &mut self,
@@ -215,23 +230,7 @@ impl World {
         dt: f64,
         scale: f64,
     ) -> std::result::Result<SubstepReport, SubstepFailure> {
-        // assemble (cached while the unknowns do not change)
-        if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
-            let assembly = Assembly::new(&self.bodies);
-            let matrix = assembly.new_matrix();
-            let (chol, newton) = match self.cache.take() {
-                Some(c) => (c.chol, c.newton),
-                None => (SparseCholesky::new(), NewtonWorkspace::default()),
-            };
-            self.cache = Some(StepCache {
-                version: self.topology_version,
-                assembly,
-                matrix,
-                chol,
-                newton,
-                interior: Default::default(),
-            });
-        }
+        self.ensure_cache();
         let mut cache = self.cache.take().expect("cache present");
         let result = self.solve_substep(&mut cache, start, h, t_end, dt, scale);
         self.cache = Some(cache);
@@ -535,18 +534,7 @@ impl World {
     pub fn solve_quasi_static(&mut self) -> Result<NewtonReport> {
         let snapshot = Snapshot::take(&self.bodies, &self.contacts);
         let scale = scene_scale(&self.bodies);
-        if self.cache.as_ref().map(|c| c.version) != Some(self.topology_version) {
-            let assembly = Assembly::new(&self.bodies);
-            let matrix = assembly.new_matrix();
-            self.cache = Some(StepCache {
-                version: self.topology_version,
-                assembly,
-                matrix,
-                chol: SparseCholesky::new(),
-                newton: NewtonWorkspace::default(),
-                interior: Default::default(),
-            });
-        }
+        self.ensure_cache();
         let mut cache = self.cache.take().expect("cache present");
         let asm = &cache.assembly;
         let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(self.bodies.len());
