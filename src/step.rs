@@ -42,6 +42,9 @@ pub struct StepCache {
 
 /// Above this many friction contacts the friction stage uses the lumped Delassus operator.
 pub const IMPLICIT_DELASSUS_MAX_CONTACTS: usize = 256;
+/// ... and above this much work for it (3 solves per contact, each about the factor's
+/// nonzero count in multiply-adds; 3e8 is some 0.1 s on one core).
+pub const IMPLICIT_DELASSUS_MAX_WORK: f64 = 3e8;
 
 /// Outer contact passes per substep (re-linearisations when points newly violate).
 pub const MAX_CONTACT_PASSES: usize = 5;
@@ -660,10 +663,12 @@ fn friction_stage(
         return FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() };
     }
     // The implicit Delassus costs 3 solves per contact and is dense: beyond
-    // IMPLICIT_DELASSUS_MAX_CONTACTS the lumped one (sparse) is used; with the implicit
+    // IMPLICIT_DELASSUS_MAX_CONTACTS contacts or IMPLICIT_DELASSUS_MAX_WORK the lumped one
+    // (sparse) is used; with the implicit
     // corrector it under-corrects (the elastic body is stiffer than free particles), which
     // is stable but needs a few steps to reach sticking.
-    let w = if fc.len() <= IMPLICIT_DELASSUS_MAX_CONTACTS {
+    let implicit_cost = 3.0 * fc.len() as f64 * chol.factor_bytes() as f64 / 8.0;
+    let w = if fc.len() <= IMPLICIT_DELASSUS_MAX_CONTACTS && implicit_cost <= IMPLICIT_DELASSUS_MAX_WORK {
         contact_jacobian::implicit_delassus(&fc, &asm.dofs, chol, h)
     } else {
         contact_jacobian::delassus(&fc, &asm.dofs, &asm.node_mass)

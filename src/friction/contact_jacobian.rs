@@ -213,40 +213,58 @@ pub fn implicit_delassus(
     let m = contacts.len();
     let n = dofs.node_count();
     let mut blocks = vec![Mat3::zeros(); m * m]; // blocks[i * m + j] = W_ij
-    let mut unit = vec![0.0; 3 * m];
     let mut cols = vec![0.0; 3 * n * CHUNK.min(3 * m)];
+    // each contact's map on the free nodes only: (3 x index of the node, B_ik premultiplied by F_i)
+    let maps: Vec<Vec<(usize, Mat3)>> = contacts
+        .iter()
+        .map(|c| {
+            c.terms
+                .iter()
+                .filter_map(|(s, v, b)| {
+                    let node = dofs.node_of[*s as usize][*v as usize];
+                    (node != NO_NODE).then(|| (3 * node as usize, c.frame * b / (h * h)))
+                })
+                .collect()
+        })
+        .collect();
     for start in (0..3 * m).step_by(CHUNK) {
         let k = CHUNK.min(3 * m - start);
         // columns: J^T e_col for the unit impulses of this chunk, then H^-1 of them
         for c in 0..k {
-            unit[start + c] = 1.0;
-            generalized(contacts, &unit, dofs, &mut cols[3 * n * c..3 * n * (c + 1)]);
-            unit[start + c] = 0.0;
+            let (j, d) = ((start + c) / 3, (start + c) % 3);
+            let col = &mut cols[3 * n * c..3 * n * (c + 1)];
+            col.iter_mut().for_each(|v| *v = 0.0);
+            // J^T of the unit impulse e_d at contact j: B_jk^T F_j^T e_d on its nodes only
+            let world = contacts[j].frame.row(d).transpose();
+            for (s, v, b) in &contacts[j].terms {
+                let node = dofs.node_of[*s as usize][*v as usize];
+                if node != NO_NODE {
+                    let f = b.transpose() * world;
+                    for q in 0..3 {
+                        col[3 * node as usize + q] += f[q];
+                    }
+                }
+            }
         }
         chol.solve_many_in_place(&mut cols[..3 * n * k], k);
         // column d of W_ij is F_i sum_k B_ik y_k / h^2, y = H^-1 J^T e_{3j+d}
         for c in 0..k {
             let (j, d) = ((start + c) / 3, (start + c) % 3);
             let y = &cols[3 * n * c..3 * n * (c + 1)];
-            for (i, ci) in contacts.iter().enumerate() {
+            for (i, map) in maps.iter().enumerate() {
                 let mut v = Vec3::zeros();
-                for (s, vtx, b) in &ci.terms {
-                    let node = dofs.node_of[*s as usize][*vtx as usize];
-                    if node != NO_NODE {
-                        let q = 3 * node as usize;
-                        v += b * Vec3::new(y[q], y[q + 1], y[q + 2]);
-                    }
+                for (q, fb) in map {
+                    v += fb * Vec3::new(y[*q], y[q + 1], y[q + 2]);
                 }
-                blocks[i * m + j].set_column(d, &(ci.frame * v / (h * h)));
+                blocks[i * m + j].set_column(d, &v);
             }
         }
     }
     // symmetrise the round-off: W_ij <- (W_ij + W_ji^T) / 2
-    let triplets = (0..m)
-        .flat_map(|i| (0..m).map(move |j| (i, j)))
-        .map(|(i, j)| (i, j, (blocks[i * m + j] + blocks[j * m + i].transpose()) * 0.5))
-        .collect::<Vec<_>>();
-    BlockSparseDelassus::from_triplets(m, triplets).expect("consistent contact indices")
+    let rows: Vec<Vec<(usize, Mat3)>> = (0..m)
+        .map(|i| (0..m).map(|j| (j, (blocks[i * m + j] + blocks[j * m + i].transpose()) * 0.5)).collect())
+        .collect();
+    BlockSparseDelassus::from_rows(rows).expect("consistent contact indices")
 }
 
 /// The implicit corrector: the position change `h dv = H^-1 J^T dr / h` of the free nodes
