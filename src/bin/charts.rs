@@ -1,0 +1,686 @@
+//! Speed against accuracy, charted (issue 5, part 1).
+//!
+//! `cargo run --release --bin charts [-- --quick] [-- --out DIR]` sweeps one knob at a time
+//! over a validation scene with a known answer and writes, under `out/charts/`, one CSV of
+//! raw numbers and one SVG per chart. See docs/charts.md for what each chart shows.
+//!
+//! Scenes: a soft block (edge 0.1 m, 3x3x3 cells, E = 1e5 Pa, nu = 0.4, rho = 1000) on a
+//! kinematic ground grid, the slope made by tilting gravity (as in tests/friction.rs), with
+//! the known answer a = g (sin t - mu cos t); an icosphere of known radius for phi queries;
+//! a block sliding over a large kinematic icosphere for the mesh-resolution chart.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::prelude::*;
+
+use smoothcontact::contact::{ContactParams, ContactSurface, SurfaceModel};
+use smoothcontact::friction::ConeKind;
+use smoothcontact::math::Vec3;
+use smoothcontact::mesh::generate::{box_tets, ground_grid, icosphere};
+use smoothcontact::{BodyId, SolidParams, World, WorldSettings};
+
+const G: f64 = 9.81;
+const THREADS: usize = 1;
+
+fn tilted_gravity(theta: f64, phi: f64) -> Vec3 {
+    Vec3::new(G * theta.sin() * phi.cos(), -G * theta.cos(), G * theta.sin() * phi.sin())
+}
+
+fn coulomb(theta: f64, mu: f64) -> f64 {
+    G * (theta.sin() - mu * theta.cos())
+}
+
+fn surface_name(s: SurfaceModel) -> &'static str {
+    match s {
+        SurfaceModel::Smooth => "smooth",
+        SurfaceModel::Polygonal => "polygonal",
+    }
+}
+
+fn cone_name(c: ConeKind) -> String {
+    match c {
+        ConeKind::Polar => "polar".into(),
+        ConeKind::Pyramid(k) => format!("pyramid{k}"),
+    }
+}
+
+fn mean_velocity(w: &World, id: BodyId) -> Vec3 {
+    let m = w.masses(id).unwrap();
+    let total: f64 = m.iter().sum();
+    w.velocities(id).unwrap().iter().zip(m).map(|(v, m)| v * *m).sum::<Vec3>() / total
+}
+
+fn mean_position(w: &World, id: BodyId) -> Vec3 {
+    let m = w.masses(id).unwrap();
+    let total: f64 = m.iter().sum();
+    w.positions(id).unwrap().iter().zip(m).map(|(x, m)| x * *m).sum::<Vec3>() / total
+}
+
+/// One sliding-block run on the ground plane.
+struct Slide {
+    settings: WorldSettings,
+    contact: ContactParams,
+    theta: f64,
+    phi: f64,
+    dt: f64,
+    duration: f64,
+}
+
+struct SlideResult {
+    /// Downhill acceleration measured over the second half of the run (m/s^2).
+    accel: f64,
+    /// Wall seconds per simulated second.
+    cost: f64,
+    /// Steps that failed (the run stops at the first).
+    failed: bool,
+}
+
+fn run_slide(s: &Slide) -> SlideResult {
+    let settings =
+        WorldSettings { gravity: tilted_gravity(s.theta, s.phi), thread_count: THREADS, ..s.settings };
+    let mut w = World::new(settings).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 2.0, 0.0, 40);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
+    let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    w.add_contact(ground, block, &s.contact).unwrap();
+    let downhill = Vec3::new(s.phi.cos(), 0.0, s.phi.sin());
+    let n = ((s.duration / s.dt).round() as usize).max(4);
+    let mid = n / 2;
+    let mut v_mid = 0.0;
+    let mut wall = 0.0;
+    let mut failed = false;
+    for k in 1..=n {
+        let t0 = Instant::now();
+        let r = w.step(s.dt);
+        wall += t0.elapsed().as_secs_f64();
+        if r.is_err() {
+            failed = true;
+            break;
+        }
+        if k == mid {
+            v_mid = mean_velocity(&w, block).dot(&downhill);
+        }
+    }
+    let accel = (mean_velocity(&w, block).dot(&downhill) - v_mid) / ((n - mid) as f64 * s.dt);
+    SlideResult { accel, cost: wall / (n as f64 * s.dt), failed }
+}
+
+// ----------------------------------------------------------------------------------------
+// Plotting
+
+struct Series {
+    name: String,
+    points: Vec<(f64, f64)>,
+    /// Optional text next to each point (the knob's value).
+    labels: Vec<String>,
+    /// Draw as a dashed-looking reference line without markers.
+    reference: bool,
+}
+
+impl Series {
+    fn new(name: impl Into<String>, points: Vec<(f64, f64)>, labels: Vec<String>) -> Series {
+        Series { name: name.into(), points, labels, reference: false }
+    }
+    fn reference(name: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series { name: name.into(), points, labels: vec![], reference: true }
+    }
+}
+
+const COLOURS: [RGBColor; 6] =
+    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207)];
+
+fn bounds(series: &[Series], log: bool, axis: usize) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in series {
+        for p in &s.points {
+            let v = if axis == 0 { p.0 } else { p.1 };
+            if v.is_finite() && (!log || v > 0.0) {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if !lo.is_finite() {
+        return if log { (1e-3, 1.0) } else { (0.0, 1.0) };
+    }
+    if log {
+        let (a, b) = (lo.log10(), hi.log10());
+        let pad = ((b - a) * 0.08).max(0.15);
+        (10f64.powf(a - pad), 10f64.powf(b + pad))
+    } else {
+        let pad = ((hi - lo) * 0.08).max(1e-9 + hi.abs() * 0.02);
+        (lo - pad, hi + pad)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw<X, Y>(path: &Path, size: (u32, u32), title: &str, xlabel: &str, ylabel: &str, xr: X, yr: Y, series: &[Series])
+where
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
+    let root = SVGBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).unwrap();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr, yr)
+        .unwrap();
+    chart.configure_mesh().x_desc(xlabel).y_desc(ylabel).label_style(("sans-serif", 12)).draw().unwrap();
+    for (i, s) in series.iter().enumerate() {
+        let c = if s.reference { RGBColor(120, 120, 120) } else { COLOURS[i % COLOURS.len()] };
+        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+        let width = if s.reference { 1 } else { 2 };
+        chart
+            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(width)))
+            .unwrap()
+            .label(s.name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        if !s.reference {
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled()))).unwrap();
+            let labelled: Vec<((f64, f64), String)> =
+                s.points.iter().copied().zip(s.labels.iter().cloned()).filter(|(p, _)| p.0.is_finite() && p.1.is_finite()).collect();
+            chart
+                .draw_series(
+                    labelled.into_iter().map(|(p, l)| Text::new(l, p, ("sans-serif", 10).into_font().color(&c))),
+                )
+                .unwrap();
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .unwrap();
+    root.present().unwrap();
+}
+
+fn loglog(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
+    let (x0, x1) = bounds(series, true, 0);
+    let (y0, y1) = bounds(series, true, 1);
+    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), (y0..y1).log_scale(), series);
+}
+
+fn linear(path: &Path, size: (u32, u32), title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
+    let (x0, x1) = bounds(series, false, 0);
+    let (y0, y1) = bounds(series, false, 1);
+    draw(path, size, title, xlabel, ylabel, x0..x1, y0..y1, series);
+}
+
+fn logx(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
+    let (x0, x1) = bounds(series, true, 0);
+    let (y0, y1) = bounds(series, false, 1);
+    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), y0..y1, series);
+}
+
+/// Errors are plotted on a log axis: an exact zero is shown at this floor.
+fn floor(e: f64) -> f64 {
+    e.max(1e-7)
+}
+
+struct Ctx {
+    out: PathBuf,
+    quick: bool,
+    summary: String,
+}
+
+impl Ctx {
+    fn write_csv(&self, name: &str, header: &str, rows: &[String]) {
+        let mut s = String::from(header);
+        s.push('\n');
+        for r in rows {
+            s.push_str(r);
+            s.push('\n');
+        }
+        std::fs::write(self.out.join(name), s).unwrap();
+    }
+    fn note(&mut self, line: String) {
+        println!("  {line}");
+        self.summary.push_str(&line);
+        self.summary.push('\n');
+    }
+}
+
+// ----------------------------------------------------------------------------------------
+// 1. Time step
+
+fn chart_timestep(ctx: &mut Ctx) {
+    println!("[1] time step on the sliding block (35 deg, mu 0.5)");
+    let theta = 35f64.to_radians();
+    let mu = 0.5;
+    let expect = coulomb(theta, mu);
+    let steps: &[f64] = if ctx.quick { &[24.0, 100.0, 400.0] } else { &[24.0, 50.0, 100.0, 200.0, 500.0, 1000.0] };
+    let duration = if ctx.quick { 0.4 } else { 0.6 };
+    let mut rows = vec![];
+    let mut series = vec![];
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        let mut pts = vec![];
+        let mut labels = vec![];
+        for &hz in steps {
+            let r = run_slide(&Slide {
+                settings: WorldSettings::default(),
+                contact: ContactParams { friction: mu, surface, ..Default::default() },
+                theta,
+                phi: 0.0,
+                dt: 1.0 / hz,
+                duration,
+            });
+            let err = (r.accel - expect).abs() / expect;
+            rows.push(format!("{},{},{:.6e},{:.6e},{:.6e},{:.6e},{}", surface_name(surface), hz, 1.0 / hz, r.accel, err, r.cost, r.failed));
+            ctx.note(format!("{:9} dt=1/{hz:<5} a={:.4} (Coulomb {expect:.4}) err={err:.2e} cost={:.3} s/s", surface_name(surface), r.accel, r.cost));
+            pts.push((r.cost, floor(err)));
+            labels.push(format!("1/{hz}"));
+        }
+        series.push(Series::new(surface_name(surface), pts, labels));
+    }
+    ctx.write_csv("timestep.csv", "surface,steps_per_second,dt,accel,rel_error,wall_per_sim_second,failed", &rows);
+    loglog(
+        &ctx.out.join("timestep.svg"),
+        "Time step: sliding block 35 deg, mu 0.5",
+        "wall seconds per simulated second",
+        "|a - a_Coulomb| / a_Coulomb",
+        &series,
+    );
+}
+
+// ----------------------------------------------------------------------------------------
+// 2. Friction isotropy
+
+fn chart_isotropy(ctx: &mut Ctx) {
+    println!("[2] friction isotropy: acceleration against azimuth");
+    let theta = 35f64.to_radians();
+    let mu = 0.5;
+    let expect = coulomb(theta, mu);
+    let n_az = if ctx.quick { 8 } else { 16 };
+    let mut rows = vec![];
+    let mut line = vec![];
+    let mut polar = vec![];
+    for cone in [ConeKind::Polar, ConeKind::Pyramid(4), ConeKind::Pyramid(8)] {
+        let mut pts = vec![];
+        let mut ring = vec![];
+        let mut cost = 0.0;
+        for k in 0..n_az {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / n_az as f64;
+            let r = run_slide(&Slide {
+                settings: WorldSettings { friction_cone: cone, ..Default::default() },
+                contact: ContactParams { friction: mu, ..Default::default() },
+                theta,
+                phi,
+                dt: 0.01,
+                duration: 0.4,
+            });
+            cost += r.cost / n_az as f64;
+            rows.push(format!("{},{:.3},{:.6e},{:.6e},{:.6e},{}", cone_name(cone), phi.to_degrees(), r.accel, (r.accel - expect) / expect, r.cost, r.failed));
+            pts.push((phi.to_degrees(), r.accel));
+            ring.push((r.accel * phi.cos(), r.accel * phi.sin()));
+        }
+        let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.1), h.max(p.1)));
+        ctx.note(format!(
+            "{:9} a in [{lo:.4}, {hi:.4}] (Coulomb {expect:.4}); spread {:.2}% of a_Coulomb; cost {cost:.3} s/s",
+            cone_name(cone),
+            100.0 * (hi - lo) / expect
+        ));
+        ring.push(ring[0]);
+        line.push(Series::new(cone_name(cone), pts, vec![]));
+        polar.push(Series::new(cone_name(cone), ring, vec![]));
+    }
+    line.push(Series::reference("Coulomb g(sin - mu cos)", vec![(0.0, expect), (360.0 * (n_az - 1) as f64 / n_az as f64, expect)]));
+    let circle: Vec<(f64, f64)> = (0..=96)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / 96.0;
+            (expect * a.cos(), expect * a.sin())
+        })
+        .collect();
+    polar.push(Series::reference("Coulomb", circle));
+    ctx.write_csv("isotropy.csv", "cone,azimuth_deg,accel,rel_error,wall_per_sim_second,failed", &rows);
+    linear(
+        &ctx.out.join("isotropy.svg"),
+        (760, 520),
+        "Friction isotropy: slide acceleration vs slope azimuth (35 deg, mu 0.5)",
+        "azimuth of the downhill direction (deg)",
+        "downhill acceleration (m/s^2)",
+        &line,
+    );
+    linear(
+        &ctx.out.join("isotropy_polar.svg"),
+        (640, 640),
+        "Friction isotropy (polar): acceleration vector by azimuth",
+        "a_x (m/s^2)",
+        "a_z (m/s^2)",
+        &polar,
+    );
+}
+
+// ----------------------------------------------------------------------------------------
+// 3. friction_iterations near the stick/slip threshold
+
+fn chart_friction_iterations(ctx: &mut Ctx) {
+    println!("[3] friction_iterations near the stick/slip threshold (27 deg, mu 0.5)");
+    let theta = 27f64.to_radians();
+    let mu = 0.5;
+    let expect = coulomb(theta, mu);
+    let iters: &[u32] = &[1, 2, 4, 8];
+    let duration = if ctx.quick { 0.4 } else { 0.6 };
+    let mut rows = vec![];
+    let mut series = vec![];
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        let mut pts = vec![];
+        let mut labels = vec![];
+        for &fi in iters {
+            let r = run_slide(&Slide {
+                settings: WorldSettings { friction_iterations: fi, ..Default::default() },
+                contact: ContactParams { friction: mu, surface, ..Default::default() },
+                theta,
+                phi: 0.0,
+                dt: 0.01,
+                duration,
+            });
+            let err = (r.accel - expect).abs() / expect;
+            rows.push(format!("{},{},{:.6e},{:.6e},{:.6e},{}", surface_name(surface), fi, r.accel, err, r.cost, r.failed));
+            ctx.note(format!("{:9} friction_iterations={fi} a={:.5} (Coulomb {expect:.5}) err={err:.2e} cost={:.3} s/s", surface_name(surface), r.accel, r.cost));
+            pts.push((r.cost, floor(err)));
+            labels.push(format!("{fi}"));
+        }
+        series.push(Series::new(surface_name(surface), pts, labels));
+    }
+    ctx.write_csv("friction_iterations.csv", "surface,friction_iterations,accel,rel_error,wall_per_sim_second,failed", &rows);
+    loglog(
+        &ctx.out.join("friction_iterations.svg"),
+        "friction_iterations (labels) near stick/slip: 27 deg, mu 0.5, dt 0.01",
+        "wall seconds per simulated second",
+        "|a - a_Coulomb| / a_Coulomb",
+        &series,
+    );
+}
+
+// ----------------------------------------------------------------------------------------
+// 4. Newton / KKT tolerance
+
+fn chart_tolerance(ctx: &mut Ctx) {
+    println!("[4] Newton/KKT tolerance on the sliding block (35 deg, mu 0.5)");
+    let theta = 35f64.to_radians();
+    let mu = 0.5;
+    let expect = coulomb(theta, mu);
+    let tols: &[f64] = if ctx.quick { &[1e-3, 1e-5, 1e-8] } else { &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8] };
+    let duration = if ctx.quick { 0.4 } else { 0.6 };
+    let mut rows = vec![];
+    let mut series = vec![];
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        let mut pts = vec![];
+        let mut labels = vec![];
+        for &tol in tols {
+            let r = run_slide(&Slide {
+                settings: WorldSettings { tolerance: tol, ..Default::default() },
+                contact: ContactParams { friction: mu, surface, ..Default::default() },
+                theta,
+                phi: 0.0,
+                dt: 0.01,
+                duration,
+            });
+            let err = (r.accel - expect).abs() / expect;
+            rows.push(format!("{},{:e},{:.6e},{:.6e},{:.6e},{}", surface_name(surface), tol, r.accel, err, r.cost, r.failed));
+            ctx.note(format!("{:9} tolerance={tol:e} a={:.4} err={err:.2e} cost={:.3} s/s", surface_name(surface), r.accel, r.cost));
+            pts.push((r.cost, floor(err)));
+            labels.push(format!("{tol:e}"));
+        }
+        series.push(Series::new(surface_name(surface), pts, labels));
+    }
+    ctx.write_csv("tolerance.csv", "surface,tolerance,accel,rel_error,wall_per_sim_second,failed", &rows);
+    loglog(
+        &ctx.out.join("tolerance.svg"),
+        "Newton/KKT tolerance (labels): sliding block 35 deg, mu 0.5, dt 0.01",
+        "wall seconds per simulated second",
+        "|a - a_Coulomb| / a_Coulomb",
+        &series,
+    );
+}
+
+// ----------------------------------------------------------------------------------------
+// 5. Kernel radius multiplier and kernel tolerance: phi accuracy vs query cost
+
+/// Deterministic query points near the sphere: directions from a Fibonacci lattice,
+/// signed distances spread over [-band, band].
+fn sphere_queries(center: Vec3, r: f64, band: f64, n: usize) -> Vec<(Vec3, f64)> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let rad = (1.0 - y * y).sqrt();
+            let a = golden * i as f64;
+            let dir = Vec3::new(rad * a.cos(), y, rad * a.sin());
+            let d = band * (2.0 * ((i * 7919) % n) as f64 / (n - 1) as f64 - 1.0);
+            (center + dir * (r + d), d)
+        })
+        .collect()
+}
+
+fn phi_accuracy(surface: &ContactSurface, queries: &[(Vec3, f64)]) -> (f64, f64) {
+    let t0 = Instant::now();
+    let mut max_err: f64 = 0.0;
+    let mut sink = 0.0;
+    for (q, d) in queries {
+        let (phi, g) = surface.potential_gradient(q);
+        sink += g.x;
+        max_err = max_err.max((phi - d).abs());
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    std::hint::black_box(sink);
+    (max_err, queries.len() as f64 / secs)
+}
+
+fn chart_kernel(ctx: &mut Ctx) {
+    println!("[5] kernel radius multiplier and kernel tolerance: phi accuracy vs query cost");
+    let center = Vec3::zeros();
+    let r = 0.5;
+    let (sp, st) = icosphere(center, r, 3);
+    // band: +-2% of the radius (1 cm), about half the base radius of this mesh
+    let band = 0.02 * r;
+    let nq = if ctx.quick { 20_000 } else { 200_000 };
+    let queries = sphere_queries(center, r, band, nq);
+    let mut rows = vec![];
+    let mut series = vec![];
+    let mults: &[f64] = &[1.0, 1.25, 1.5, 1.75, 2.0];
+    let tols: &[f64] = &[1e-5, 1e-4, 1e-3, 1e-2];
+    let mut run = |label: &str, p: ContactParams, knob: String, rows: &mut Vec<String>| -> (f64, f64) {
+        let s = ContactSurface::new(&sp, &st, &p);
+        let _ = phi_accuracy(&s, &queries[..queries.len().min(2000)]); // warm up
+        let (err, qps) = phi_accuracy(&s, &queries);
+        rows.push(format!("{label},{},{:e},{:.6e},{:.6e},{:.6e}", p.radius_multiplier, p.kernel_tolerance, err, qps, 1e6 / qps));
+        ctx.note(format!("{label:28} {knob:14} max|phi - d| = {err:.3e} m ({:.2}% of r)  {:.0} queries/s", 100.0 * err / r, qps));
+        (1e6 / qps, err)
+    };
+    let mut pts = vec![];
+    let mut labels = vec![];
+    for &m in mults {
+        let p = ContactParams { radius_multiplier: m, ..Default::default() };
+        pts.push(run("smooth/radius_multiplier", p, format!("mult={m}"), &mut rows));
+        labels.push(format!("x{m}"));
+    }
+    series.push(Series::new("smooth, radius multiplier (tol 1e-3)", pts, labels));
+    let mut pts = vec![];
+    let mut labels = vec![];
+    for &t in tols {
+        let p = ContactParams { kernel_tolerance: t, ..Default::default() };
+        pts.push(run("smooth/kernel_tolerance", p, format!("tol={t:e}"), &mut rows));
+        labels.push(format!("{t:e}"));
+    }
+    series.push(Series::new("smooth, kernel tolerance (mult 1.5)", pts, labels));
+    let mut pts = vec![];
+    let mut labels = vec![];
+    for &m in &[1.0, 2.0] {
+        let p = ContactParams { radius_multiplier: m, surface: SurfaceModel::Polygonal, ..Default::default() };
+        pts.push(run("polygonal", p, format!("mult={m}"), &mut rows));
+        labels.push(format!("x{m}"));
+    }
+    series.push(Series::new("polygonal (signed distance to mesh)", pts, labels));
+    ctx.write_csv(
+        "kernel.csv",
+        "sweep,radius_multiplier,kernel_tolerance,max_abs_phi_error_m,queries_per_second,us_per_query",
+        &rows,
+    );
+    loglog(
+        &ctx.out.join("kernel.svg"),
+        "phi accuracy near an icosphere (r 0.5 m, 1280 tris, |d| <= 1 cm) vs query cost",
+        "microseconds per phi + gradient query",
+        "max |phi - true signed distance| (m)",
+        &series,
+    );
+}
+
+// ----------------------------------------------------------------------------------------
+// 6. Mesh resolution on a curved surface
+
+fn chart_resolution(ctx: &mut Ctx) {
+    println!("[6] mesh resolution: a block sliding over a large kinematic icosphere");
+    // Sphere of radius 1 m with its top at y = 0; block (edge 0.1 m) 1 mm above the top,
+    // gravity tilted 20 deg toward +x, mu 0.2; 0.6 s at dt 0.01.
+    let big_r = 1.0;
+    let center = Vec3::new(0.0, -big_r, 0.0);
+    let theta = 20f64.to_radians();
+    let mu = 0.2;
+    let dt = 0.01;
+    let n = 60;
+    let subdivs: &[usize] = if ctx.quick { &[2, 3, 4] } else { &[2, 3, 4, 5] };
+    let mut rows = vec![];
+    let mut pos_series = vec![];
+    let mut vel_series = vec![];
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        let mut pp = vec![];
+        let mut vv = vec![];
+        let mut labels = vec![];
+        for &s in subdivs {
+            let mut w = World::new(WorldSettings {
+                gravity: tilted_gravity(theta, 0.0),
+                thread_count: THREADS,
+                ..Default::default()
+            })
+            .unwrap();
+            let (sp, st) = icosphere(center, big_r, s);
+            let tris = st.len();
+            let dome = w.add_kinematic_mesh(sp, st).unwrap();
+            let (p, t) = box_tets(Vec3::new(-0.05, 0.001, -0.05), Vec3::new(0.05, 0.101, 0.05), [3, 3, 3]);
+            let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+            w.add_contact(dome, block, &ContactParams { friction: mu, surface, ..Default::default() }).unwrap();
+            let mut wall = 0.0;
+            let mut failed = false;
+            for _ in 0..n {
+                let t0 = Instant::now();
+                let r = w.step(dt);
+                wall += t0.elapsed().as_secs_f64();
+                if r.is_err() {
+                    failed = true;
+                    break;
+                }
+            }
+            let x = mean_position(&w, block);
+            let v = mean_velocity(&w, block);
+            // arc angle of the centre of mass about the sphere centre, from the top
+            let rel = x - center;
+            let angle = rel.x.atan2(rel.y);
+            let cost = wall / (n as f64 * dt);
+            rows.push(format!(
+                "{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{}",
+                surface_name(surface),
+                s,
+                tris,
+                x.x,
+                x.y,
+                x.z,
+                angle.to_degrees(),
+                v.norm(),
+                v.x,
+                cost,
+                failed
+            ));
+            ctx.note(format!(
+                "{:9} {tris:6} tris: x = {:.4} m, arc angle {:.3} deg, |v| = {:.4} m/s, cost {cost:.3} s/s{}",
+                surface_name(surface),
+                x.x,
+                angle.to_degrees(),
+                v.norm(),
+                if failed { " (FAILED)" } else { "" }
+            ));
+            pp.push((tris as f64, x.x));
+            vv.push((tris as f64, v.norm()));
+            labels.push(format!("{tris}"));
+        }
+        pos_series.push(Series::new(surface_name(surface), pp, labels.clone()));
+        vel_series.push(Series::new(surface_name(surface), vv, labels));
+    }
+    ctx.write_csv(
+        "resolution.csv",
+        "surface,subdivisions,triangles,com_x,com_y,com_z,arc_angle_deg,speed,vx,wall_per_sim_second,failed",
+        &rows,
+    );
+    logx(
+        &ctx.out.join("resolution_position.svg"),
+        "Block over an icosphere (R 1 m), 0.6 s: final position vs tessellation",
+        "triangles in the sphere",
+        "final centre-of-mass x (m)",
+        &pos_series,
+    );
+    logx(
+        &ctx.out.join("resolution_velocity.svg"),
+        "Block over an icosphere (R 1 m), 0.6 s: final speed vs tessellation",
+        "triangles in the sphere",
+        "final centre-of-mass speed (m/s)",
+        &vel_series,
+    );
+}
+
+fn main() {
+    let mut quick = false;
+    let mut out = PathBuf::from("out/charts");
+    let mut only: Vec<String> = vec![];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--quick" => quick = true,
+            "--out" => out = PathBuf::from(args.next().expect("--out DIR")),
+            "--only" => only.push(args.next().expect("--only NAME")),
+            "-h" | "--help" => {
+                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution]...");
+                return;
+            }
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    std::fs::create_dir_all(&out).unwrap();
+    let mut ctx = Ctx { out: out.clone(), quick, summary: String::new() };
+    let start = Instant::now();
+    let charts: [(&str, fn(&mut Ctx)); 6] = [
+        ("timestep", chart_timestep),
+        ("isotropy", chart_isotropy),
+        ("friction_iterations", chart_friction_iterations),
+        ("tolerance", chart_tolerance),
+        ("kernel", chart_kernel),
+        ("resolution", chart_resolution),
+    ];
+    for (name, f) in charts {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
+        let t0 = Instant::now();
+        ctx.summary.push_str(&format!("[{name}]\n"));
+        f(&mut ctx);
+        let line = format!("{name}: {:.1} s", t0.elapsed().as_secs_f64());
+        println!("  ({line})");
+        let _ = writeln!(ctx.summary, "({line})");
+    }
+    let total = start.elapsed().as_secs_f64();
+    let _ = writeln!(ctx.summary, "total {total:.1} s{}", if quick { " (--quick)" } else { "" });
+    std::fs::write(out.join("summary.txt"), &ctx.summary).unwrap();
+    println!("wrote {} in {total:.1} s", out.display());
+}
