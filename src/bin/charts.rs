@@ -90,7 +90,9 @@ fn run_slide(s: &Slide) -> SlideResult {
     let downhill = Vec3::new(s.phi.cos(), 0.0, s.phi.sin());
     let n = ((s.duration / s.dt).round() as usize).max(4);
     let mid = n / 2;
-    let mut v_mid = 0.0;
+    // (t, v) over the second half; the acceleration is the least-squares slope (robust to
+    // the block's small elastic oscillation, which a two-point difference would alias).
+    let mut samples: Vec<(f64, f64)> = vec![];
     let mut wall = 0.0;
     let mut failed = false;
     for k in 1..=n {
@@ -101,12 +103,23 @@ fn run_slide(s: &Slide) -> SlideResult {
             failed = true;
             break;
         }
-        if k == mid {
-            v_mid = mean_velocity(&w, block).dot(&downhill);
+        if k >= mid {
+            samples.push((k as f64 * s.dt, mean_velocity(&w, block).dot(&downhill)));
         }
     }
-    let accel = (mean_velocity(&w, block).dot(&downhill) - v_mid) / ((n - mid) as f64 * s.dt);
+    let accel = slope(&samples);
     SlideResult { accel, cost: wall / (n as f64 * s.dt), failed }
+}
+
+fn slope(s: &[(f64, f64)]) -> f64 {
+    if s.len() < 2 {
+        return f64::NAN;
+    }
+    let n = s.len() as f64;
+    let (mt, mv) = (s.iter().map(|p| p.0).sum::<f64>() / n, s.iter().map(|p| p.1).sum::<f64>() / n);
+    let num: f64 = s.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum();
+    let den: f64 = s.iter().map(|p| (p.0 - mt) * (p.0 - mt)).sum();
+    num / den
 }
 
 // ----------------------------------------------------------------------------------------
@@ -466,18 +479,46 @@ fn sphere_queries(center: Vec3, r: f64, band: f64, n: usize) -> Vec<(Vec3, f64)>
         .collect()
 }
 
-fn phi_accuracy(surface: &ContactSurface, queries: &[(Vec3, f64)]) -> (f64, f64) {
-    let t0 = Instant::now();
+/// Accuracy of phi and of its gradient against the sphere, and query throughput (best of 3
+/// timed passes, the machine being shared).
+struct PhiStats {
+    max_err: f64,
+    rms_err: f64,
+    /// Largest angle (deg) between grad phi and the true outward normal.
+    max_normal_deg: f64,
+    qps: f64,
+}
+
+fn phi_accuracy(surface: &ContactSurface, center: Vec3, queries: &[(Vec3, f64)]) -> PhiStats {
     let mut max_err: f64 = 0.0;
-    let mut sink = 0.0;
+    let mut sq = 0.0;
+    let mut max_ang: f64 = 0.0;
     for (q, d) in queries {
         let (phi, g) = surface.potential_gradient(q);
-        sink += g.x;
-        max_err = max_err.max((phi - d).abs());
+        let e = (phi - d).abs();
+        max_err = max_err.max(e);
+        sq += e * e;
+        let n = (q - center).normalize();
+        let c = (g.dot(&n) / g.norm().max(1e-300)).clamp(-1.0, 1.0);
+        max_ang = max_ang.max(c.acos().to_degrees());
     }
-    let secs = t0.elapsed().as_secs_f64();
-    std::hint::black_box(sink);
-    (max_err, queries.len() as f64 / secs)
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let mut sink = 0.0;
+        for (q, _) in queries {
+            let (phi, g) = surface.potential_gradient(q);
+            sink += phi + g.x;
+        }
+        std::hint::black_box(sink);
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    PhiStats {
+        max_err,
+        rms_err: (sq / queries.len() as f64).sqrt(),
+        max_normal_deg: max_ang,
+        qps: queries.len() as f64 / best,
+    }
 }
 
 fn chart_kernel(ctx: &mut Ctx) {
@@ -485,57 +526,83 @@ fn chart_kernel(ctx: &mut Ctx) {
     let center = Vec3::zeros();
     let r = 0.5;
     let (sp, st) = icosphere(center, r, 3);
-    // band: +-2% of the radius (1 cm), about half the base radius of this mesh
-    let band = 0.02 * r;
+    // band: +-5% of the radius (2.5 cm), about 0.35 of the default kernel radius (0.071 m)
+    let band = 0.05 * r;
     let nq = if ctx.quick { 20_000 } else { 200_000 };
     let queries = sphere_queries(center, r, band, nq);
     let mut rows = vec![];
-    let mut series = vec![];
     let mults: &[f64] = &[1.0, 1.25, 1.5, 1.75, 2.0];
     let tols: &[f64] = &[1e-5, 1e-4, 1e-3, 1e-2];
-    let mut run = |label: &str, p: ContactParams, knob: String, rows: &mut Vec<String>| -> (f64, f64) {
+    let mut run = |label: &str, p: ContactParams, knob: String, rows: &mut Vec<String>| -> ((f64, f64), (f64, f64)) {
         let s = ContactSurface::new(&sp, &st, &p);
-        let _ = phi_accuracy(&s, &queries[..queries.len().min(2000)]); // warm up
-        let (err, qps) = phi_accuracy(&s, &queries);
-        rows.push(format!("{label},{},{:e},{:.6e},{:.6e},{:.6e}", p.radius_multiplier, p.kernel_tolerance, err, qps, 1e6 / qps));
-        ctx.note(format!("{label:28} {knob:14} max|phi - d| = {err:.3e} m ({:.2}% of r)  {:.0} queries/s", 100.0 * err / r, qps));
-        (1e6 / qps, err)
+        let a = phi_accuracy(&s, center, &queries);
+        rows.push(format!(
+            "{label},{},{:e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+            p.radius_multiplier,
+            p.kernel_tolerance,
+            a.max_err,
+            a.rms_err,
+            a.max_normal_deg,
+            a.qps,
+            1e6 / a.qps
+        ));
+        ctx.note(format!(
+            "{label:26} {knob:10} rms|phi-d| = {:.3e} m, max {:.3e} m, max normal error {:.3} deg, {:.2} us/query",
+            a.rms_err,
+            a.max_err,
+            a.max_normal_deg,
+            1e6 / a.qps
+        ));
+        ((1e6 / a.qps, a.rms_err), (1e6 / a.qps, a.max_normal_deg))
     };
-    let mut pts = vec![];
-    let mut labels = vec![];
-    for &m in mults {
-        let p = ContactParams { radius_multiplier: m, ..Default::default() };
-        pts.push(run("smooth/radius_multiplier", p, format!("mult={m}"), &mut rows));
-        labels.push(format!("x{m}"));
-    }
-    series.push(Series::new("smooth, radius multiplier (tol 1e-3)", pts, labels));
-    let mut pts = vec![];
-    let mut labels = vec![];
-    for &t in tols {
-        let p = ContactParams { kernel_tolerance: t, ..Default::default() };
-        pts.push(run("smooth/kernel_tolerance", p, format!("tol={t:e}"), &mut rows));
-        labels.push(format!("{t:e}"));
-    }
-    series.push(Series::new("smooth, kernel tolerance (mult 1.5)", pts, labels));
-    let mut pts = vec![];
-    let mut labels = vec![];
-    for &m in &[1.0, 2.0] {
-        let p = ContactParams { radius_multiplier: m, surface: SurfaceModel::Polygonal, ..Default::default() };
-        pts.push(run("polygonal", p, format!("mult={m}"), &mut rows));
-        labels.push(format!("x{m}"));
-    }
-    series.push(Series::new("polygonal (signed distance to mesh)", pts, labels));
+    let mut phi_series = vec![];
+    let mut normal_series = vec![];
+    let mut sweep = |name: &str, params: Vec<(ContactParams, String)>, rows: &mut Vec<String>| {
+        let mut pp = vec![];
+        let mut nn = vec![];
+        let mut labels = vec![];
+        for (p, l) in params {
+            let (a, b) = run(&name.replace(", ", ":"), p, l.clone(), rows);
+            pp.push(a);
+            nn.push(b);
+            labels.push(l);
+        }
+        phi_series.push(Series::new(name, pp, labels.clone()));
+        normal_series.push(Series::new(name, nn, labels));
+    };
+    sweep(
+        "smooth, radius multiplier (tol 1e-3)",
+        mults.iter().map(|&m| (ContactParams { radius_multiplier: m, ..Default::default() }, format!("x{m}"))).collect(),
+        &mut rows,
+    );
+    sweep(
+        "smooth, kernel tolerance (mult 1.5)",
+        tols.iter().map(|&t| (ContactParams { kernel_tolerance: t, ..Default::default() }, format!("{t:e}"))).collect(),
+        &mut rows,
+    );
+    sweep(
+        "polygonal (signed distance to the mesh)",
+        vec![(ContactParams { surface: SurfaceModel::Polygonal, ..Default::default() }, "".into())],
+        &mut rows,
+    );
     ctx.write_csv(
         "kernel.csv",
-        "sweep,radius_multiplier,kernel_tolerance,max_abs_phi_error_m,queries_per_second,us_per_query",
+        "sweep,radius_multiplier,kernel_tolerance,max_abs_phi_error_m,rms_phi_error_m,max_normal_error_deg,queries_per_second,us_per_query",
         &rows,
     );
     loglog(
         &ctx.out.join("kernel.svg"),
-        "phi accuracy near an icosphere (r 0.5 m, 1280 tris, |d| <= 1 cm) vs query cost",
+        "phi near an icosphere (r 0.5 m, 1280 tris, |d| <= 2.5 cm) vs query cost",
         "microseconds per phi + gradient query",
-        "max |phi - true signed distance| (m)",
-        &series,
+        "rms |phi - true signed distance| (m)",
+        &phi_series,
+    );
+    loglog(
+        &ctx.out.join("kernel_normal.svg"),
+        "grad phi vs the sphere's normal (same queries) vs query cost",
+        "microseconds per phi + gradient query",
+        "max angle between grad phi and the true normal (deg)",
+        &normal_series,
     );
 }
 
