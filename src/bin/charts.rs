@@ -79,8 +79,7 @@ struct SlideResult {
 }
 
 fn run_slide(s: &Slide) -> SlideResult {
-    let settings =
-        WorldSettings { gravity: tilted_gravity(s.theta, s.phi), thread_count: THREADS, ..s.settings };
+    let settings = WorldSettings { gravity: tilted_gravity(s.theta, s.phi), thread_count: THREADS, ..s.settings };
     let mut w = World::new(settings).unwrap();
     let (gp, gt) = ground_grid(0.05, 0.05, 2.0, 0.0, 40);
     let ground = w.add_kinematic_mesh(gp, gt).unwrap();
@@ -143,8 +142,14 @@ impl Series {
     }
 }
 
-const COLOURS: [RGBColor; 6] =
-    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207)];
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
 
 fn bounds(series: &[Series], log: bool, axis: usize) -> (f64, f64) {
     let mut lo = f64::INFINITY;
@@ -200,8 +205,13 @@ where
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         if !s.reference {
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled()))).unwrap();
-            let labelled: Vec<((f64, f64), String)> =
-                s.points.iter().copied().zip(s.labels.iter().cloned()).filter(|(p, _)| p.0.is_finite() && p.1.is_finite()).collect();
+            let labelled: Vec<((f64, f64), String)> = s
+                .points
+                .iter()
+                .copied()
+                .zip(s.labels.iter().cloned())
+                .filter(|(p, _)| p.0.is_finite() && p.1.is_finite())
+                .collect();
             chart
                 .draw_series(
                     labelled.into_iter().map(|(p, l)| Text::new(l, p, ("sans-serif", 10).into_font().color(&c))),
@@ -291,8 +301,22 @@ fn chart_timestep(ctx: &mut Ctx) {
                 duration,
             });
             let err = (r.accel - expect).abs() / expect;
-            rows.push(format!("{},{},{:.6e},{:.6e},{:.6e},{:.6e},{}", surface_name(surface), hz, 1.0 / hz, r.accel, err, r.cost, r.failed));
-            ctx.note(format!("{:9} dt=1/{hz:<5} a={:.4} (Coulomb {expect:.4}) err={err:.2e} cost={:.3} s/s", surface_name(surface), r.accel, r.cost));
+            rows.push(format!(
+                "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{}",
+                surface_name(surface),
+                hz,
+                1.0 / hz,
+                r.accel,
+                err,
+                r.cost,
+                r.failed
+            ));
+            ctx.note(format!(
+                "{:9} dt=1/{hz:<5} a={:.4} (Coulomb {expect:.4}) err={err:.2e} cost={:.3} s/s",
+                surface_name(surface),
+                r.accel,
+                r.cost
+            ));
             pts.push((r.cost, floor(err)));
             labels.push(format!("1/{hz}"));
         }
@@ -335,7 +359,15 @@ fn chart_isotropy(ctx: &mut Ctx) {
                 duration: 0.4,
             });
             cost += r.cost / n_az as f64;
-            rows.push(format!("{},{:.3},{:.6e},{:.6e},{:.6e},{}", cone_name(cone), phi.to_degrees(), r.accel, (r.accel - expect) / expect, r.cost, r.failed));
+            rows.push(format!(
+                "{},{:.3},{:.6e},{:.6e},{:.6e},{}",
+                cone_name(cone),
+                phi.to_degrees(),
+                r.accel,
+                (r.accel - expect) / expect,
+                r.cost,
+                r.failed
+            ));
             pts.push((phi.to_degrees(), r.accel));
             ring.push((r.accel * phi.cos(), r.accel * phi.sin()));
         }
@@ -349,7 +381,10 @@ fn chart_isotropy(ctx: &mut Ctx) {
         line.push(Series::new(cone_name(cone), pts, vec![]));
         polar.push(Series::new(cone_name(cone), ring, vec![]));
     }
-    line.push(Series::reference("Coulomb g(sin - mu cos)", vec![(0.0, expect), (360.0 * (n_az - 1) as f64 / n_az as f64, expect)]));
+    line.push(Series::reference(
+        "Coulomb g(sin - mu cos)",
+        vec![(0.0, expect), (360.0 * (n_az - 1) as f64 / n_az as f64, expect)],
+    ));
     let circle: Vec<(f64, f64)> = (0..=96)
         .map(|k| {
             let a = 2.0 * std::f64::consts::PI * k as f64 / 96.0;
@@ -401,14 +436,31 @@ fn chart_friction_iterations(ctx: &mut Ctx) {
                 duration,
             });
             let err = (r.accel - expect).abs() / expect;
-            rows.push(format!("{},{},{:.6e},{:.6e},{:.6e},{}", surface_name(surface), fi, r.accel, err, r.cost, r.failed));
-            ctx.note(format!("{:9} friction_iterations={fi} a={:.5} (Coulomb {expect:.5}) err={err:.2e} cost={:.3} s/s", surface_name(surface), r.accel, r.cost));
+            rows.push(format!(
+                "{},{},{:.6e},{:.6e},{:.6e},{}",
+                surface_name(surface),
+                fi,
+                r.accel,
+                err,
+                r.cost,
+                r.failed
+            ));
+            ctx.note(format!(
+                "{:9} friction_iterations={fi} a={:.5} (Coulomb {expect:.5}) err={err:.2e} cost={:.3} s/s",
+                surface_name(surface),
+                r.accel,
+                r.cost
+            ));
             pts.push((r.cost, floor(err)));
             labels.push(format!("{fi}"));
         }
         series.push(Series::new(surface_name(surface), pts, labels));
     }
-    ctx.write_csv("friction_iterations.csv", "surface,friction_iterations,accel,rel_error,wall_per_sim_second,failed", &rows);
+    ctx.write_csv(
+        "friction_iterations.csv",
+        "surface,friction_iterations,accel,rel_error,wall_per_sim_second,failed",
+        &rows,
+    );
     loglog(
         &ctx.out.join("friction_iterations.svg"),
         "friction_iterations (labels) near stick/slip: 27 deg, mu 0.5, dt 0.01",
@@ -443,8 +495,21 @@ fn chart_tolerance(ctx: &mut Ctx) {
                 duration,
             });
             let err = (r.accel - expect).abs() / expect;
-            rows.push(format!("{},{:e},{:.6e},{:.6e},{:.6e},{}", surface_name(surface), tol, r.accel, err, r.cost, r.failed));
-            ctx.note(format!("{:9} tolerance={tol:e} a={:.4} err={err:.2e} cost={:.3} s/s", surface_name(surface), r.accel, r.cost));
+            rows.push(format!(
+                "{},{:e},{:.6e},{:.6e},{:.6e},{}",
+                surface_name(surface),
+                tol,
+                r.accel,
+                err,
+                r.cost,
+                r.failed
+            ));
+            ctx.note(format!(
+                "{:9} tolerance={tol:e} a={:.4} err={err:.2e} cost={:.3} s/s",
+                surface_name(surface),
+                r.accel,
+                r.cost
+            ));
             pts.push((r.cost, floor(err)));
             labels.push(format!("{tol:e}"));
         }
@@ -572,7 +637,10 @@ fn chart_kernel(ctx: &mut Ctx) {
     };
     sweep(
         "smooth, radius multiplier (tol 1e-3)",
-        mults.iter().map(|&m| (ContactParams { radius_multiplier: m, ..Default::default() }, format!("x{m}"))).collect(),
+        mults
+            .iter()
+            .map(|&m| (ContactParams { radius_multiplier: m, ..Default::default() }, format!("x{m}")))
+            .collect(),
         &mut rows,
     );
     sweep(
