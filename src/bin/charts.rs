@@ -181,8 +181,8 @@ fn draw<X, Y>(path: &Path, size: (u32, u32), title: &str, xlabel: &str, ylabel: 
 where
     X: AsRangedCoord<Value = f64>,
     Y: AsRangedCoord<Value = f64>,
-    X::CoordDescType: ValueFormatter<f64>,
-    Y::CoordDescType: ValueFormatter<f64>,
+    X::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
+    Y::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
 {
     let root = SVGBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).unwrap();
@@ -193,7 +193,15 @@ where
         .y_label_area_size(70)
         .build_cartesian_2d(xr, yr)
         .unwrap();
-    chart.configure_mesh().x_desc(xlabel).y_desc(ylabel).label_style(("sans-serif", 12)).draw().unwrap();
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 12))
+        .draw()
+        .unwrap();
     for (i, s) in series.iter().enumerate() {
         let c = if s.reference { RGBColor(120, 120, 120) } else { COLOURS[i % COLOURS.len()] };
         let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
@@ -246,6 +254,19 @@ fn logx(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series])
     let (x0, x1) = bounds(series, true, 0);
     let (y0, y1) = bounds(series, false, 1);
     draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), y0..y1, series);
+}
+
+/// Compact tick labels (plotters prints f64 in full: 3.0000000000000004e-5).
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (1e-2..1e4).contains(&a) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.1e}")
+    }
 }
 
 /// Errors are plotted on a log axis: an exact zero is shown at this floor.
