@@ -3,12 +3,18 @@
 //! 1. **prescribe**: animated vertices get the position they must reach at the end of the
 //!    substep (linear in time over the whole step, exact at its end);
 //! 2. **assemble**: node numbering, element stencils and the Hessian pattern, rebuilt only
-//!    when the unknowns change ([`crate::system::Assembly`]);
-//! 3. **solve**: minimise the incremental potential with Newton ([`crate::solver`]);
-//! 4. **commit**: `x = x0 + h v`;
+//!    when the unknowns or the contact couplings change ([`crate::system::Assembly`]);
+//! 3. **contact**: each pair's surface moved to x0, constraints linearised there
+//!    ([`crate::contact`]); carried friction transported to the new frames and applied as
+//!    a force ([`crate::friction::forwarding`]);
+//! 4. **solve**: minimise the incremental potential under the constraints (interior point,
+//!    [`crate::solver`]); outer passes re-linearise when points newly violate;
+//! 5. **friction**: tangential polar projection on the active contacts with the step's
+//!    implicit Delassus operator ([`crate::friction`]); `friction_iterations` rounds;
+//! 6. **commit**: the corrector, `x = x0 + h v`, impulses, stats;
 //!
 //! and on failure: roll back, split the step in two halves (bounded depth), else report
-//! `SolverFailed` with the world unchanged. Contact and friction stages join here.
+//! `SolverFailed` with the world unchanged.
 
 use std::time::Instant;
 

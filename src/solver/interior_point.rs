@@ -7,7 +7,10 @@
 //! `ds = J dx + c - s` and `dlambda = mu / s - lambda - diag(lambda / s)(c - s + J dx)`, keeps
 //! `s, lambda > 0` with the fraction-to-boundary rule, and backtracks on the merit
 //! `E - mu sum log s + nu |c - s|_1` (on E alone, steps that remove penetration are
-//! rejected). The barrier parameter follows the average complementarity down.
+//! rejected). The barrier parameter follows Mehrotra's predictor-corrector rule (an affine
+//! predictor, centring `(mu_aff / mu)^3`, a second-order corrector, both solves on one
+//! factorisation) down to `1e-2 x tolerance x force scale`, where plain Newton steps on the
+//! barrier KKT system finish quadratically. Multipliers may be warm-started.
 
 use super::cholesky::SparseCholesky;
 use super::newton::{assemble_and_factorize, AssemblyError, NewtonFailure, NewtonReport, Objective};
@@ -300,9 +303,6 @@ pub fn minimize_constrained(
         let violation = ws.c.iter().fold(0.0f64, |a, c| a.max(-c));
         report.max_violation = violation;
         let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
-        if std::env::var("SC_TRACE").is_ok() {
-            eprintln!("ip it {} mu {:.3e} avg {:.3e} mu_min {:.3e} alpha {:.3e} as {:.3e} al {:.3e} step {:.3e} viol {:.3e} m {}", report.newton.iterations, mu, avg, mu_min, alpha, alpha_s, alpha_l, step, violation, m);
-        }
         if alpha * step <= tol && violation <= tol && avg <= 10.0 * mu_min {
             report.newton.converged = true;
             return Ok(report);
