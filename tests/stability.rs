@@ -150,7 +150,11 @@ fn run(w: &mut World, solids: &[BodyId], dt: f64, steps: usize, mut geo: impl Fn
             Ok(()) => {
                 r.steps_ok += 1;
                 let finite = solids.iter().all(|&id| {
-                    w.positions(id).unwrap().iter().chain(w.velocities(id).unwrap()).all(|p| p.iter().all(|c| c.is_finite()))
+                    w.positions(id)
+                        .unwrap()
+                        .iter()
+                        .chain(w.velocities(id).unwrap())
+                        .all(|p| p.iter().all(|c| c.is_finite()))
                 });
                 if !finite {
                     r.nan = true;
@@ -243,7 +247,8 @@ fn large_dt_incline(surface: SurfaceModel, theta: f64) -> (Report, f64) {
         let r2 = run(&mut w, &[b], dt, 12, |w| (-min_over(w, &[b], |p| p.y)).max(0.0));
         merge(&mut r, r2);
     }
-    let measured = if theta > 30.0 { (mean_velocity(&w, b).x - v_mid) / (12.0 * dt) } else { mean_velocity(&w, b).norm() };
+    let measured =
+        if theta > 30.0 { (mean_velocity(&w, b).x - v_mid) / (12.0 * dt) } else { mean_velocity(&w, b).norm() };
     (r, measured)
 }
 
@@ -266,7 +271,12 @@ fn large_dt_slide(surface: SurfaceModel) {
     let (r, a) = large_dt_incline(surface, 35.0);
     let t = 35f64.to_radians();
     let expect = G * (t.sin() - 0.5 * t.cos());
-    print("2a large dt 1/24 s, 35 deg mu 0.5 (slide)", surface, &r, &format!("; a = {a:.3} m/s^2 (Coulomb {expect:.3})"));
+    print(
+        "2a large dt 1/24 s, 35 deg mu 0.5 (slide)",
+        surface,
+        &r,
+        &format!("; a = {a:.3} m/s^2 (Coulomb {expect:.3})"),
+    );
     assert_ok_or_clean("large dt slide", surface, &r);
 }
 fn large_dt_stick(surface: SurfaceModel) {
@@ -350,7 +360,8 @@ fn heavy_on_light(surface: SurfaceModel) -> Report {
     let (gp, gt) = ground_grid(0.05, 0.05, 0.3, 0.0, 12);
     let ground = w.add_kinematic_mesh(gp, gt).unwrap();
     let (p, t) = block(Vec3::zeros(), 0.1, 3);
-    let bottom = w.add_solid(&SolidParams { density: 1000.0, youngs_modulus: 1e8, ..Default::default() }, p, t).unwrap();
+    let bottom =
+        w.add_solid(&SolidParams { density: 1000.0, youngs_modulus: 1e8, ..Default::default() }, p, t).unwrap();
     let (p, t) = box_tets(Vec3::new(0.02, 0.1, 0.015), Vec3::new(0.08, 0.16, 0.075), [2, 2, 2]);
     let top = w.add_solid(&SolidParams { density: 1e6, youngs_modulus: 1e8, ..Default::default() }, p, t).unwrap();
     let cp = ContactParams { surface, ..Default::default() };
@@ -449,9 +460,7 @@ fn sharp_edge(surface: SurfaceModel) -> Report {
     if std::env::var("STAB_ONEWAY").is_err() {
         w.add_contact(b, ridge, &cp).unwrap();
     }
-    let r = run(&mut w, &[b], 0.01, 40, |w| {
-        (-min_over(w, &[b], |p| (p.y + p.x.abs()) / 2f64.sqrt())).max(0.0)
-    });
+    let r = run(&mut w, &[b], 0.01, 40, |w| (-min_over(w, &[b], |p| (p.y + p.x.abs()) / 2f64.sqrt())).max(0.0));
     print("5a block dropped onto a 90-degree edge", surface, &r, "");
     r
 }
@@ -480,7 +489,12 @@ fn corner(surface: SurfaceModel) -> Report {
     });
     let gap = min_over(&w, &[b], |p| p.x.min(p.z));
     if std::env::var("STAB_DEBUG").is_ok() {
-        eprintln!("corner {surface:?}: min x {:.3e} min y {:.3e} min z {:.3e}", min_over(&w, &[b], |p| p.x), min_over(&w, &[b], |p| p.y), min_over(&w, &[b], |p| p.z));
+        eprintln!(
+            "corner {surface:?}: min x {:.3e} min y {:.3e} min z {:.3e}",
+            min_over(&w, &[b], |p| p.x),
+            min_over(&w, &[b], |p| p.y),
+            min_over(&w, &[b], |p| p.z)
+        );
     }
     print("5b block pushed into a concave corner", surface, &r, &format!("; final gap to the walls {gap:.2e} m"));
     r
@@ -602,7 +616,12 @@ fn degenerate(surface: SurfaceModel) -> Report {
     w.add_contact(ground, b, &ContactParams { friction: 0.5, surface, ..Default::default() }).unwrap();
     let r = run(&mut w, &[b], 0.01, 40, |w| (-min_over(w, &[b], |p| p.y)).max(0.0));
     let rest = min_over(&w, &[b], |p| p.y);
-    print("7 degenerate + sliver ground (20:1 slivers, zero-area tris), mu 0.5", surface, &r, &format!("; final bottom y {rest:.2e} m"));
+    print(
+        "7 degenerate + sliver ground (20:1 slivers, zero-area tris), mu 0.5",
+        surface,
+        &r,
+        &format!("; final bottom y {rest:.2e} m"),
+    );
     r
 }
 
@@ -684,7 +703,12 @@ fn non_finite_input(surface: SurfaceModel) {
     }
     // stepping afterwards works and stays sane
     let r = run(&mut w, &[b], 0.01, 20, |w| (-min_over(w, &[b], |p| p.y)).max(0.0));
-    print("8 NaN/inf host inputs refused, then 20 steps", surface, &r, &format!("; {refused} calls refused, world bitwise unchanged"));
+    print(
+        "8 NaN/inf host inputs refused, then 20 steps",
+        surface,
+        &r,
+        &format!("; {refused} calls refused, world bitwise unchanged"),
+    );
     assert!(r.succeeded(), "{surface:?}: {}", r.outcome());
 }
 
