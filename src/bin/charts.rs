@@ -300,57 +300,81 @@ impl Ctx {
 // ----------------------------------------------------------------------------------------
 // 1. Time step
 
-fn chart_timestep(ctx: &mut Ctx) {
-    println!("[1] time step on the sliding block (35 deg, mu 0.5)");
-    let theta = 35f64.to_radians();
+/// One knob of a sliding-block run swept for both surface models: each setting's
+/// (label, CSV value, world settings, time step), the relative error of the acceleration
+/// against `g (sin theta - mu cos theta)` and the wall cost, as CSV rows, notes and a
+/// log-log chart `<file>.csv` / `<file>.svg`.
+struct SlideSweep<'a> {
+    file: &'a str,
+    knob: &'a str,
+    title: &'a str,
+    theta: f64,
+    settings: Vec<(String, String, WorldSettings, f64)>,
+}
+
+fn slide_sweep(ctx: &mut Ctx, sweep: SlideSweep) {
     let mu = 0.5;
-    let expect = coulomb(theta, mu);
-    let steps: &[f64] = if ctx.quick { &[24.0, 100.0, 400.0] } else { &[24.0, 50.0, 100.0, 200.0, 500.0, 1000.0] };
+    let expect = coulomb(sweep.theta, mu);
     let duration = if ctx.quick { 0.4 } else { 0.6 };
     let mut rows = vec![];
     let mut series = vec![];
     for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
         let mut pts = vec![];
         let mut labels = vec![];
-        for &hz in steps {
+        for (label, value, settings, dt) in &sweep.settings {
             let r = run_slide(&Slide {
-                settings: WorldSettings::default(),
+                settings: *settings,
                 contact: ContactParams { friction: mu, surface, ..Default::default() },
-                theta,
+                theta: sweep.theta,
                 phi: 0.0,
-                dt: 1.0 / hz,
+                dt: *dt,
                 duration,
             });
             let err = (r.accel - expect).abs() / expect;
             rows.push(format!(
-                "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{}",
+                "{},{value},{:.6e},{:.6e},{:.6e},{}",
                 surface_name(surface),
-                hz,
-                1.0 / hz,
                 r.accel,
                 err,
                 r.cost,
                 r.failed
             ));
             ctx.note(format!(
-                "{:9} dt=1/{hz:<5} a={:.4} (Coulomb {expect:.4}) err={err:.2e} cost={:.3} s/s",
+                "{:9} {}={label:<6} a={:.5} (Coulomb {expect:.5}) err={err:.2e} cost={:.3} s/s",
                 surface_name(surface),
+                sweep.knob,
                 r.accel,
                 r.cost
             ));
             pts.push((r.cost, floor(err)));
-            labels.push(format!("1/{hz}"));
+            labels.push(label.clone());
         }
         series.push(Series::new(surface_name(surface), pts, labels));
     }
-    ctx.write_csv("timestep.csv", "surface,steps_per_second,dt,accel,rel_error,wall_per_sim_second,failed", &rows);
+    let header = format!("surface,{},accel,rel_error,wall_per_sim_second,failed", sweep.knob);
+    ctx.write_csv(&format!("{}.csv", sweep.file), &header, &rows);
     loglog(
-        &ctx.out.join("timestep.svg"),
-        "Time step: sliding block 35 deg, mu 0.5",
+        &ctx.out.join(format!("{}.svg", sweep.file)),
+        sweep.title,
         "wall seconds per simulated second",
         "|a - a_Coulomb| / a_Coulomb",
         &series,
     );
+}
+
+fn chart_timestep(ctx: &mut Ctx) {
+    println!("[1] time step on the sliding block (35 deg, mu 0.5)");
+    let steps: &[f64] = if ctx.quick { &[24.0, 100.0, 400.0] } else { &[24.0, 50.0, 100.0, 200.0, 500.0, 1000.0] };
+    let settings =
+        steps.iter().map(|hz| (format!("1/{hz}"), format!("{:e}", 1.0 / hz), WorldSettings::default(), 1.0 / hz));
+    let sweep = SlideSweep {
+        file: "timestep",
+        knob: "dt",
+        title: "Time step: sliding block 35 deg, mu 0.5",
+        theta: 35f64.to_radians(),
+        settings: settings.collect(),
+    };
+    slide_sweep(ctx, sweep);
 }
 
 // ----------------------------------------------------------------------------------------
@@ -437,58 +461,17 @@ fn chart_isotropy(ctx: &mut Ctx) {
 
 fn chart_friction_iterations(ctx: &mut Ctx) {
     println!("[3] friction_iterations near the stick/slip threshold (27 deg, mu 0.5)");
-    let theta = 27f64.to_radians();
-    let mu = 0.5;
-    let expect = coulomb(theta, mu);
-    let iters: &[u32] = &[1, 2, 4, 8];
-    let duration = if ctx.quick { 0.4 } else { 0.6 };
-    let mut rows = vec![];
-    let mut series = vec![];
-    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
-        let mut pts = vec![];
-        let mut labels = vec![];
-        for &fi in iters {
-            let r = run_slide(&Slide {
-                settings: WorldSettings { friction_iterations: fi, ..Default::default() },
-                contact: ContactParams { friction: mu, surface, ..Default::default() },
-                theta,
-                phi: 0.0,
-                dt: 0.01,
-                duration,
-            });
-            let err = (r.accel - expect).abs() / expect;
-            rows.push(format!(
-                "{},{},{:.6e},{:.6e},{:.6e},{}",
-                surface_name(surface),
-                fi,
-                r.accel,
-                err,
-                r.cost,
-                r.failed
-            ));
-            ctx.note(format!(
-                "{:9} friction_iterations={fi} a={:.5} (Coulomb {expect:.5}) err={err:.2e} cost={:.3} s/s",
-                surface_name(surface),
-                r.accel,
-                r.cost
-            ));
-            pts.push((r.cost, floor(err)));
-            labels.push(format!("{fi}"));
-        }
-        series.push(Series::new(surface_name(surface), pts, labels));
-    }
-    ctx.write_csv(
-        "friction_iterations.csv",
-        "surface,friction_iterations,accel,rel_error,wall_per_sim_second,failed",
-        &rows,
-    );
-    loglog(
-        &ctx.out.join("friction_iterations.svg"),
-        "friction_iterations (labels) near stick/slip: 27 deg, mu 0.5, dt 0.01",
-        "wall seconds per simulated second",
-        "|a - a_Coulomb| / a_Coulomb",
-        &series,
-    );
+    let settings = [1u32, 2, 4, 8].iter().map(|&fi| {
+        (format!("{fi}"), format!("{fi}"), WorldSettings { friction_iterations: fi, ..Default::default() }, 0.01)
+    });
+    let sweep = SlideSweep {
+        file: "friction_iterations",
+        knob: "friction_iterations",
+        title: "friction_iterations (labels) near stick/slip: 27 deg, mu 0.5, dt 0.01",
+        theta: 27f64.to_radians(),
+        settings: settings.collect(),
+    };
+    slide_sweep(ctx, sweep);
 }
 
 // ----------------------------------------------------------------------------------------
@@ -496,54 +479,18 @@ fn chart_friction_iterations(ctx: &mut Ctx) {
 
 fn chart_tolerance(ctx: &mut Ctx) {
     println!("[4] Newton/KKT tolerance on the sliding block (35 deg, mu 0.5)");
-    let theta = 35f64.to_radians();
-    let mu = 0.5;
-    let expect = coulomb(theta, mu);
     let tols: &[f64] = if ctx.quick { &[1e-3, 1e-5, 1e-8] } else { &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8] };
-    let duration = if ctx.quick { 0.4 } else { 0.6 };
-    let mut rows = vec![];
-    let mut series = vec![];
-    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
-        let mut pts = vec![];
-        let mut labels = vec![];
-        for &tol in tols {
-            let r = run_slide(&Slide {
-                settings: WorldSettings { tolerance: tol, ..Default::default() },
-                contact: ContactParams { friction: mu, surface, ..Default::default() },
-                theta,
-                phi: 0.0,
-                dt: 0.01,
-                duration,
-            });
-            let err = (r.accel - expect).abs() / expect;
-            rows.push(format!(
-                "{},{:e},{:.6e},{:.6e},{:.6e},{}",
-                surface_name(surface),
-                tol,
-                r.accel,
-                err,
-                r.cost,
-                r.failed
-            ));
-            ctx.note(format!(
-                "{:9} tolerance={tol:e} a={:.4} err={err:.2e} cost={:.3} s/s",
-                surface_name(surface),
-                r.accel,
-                r.cost
-            ));
-            pts.push((r.cost, floor(err)));
-            labels.push(format!("{tol:e}"));
-        }
-        series.push(Series::new(surface_name(surface), pts, labels));
-    }
-    ctx.write_csv("tolerance.csv", "surface,tolerance,accel,rel_error,wall_per_sim_second,failed", &rows);
-    loglog(
-        &ctx.out.join("tolerance.svg"),
-        "Newton/KKT tolerance (labels): sliding block 35 deg, mu 0.5, dt 0.01",
-        "wall seconds per simulated second",
-        "|a - a_Coulomb| / a_Coulomb",
-        &series,
-    );
+    let settings = tols
+        .iter()
+        .map(|&t| (format!("{t:e}"), format!("{t:e}"), WorldSettings { tolerance: t, ..Default::default() }, 0.01));
+    let sweep = SlideSweep {
+        file: "tolerance",
+        knob: "tolerance",
+        title: "Newton/KKT tolerance (labels): sliding block 35 deg, mu 0.5, dt 0.01",
+        theta: 35f64.to_radians(),
+        settings: settings.collect(),
+    };
+    slide_sweep(ctx, sweep);
 }
 
 // ----------------------------------------------------------------------------------------
