@@ -192,19 +192,28 @@ fn inverted_and_squashed_solids_recover_their_rest_shape() {
         let rest = w.positions(id).unwrap().to_vec();
         let start: Vec<Vec3> = rest.iter().map(|p| map(p)).collect();
         w.set_positions(id, &start).unwrap();
-        assert!(max_shape_error(&w, id, &rest) > 0.5 || name == "mirrored");
+        let (_, tets) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
+        let inverted = |x: &[Vec3]| {
+            tets.iter()
+                .filter(|t| {
+                    let [a, b, c, d] = t.map(|i| x[i as usize]);
+                    smoothcontact::mesh::tet_mesh::tet_det(&a, &b, &c, &d) <= 0.0
+                })
+                .count()
+        };
+        // the start is far from rest: every tet inside out (a mirror keeps all distances),
+        // or distances off by more than 50%
+        match name {
+            "mirrored" => assert_eq!(inverted(w.positions(id).unwrap()), tets.len()),
+            _ => assert!(max_shape_error(&w, id, &rest) > 0.5),
+        }
         for _ in 0..200 {
             w.step(0.01).unwrap();
         }
         let err = max_shape_error(&w, id, &rest);
         assert!(err < 1e-3, "{name}: shape error {err}");
         // The recovered cube is not inside out: its tets have positive volume.
-        let x = w.positions(id).unwrap();
-        let (_, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
-        for tet in t {
-            let [a, b, c, d] = tet.map(|i| x[i as usize]);
-            assert!(smoothcontact::mesh::tet_mesh::tet_det(&a, &b, &c, &d) > 0.0, "{name}: inverted tet remains");
-        }
+        assert_eq!(inverted(w.positions(id).unwrap()), 0, "{name}: inverted tets remain");
     }
 }
 
