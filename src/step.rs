@@ -52,6 +52,10 @@ pub const IMPLICIT_DELASSUS_MAX_CONTACTS: usize = 256;
 /// nonzero count in multiply-adds; 3e8 is some 0.1 s on one core).
 pub const IMPLICIT_DELASSUS_MAX_WORK: f64 = 3e8;
 
+/// A multiplier below this fraction of the step's force scale carries no contact (friction
+/// skips it; the active_contacts stat does not count it).
+pub const NEGLIGIBLE_MULTIPLIER: f64 = 1e-6;
+
 /// Outer contact passes per substep (re-linearisations when points newly violate).
 pub const MAX_CONTACT_PASSES: usize = 5;
 
@@ -439,7 +443,7 @@ impl World {
             let outcome = friction_stage(
                 &set,
                 &lambda,
-                1e-6 * force_scale,
+                NEGLIGIBLE_MULTIPLIER * force_scale,
                 contacts,
                 &config,
                 &velocities,
@@ -491,7 +495,8 @@ impl World {
             resolve_with = Some(outcome);
         }
         report.active_contacts =
-            active_rows(&set, &x, &lambda, 1e-6 * force_scale, tol_len).iter().filter(|&&a| a).count() as u32;
+            active_rows(&set, &x, &lambda, NEGLIGIBLE_MULTIPLIER * force_scale, tol_len).iter().filter(|&&a| a).count()
+                as u32;
         for c in contacts.iter_mut() {
             c.warm.clear();
             c.carried.clear();

@@ -38,6 +38,15 @@ impl ContactSurface {
 
     /// Moves the surface to `positions` (same topology; the radius is kept).
     pub fn update(&mut self, positions: &[Vec3]) {
+        // a step moves a surface to the same positions several times (linearisation,
+        // penetration check, friction frames): rebuild the search structure only on change
+        let current = match self {
+            ContactSurface::Smooth(s) => s.positions(),
+            ContactSurface::Polygonal { surface, .. } => surface.positions(),
+        };
+        if current == positions {
+            return;
+        }
         match self {
             ContactSurface::Smooth(s) => s.update(positions),
             ContactSurface::Polygonal { surface, .. } => surface.update(positions),

@@ -143,26 +143,6 @@ pub fn delassus(contacts: &[FrictionContact], dofs: &DofMap, node_mass: &[f64]) 
     BlockSparseDelassus::from_triplets(contacts.len(), triplets).expect("consistent contact indices")
 }
 
-/// Adds `M^-1 J^T dr` to the velocities of the free nodes (`dr`: 3 per contact, in the
-/// contact frames), i.e. the velocity change of a change of contact impulse.
-pub fn apply_impulse_change(
-    contacts: &[FrictionContact],
-    dr: &[f64],
-    dofs: &DofMap,
-    node_mass: &[f64],
-    velocities: &mut [Vec<Vec3>],
-) {
-    for (i, c) in contacts.iter().enumerate() {
-        let world = c.frame.transpose() * Vec3::new(dr[3 * i], dr[3 * i + 1], dr[3 * i + 2]);
-        for (s, v, b) in &c.terms {
-            let node = dofs.node_of[*s as usize][*v as usize];
-            if node != NO_NODE {
-                velocities[*s as usize][*v as usize] += b.transpose() * world / node_mass[node as usize];
-            }
-        }
-    }
-}
-
 /// Adds each contact's impulse `J^T r` (3 per contact, contact frames) to the per-vertex
 /// impulses of both bodies.
 pub fn add_impulses(contacts: &[FrictionContact], r: &[f64], impulses: &mut [Vec<Vec3>]) {

@@ -196,6 +196,7 @@ pub fn minimize_constrained(
     let mut trial_c = vec![0.0; m];
     let mut sigma = vec![0.0; m];
     let mut ds_aff = vec![0.0; m];
+    let mut target = vec![0.0; m];
     let mut dl_aff = vec![0.0; m];
     let mut exact_failed = false;
     while report.newton.iterations < settings.max_iterations {
@@ -231,26 +232,23 @@ pub fn minimize_constrained(
         let max_step = |v: &[f64], dv: &[f64], tau: f64| {
             v.iter().zip(dv).fold(1.0f64, |a, (v, d)| if *d < 0.0 { a.min(-tau * v / d) } else { a })
         };
-        let target: Vec<f64> = if m > 0 {
-            let zeros = vec![0.0; m];
-            solve(&zeros, ws, &mut ds_aff, &mut dl_aff);
+        if m > 0 {
+            target.iter_mut().for_each(|t| *t = 0.0);
+            solve(&target, ws, &mut ds_aff, &mut dl_aff);
             let ap = max_step(&s, &ds_aff, 1.0);
             let ad = max_step(lambda, &dl_aff, 1.0);
             let mu_aff = (0..m).map(|i| (s[i] + ap * ds_aff[i]) * (lambda[i] + ad * dl_aff[i])).sum::<f64>() / m as f64;
             let centering = (mu_aff / avg).clamp(0.0, 1.0).powi(3);
             let mu = (centering * avg).max(mu_min);
             report.mu = mu;
-            if centering * avg > mu_min {
-                // ... and the corrector, with the second-order term of the predictor;
-                (0..m).map(|i| mu - ds_aff[i] * dl_aff[i]).collect()
-            } else {
-                // at the final barrier parameter, plain Newton steps on its KKT system
-                // (the predictor's term would cost quadratic convergence there).
-                vec![mu; m]
+            // ... and the corrector, with the second-order term of the predictor; at the
+            // final barrier parameter, plain Newton steps on its KKT system (the
+            // predictor's term would cost quadratic convergence there)
+            let second_order = centering * avg > mu_min;
+            for i in 0..m {
+                target[i] = if second_order { mu - ds_aff[i] * dl_aff[i] } else { mu };
             }
-        } else {
-            Vec::new()
-        };
+        }
         let mu = report.mu;
         let (mut ds, mut dl) = (std::mem::take(&mut ws.ds), std::mem::take(&mut ws.dl));
         solve(&target, ws, &mut ds, &mut dl);
