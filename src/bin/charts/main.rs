@@ -10,9 +10,14 @@
 //! a block sliding over a large kinematic icosphere for the mesh-resolution chart.
 
 mod kernel;
+mod memory;
 mod plot;
 mod resolution;
+mod scaling;
 mod slide;
+
+#[global_allocator]
+static GLOBAL: memory::Counting = memory::Counting;
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -82,22 +87,27 @@ fn main() {
             "--out" => out = PathBuf::from(args.next().expect("--out DIR")),
             "--only" => only.push(args.next().expect("--only NAME")),
             "-h" | "--help" => {
-                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution]...");
+                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution|scaling]...");
                 return;
             }
             other => panic!("unknown argument {other}"),
         }
     }
+    if let Err(e) = plot::load_font() {
+        eprintln!("charts: {e}");
+        std::process::exit(2);
+    }
     std::fs::create_dir_all(&out).unwrap();
     let mut ctx = Ctx { out: out.clone(), quick, summary: String::new() };
     let start = Instant::now();
-    let charts: [(&str, fn(&mut Ctx)); 6] = [
+    let charts: [(&str, fn(&mut Ctx)); 7] = [
         ("timestep", slide::chart_timestep),
         ("isotropy", slide::chart_isotropy),
         ("friction_iterations", slide::chart_friction_iterations),
         ("tolerance", slide::chart_tolerance),
         ("kernel", kernel::chart_kernel),
         ("resolution", resolution::chart_resolution),
+        ("scaling", scaling::chart_scaling),
     ];
     for (name, f) in charts {
         if !only.is_empty() && !only.iter().any(|o| o == name) {

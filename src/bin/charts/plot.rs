@@ -1,8 +1,11 @@
-//! SVG charts with plotters: log-log, log-x and linear axes, labelled points.
+//! Charts with plotters, each written as SVG and PNG: log-log, log-x and linear axes,
+//! labelled points. Text is laid out with a TrueType font found on the system
+//! ([`load_font`]), which the PNGs rasterise and the SVGs name.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 // Plotting
@@ -59,6 +62,7 @@ pub fn bounds(series: &[Series], log: bool, axis: usize) -> (f64, f64) {
     }
 }
 
+/// Writes the chart twice: `path` (SVG) and the same name with `.png`.
 #[allow(clippy::too_many_arguments)]
 pub fn draw<X, Y>(
     path: &Path,
@@ -70,12 +74,33 @@ pub fn draw<X, Y>(
     yr: Y,
     series: &[Series],
 ) where
+    X: AsRangedCoord<Value = f64> + Clone,
+    Y: AsRangedCoord<Value = f64> + Clone,
+    X::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
+    Y::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
+{
+    let svg = SVGBackend::new(path, size).into_drawing_area();
+    draw_on(svg, title, xlabel, ylabel, xr.clone(), yr.clone(), series);
+    let png = path.with_extension("png");
+    draw_on(BitMapBackend::new(&png, size).into_drawing_area(), title, xlabel, ylabel, xr, yr, series);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_on<DB, X, Y>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    xr: X,
+    yr: Y,
+    series: &[Series],
+) where
+    DB: DrawingBackend,
     X: AsRangedCoord<Value = f64>,
     Y: AsRangedCoord<Value = f64>,
     X::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
     Y::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
 {
-    let root = SVGBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).unwrap();
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 18))
@@ -113,7 +138,10 @@ pub fn draw<X, Y>(
                 .collect();
             chart
                 .draw_series(
-                    labelled.into_iter().map(|(p, l)| Text::new(l, p, ("sans-serif", 10).into_font().color(&c))),
+                    // the label a few pixels up and right of its marker
+                    labelled.into_iter().map(|(p, l)| {
+                        EmptyElement::at(p) + Text::new(l, (5, -13), ("sans-serif", 11).into_font().color(&c))
+                    }),
                 )
                 .unwrap();
         }
@@ -163,4 +191,34 @@ pub fn tick(v: &f64) -> String {
 /// Errors are plotted on a log axis: an exact zero is shown at this floor.
 pub fn floor(e: f64) -> f64 {
     e.max(1e-7)
+}
+
+/// Places a sans-serif TrueType font is found on common systems; `SC_CHART_FONT` overrides.
+const FONT_CANDIDATES: [&str; 6] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/System/Library/Fonts/Supplemental/Arial.ttf",
+    "C:\\Windows\\Fonts\\arial.ttf",
+];
+
+/// Registers the font every chart's text uses (plotters' rasteriser has none built in).
+/// Returns the file used, or what was tried.
+pub fn load_font() -> Result<PathBuf, String> {
+    let mut tried: Vec<PathBuf> = std::env::var_os("SC_CHART_FONT").map(PathBuf::from).into_iter().collect();
+    tried.extend(FONT_CANDIDATES.iter().map(PathBuf::from));
+    for path in &tried {
+        if let Ok(bytes) = std::fs::read(path) {
+            // plotters keeps the font for the life of the process
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                return Ok(path.clone());
+            }
+        }
+    }
+    Err(format!(
+        "no TrueType font found (tried {}); install one (Debian/Ubuntu: apt-get install fonts-dejavu-core) or set SC_CHART_FONT=/path/to/font.ttf",
+        tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    ))
 }

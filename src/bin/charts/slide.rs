@@ -10,7 +10,7 @@ use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::{SolidParams, World, WorldSettings};
 
 use crate::plot::{floor, linear, loglog, Series};
-use crate::{mean_velocity, surface_name, tilted_gravity, Ctx, G, THREADS};
+use crate::{mean_position, mean_velocity, surface_name, tilted_gravity, Ctx, G, THREADS};
 
 pub fn coulomb(theta: f64, mu: f64) -> f64 {
     G * (theta.sin() - mu * theta.cos())
@@ -36,6 +36,14 @@ pub struct Slide {
 pub struct SlideResult {
     /// Downhill acceleration measured over the second half of the run (m/s^2).
     pub accel: f64,
+    /// Downhill centre-of-mass velocity at the start of the second half (m/s).
+    pub v_mid: f64,
+    /// Downhill displacement of the centre of mass over the second half (m).
+    pub travel: f64,
+    /// Steps in the second half.
+    pub steps: usize,
+    /// Downhill displacement of the centre of mass from release to the end (m).
+    pub total_travel: f64,
     /// Wall seconds per simulated second.
     pub cost: f64,
     /// Steps that failed (the run stops at the first).
@@ -58,6 +66,8 @@ pub fn run_slide(s: &Slide) -> SlideResult {
     let mut samples: Vec<(f64, f64)> = vec![];
     let mut wall = 0.0;
     let mut failed = false;
+    let release = mean_position(&w, block);
+    let (mut start, mut v_mid) = (release, 0.0);
     for k in 1..=n {
         let t0 = Instant::now();
         let r = w.step(s.dt);
@@ -66,12 +76,19 @@ pub fn run_slide(s: &Slide) -> SlideResult {
             failed = true;
             break;
         }
+        if k == mid {
+            start = mean_position(&w, block);
+            v_mid = mean_velocity(&w, block).dot(&downhill);
+        }
         if k >= mid {
             samples.push((k as f64 * s.dt, mean_velocity(&w, block).dot(&downhill)));
         }
     }
     let accel = slope(&samples);
-    SlideResult { accel, cost: wall / (n as f64 * s.dt), failed }
+    let end = mean_position(&w, block);
+    let travel = (end - start).dot(&downhill);
+    let total_travel = (end - release).dot(&downhill);
+    SlideResult { accel, v_mid, travel, steps: n - mid, total_travel, cost: wall / (n as f64 * s.dt), failed }
 }
 
 pub fn slope(s: &[(f64, f64)]) -> f64 {
@@ -85,24 +102,52 @@ pub fn slope(s: &[(f64, f64)]) -> f64 {
     num / den
 }
 
+/// What a sliding-block sweep compares with its known answer.
+#[derive(Clone, Copy)]
+pub enum Measure {
+    /// The acceleration fitted over the second half of the run vs `a = g (sin - mu cos)`.
+    Accel,
+    /// The distance slid over the second half (time `T`, after the block has settled from
+    /// its release) vs constant-acceleration kinematics from the velocity `v0` it has at the
+    /// start of that half, `v0 T + a T^2 / 2`: the whole error, time discretisation included.
+    Travel,
+}
+
+impl Measure {
+    /// (measured, expected) for a run.
+    fn compare(self, r: &SlideResult, a: f64, dt: f64) -> (f64, f64) {
+        let n = r.steps as f64;
+        match self {
+            Measure::Accel => (r.accel, a),
+            Measure::Travel => (r.travel, r.v_mid * n * dt + 0.5 * a * (n * dt).powi(2)),
+        }
+    }
+    fn axis(self) -> &'static str {
+        match self {
+            Measure::Accel => "|a - a_Coulomb| / a_Coulomb",
+            Measure::Travel => "relative error of the distance vs v0 T + a T^2/2",
+        }
+    }
+}
+
 // 1. Time step
 
 /// One knob of a sliding-block run swept for both surface models: each setting's
-/// (label, CSV value, world settings, time step), the relative error of the acceleration
-/// against `g (sin theta - mu cos theta)` and the wall cost, as CSV rows, notes and a
-/// log-log chart `<file>.csv` / `<file>.svg`.
+/// (label, CSV value, world settings, time step), the relative error of `measure` and the
+/// wall cost, as CSV rows, notes and a log-log chart `<file>.csv` / `<file>.svg`.
 pub struct SlideSweep<'a> {
     pub file: &'a str,
     pub knob: &'a str,
     pub title: &'a str,
     pub theta: f64,
+    pub duration: f64,
+    pub measure: Measure,
     pub settings: Vec<(String, String, WorldSettings, f64)>,
 }
 
 pub fn slide_sweep(ctx: &mut Ctx, sweep: SlideSweep) {
     let mu = 0.5;
-    let expect = coulomb(sweep.theta, mu);
-    let duration = if ctx.quick { 0.4 } else { 0.6 };
+    let a = coulomb(sweep.theta, mu);
     let mut rows = vec![];
     let mut series = vec![];
     for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
@@ -115,22 +160,25 @@ pub fn slide_sweep(ctx: &mut Ctx, sweep: SlideSweep) {
                 theta: sweep.theta,
                 phi: 0.0,
                 dt: *dt,
-                duration,
+                duration: sweep.duration,
             });
-            let err = (r.accel - expect).abs() / expect;
+            let (got, expect) = sweep.measure.compare(&r, a, *dt);
+            let err = (got - expect).abs() / expect;
             rows.push(format!(
-                "{},{value},{:.6e},{:.6e},{:.6e},{}",
+                "{},{value},{:.6e},{:.6e},{:.6e},{:.6e},{}",
                 surface_name(surface),
                 r.accel,
+                r.travel,
                 err,
                 r.cost,
                 r.failed
             ));
             ctx.note(format!(
-                "{:9} {}={label:<6} a={:.5} (Coulomb {expect:.5}) err={err:.2e} cost={:.3} s/s",
+                "{:9} {}={label:<6} a={:.5} (Coulomb {a:.5}) distance {:.6} m (expected {expect:.6}) err={err:.2e} cost={:.3} s/s",
                 surface_name(surface),
                 sweep.knob,
                 r.accel,
+                r.travel,
                 r.cost
             ));
             pts.push((r.cost, floor(err)));
@@ -138,13 +186,13 @@ pub fn slide_sweep(ctx: &mut Ctx, sweep: SlideSweep) {
         }
         series.push(Series::new(surface_name(surface), pts, labels));
     }
-    let header = format!("surface,{},accel,rel_error,wall_per_sim_second,failed", sweep.knob);
+    let header = format!("surface,{},accel,distance,rel_error,wall_per_sim_second,failed", sweep.knob);
     ctx.write_csv(&format!("{}.csv", sweep.file), &header, &rows);
     loglog(
         &ctx.out.join(format!("{}.svg", sweep.file)),
         sweep.title,
         "wall seconds per simulated second",
-        "|a - a_Coulomb| / a_Coulomb",
+        sweep.measure.axis(),
         &series,
     );
 }
@@ -159,6 +207,8 @@ pub fn chart_timestep(ctx: &mut Ctx) {
         knob: "dt",
         title: "Time step: sliding block 35 deg, mu 0.5",
         theta: 35f64.to_radians(),
+        duration: 1.0,
+        measure: Measure::Travel,
         settings: settings.collect(),
     };
     slide_sweep(ctx, sweep);
@@ -246,19 +296,72 @@ pub fn chart_isotropy(ctx: &mut Ctx) {
 // ----------------------------------------------------------------------------------------
 // 3. friction_iterations near the stick/slip threshold
 
+/// The forwarded scheme against fully coupled friction: a block released at rest on slopes
+/// just below (26 deg, sticks) and just above (27 deg, slides) the stick/slip threshold
+/// atan(0.5) = 26.57 deg. The release is where the friction of a step and its normal load
+/// change most (the soft block settles while it starts to shear), so that is where the
+/// rounds matter. Error: the distance slid from release over the run against the same run
+/// with 16 rounds (the reference: more rounds change it by < 1e-6 m).
 pub fn chart_friction_iterations(ctx: &mut Ctx) {
-    println!("[3] friction_iterations near the stick/slip threshold (27 deg, mu 0.5)");
-    let settings = [1u32, 2, 4, 8].iter().map(|&fi| {
-        (format!("{fi}"), format!("{fi}"), WorldSettings { friction_iterations: fi, ..Default::default() }, 0.01)
-    });
-    let sweep = SlideSweep {
-        file: "friction_iterations",
-        knob: "friction_iterations",
-        title: "friction_iterations (labels) near stick/slip: 27 deg, mu 0.5, dt 0.01",
-        theta: 27f64.to_radians(),
-        settings: settings.collect(),
-    };
-    slide_sweep(ctx, sweep);
+    println!("[3] friction_iterations near the stick/slip threshold (26 and 27 deg, mu 0.5)");
+    let mu = 0.5;
+    let duration = if ctx.quick { 0.4 } else { 0.6 };
+    let rounds: &[u32] = if ctx.quick { &[1, 2, 4] } else { &[1, 2, 3, 4, 8] };
+    let reference_rounds = 16;
+    let mut rows = vec![];
+    let mut series = vec![];
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        for degrees in [26.0f64, 27.0] {
+            let run = |fi: u32| {
+                run_slide(&Slide {
+                    settings: WorldSettings { friction_iterations: fi, ..Default::default() },
+                    contact: ContactParams { friction: mu, surface, ..Default::default() },
+                    theta: degrees.to_radians(),
+                    phi: 0.0,
+                    dt: 0.01,
+                    duration,
+                })
+            };
+            let reference = run(reference_rounds);
+            let mut pts = vec![];
+            let mut labels = vec![];
+            for &fi in rounds {
+                let r = run(fi);
+                let err = (r.total_travel - reference.total_travel).abs() / reference.total_travel.abs();
+                rows.push(format!(
+                    "{},{degrees},{fi},{:.9e},{:.9e},{:.6e},{:.6e},{}",
+                    surface_name(surface),
+                    r.total_travel,
+                    reference.total_travel,
+                    err,
+                    r.cost,
+                    r.failed
+                ));
+                ctx.note(format!(
+                    "{:9} {degrees} deg friction_iterations={fi}: slid {:.6} m (16 rounds: {:.6} m) err={err:.2e} cost={:.3} s/s",
+                    surface_name(surface),
+                    r.total_travel,
+                    reference.total_travel,
+                    r.cost
+                ));
+                pts.push((r.cost, floor(err)));
+                labels.push(format!("{fi}"));
+            }
+            series.push(Series::new(format!("{} {degrees} deg", surface_name(surface)), pts, labels));
+        }
+    }
+    ctx.write_csv(
+        "friction_iterations.csv",
+        "surface,slope_deg,friction_iterations,distance,distance_16_rounds,rel_error,wall_per_sim_second,failed",
+        &rows,
+    );
+    loglog(
+        &ctx.out.join("friction_iterations.svg"),
+        "friction_iterations (labels): block released on 26 / 27 deg slopes, mu 0.5, dt 0.01",
+        "wall seconds per simulated second",
+        "|distance - distance with 16 rounds| / distance with 16 rounds",
+        &series,
+    );
 }
 
 // ----------------------------------------------------------------------------------------
@@ -266,7 +369,8 @@ pub fn chart_friction_iterations(ctx: &mut Ctx) {
 
 pub fn chart_tolerance(ctx: &mut Ctx) {
     println!("[4] Newton/KKT tolerance on the sliding block (35 deg, mu 0.5)");
-    let tols: &[f64] = if ctx.quick { &[1e-3, 1e-5, 1e-8] } else { &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8] };
+    let tols: &[f64] =
+        if ctx.quick { &[1e-3, 1e-5, 1e-8] } else { &[1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8] };
     let settings = tols
         .iter()
         .map(|&t| (format!("{t:e}"), format!("{t:e}"), WorldSettings { tolerance: t, ..Default::default() }, 0.01));
@@ -275,6 +379,8 @@ pub fn chart_tolerance(ctx: &mut Ctx) {
         knob: "tolerance",
         title: "Newton/KKT tolerance (labels): sliding block 35 deg, mu 0.5, dt 0.01",
         theta: 35f64.to_radians(),
+        duration: if ctx.quick { 0.4 } else { 0.6 },
+        measure: Measure::Accel,
         settings: settings.collect(),
     };
     slide_sweep(ctx, sweep);
