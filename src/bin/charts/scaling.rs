@@ -61,7 +61,15 @@ fn scaling_tets(ctx: &mut Ctx) {
     let mut rows = vec![];
     let (mut step_pts, mut iter_pts, mut labels) = (vec![], vec![], vec![]);
     let (mut held_pts, mut factor_pts, mut peak_pts) = (vec![], vec![], vec![]);
+    // One-time allocations (thread pools, statics) land in a throwaway world first.
+    let mut warm = World::new(WorldSettings { thread_count: SCALING_THREADS, ..Default::default() }).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
+    warm.add_solid(&SolidParams::default(), p, t).unwrap();
+    warm.step(0.01).unwrap();
+    drop(warm);
     for &n in cells {
+        // a dropped world's worker threads free their memory as they exit: let them
+        std::thread::sleep(std::time::Duration::from_millis(200));
         let before = memory::reset_peak();
         let mut w = World::new(WorldSettings { thread_count: SCALING_THREADS, ..Default::default() }).unwrap();
         let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [n, n, n]);
@@ -107,6 +115,12 @@ fn scaling_tets(ctx: &mut Ctx) {
     }
     let (ps, pi) = (fitted_exponent(&step_pts), fitted_exponent(&iter_pts));
     ctx.note(format!("fitted exponent: step time ~ tets^{ps:.2}, time per Newton iteration ~ tets^{pi:.2}"));
+    // held bytes = fixed + per_tet x tets, least squares: the slope is the marginal cost
+    let totals: Vec<(f64, f64)> = held_pts.iter().map(|&(t, b)| (t, b * t)).collect();
+    let per_tet = crate::slide::slope(&totals);
+    let n = totals.len() as f64;
+    let fixed = totals.iter().map(|p| p.1 - per_tet * p.0).sum::<f64>() / n;
+    ctx.note(format!("heap besides the factor, fitted: {:.1} MB fixed per world + {per_tet:.0} B/tet", fixed / 1e6));
     ctx.write_csv(
         "scaling_tets.csv",
         "tets,step_seconds,newton_iterations,seconds_per_iteration,heap_bytes_per_tet_besides_factor,factor_bytes_per_tet,peak_bytes_per_tet",

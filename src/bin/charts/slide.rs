@@ -122,6 +122,12 @@ impl Measure {
             Measure::Travel => (r.travel, r.v_mid * n * dt + 0.5 * a * (n * dt).powi(2)),
         }
     }
+    fn quantity(self) -> &'static str {
+        match self {
+            Measure::Accel => "fitted acceleration (m/s^2)",
+            Measure::Travel => "distance over the second half (m)",
+        }
+    }
     fn axis(self) -> &'static str {
         match self {
             Measure::Accel => "|a - a_Coulomb| / a_Coulomb",
@@ -174,11 +180,11 @@ pub fn slide_sweep(ctx: &mut Ctx, sweep: SlideSweep) {
                 r.failed
             ));
             ctx.note(format!(
-                "{:9} {}={label:<6} a={:.5} (Coulomb {a:.5}) distance {:.6} m (expected {expect:.6}) err={err:.2e} cost={:.3} s/s",
+                "{:9} {}={label:<6} a={:.5} (Coulomb {a:.5}); {} {got:.6} (expected {expect:.6}) err={err:.2e} cost={:.3} s/s",
                 surface_name(surface),
                 sweep.knob,
                 r.accel,
-                r.travel,
+                sweep.measure.quantity(),
                 r.cost
             ));
             pts.push((r.cost, floor(err)));
