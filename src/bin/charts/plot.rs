@@ -73,6 +73,7 @@ pub fn draw<X, Y>(
     xr: X,
     yr: Y,
     series: &[Series],
+    legend: SeriesLabelPosition,
 ) where
     X: AsRangedCoord<Value = f64> + Clone,
     Y: AsRangedCoord<Value = f64> + Clone,
@@ -80,9 +81,9 @@ pub fn draw<X, Y>(
     Y::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
 {
     let svg = SVGBackend::new(path, size).into_drawing_area();
-    draw_on(svg, title, xlabel, ylabel, xr.clone(), yr.clone(), series);
+    draw_on(svg, title, xlabel, ylabel, xr.clone(), yr.clone(), series, legend.clone());
     let png = path.with_extension("png");
-    draw_on(BitMapBackend::new(&png, size).into_drawing_area(), title, xlabel, ylabel, xr, yr, series);
+    draw_on(BitMapBackend::new(&png, size).into_drawing_area(), title, xlabel, ylabel, xr, yr, series, legend);
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -94,6 +95,7 @@ fn draw_on<DB, X, Y>(
     xr: X,
     yr: Y,
     series: &[Series],
+    legend: SeriesLabelPosition,
 ) where
     DB: DrawingBackend,
     X: AsRangedCoord<Value = f64>,
@@ -151,7 +153,7 @@ fn draw_on<DB, X, Y>(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 12))
-        .position(SeriesLabelPosition::UpperRight)
+        .position(legend)
         .draw()
         .unwrap();
     root.present().unwrap();
@@ -160,19 +162,46 @@ fn draw_on<DB, X, Y>(
 pub fn loglog(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
     let (x0, x1) = bounds(series, true, 0);
     let (y0, y1) = bounds(series, true, 1);
-    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), (y0..y1).log_scale(), series);
+    let legend = legend_corner(series, (x0, x1, true), (y0, y1, true));
+    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), (y0..y1).log_scale(), series, legend);
 }
 
 pub fn linear(path: &Path, size: (u32, u32), title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
     let (x0, x1) = bounds(series, false, 0);
     let (y0, y1) = bounds(series, false, 1);
-    draw(path, size, title, xlabel, ylabel, x0..x1, y0..y1, series);
+    let legend = legend_corner(series, (x0, x1, false), (y0, y1, false));
+    draw(path, size, title, xlabel, ylabel, x0..x1, y0..y1, series, legend);
 }
 
 pub fn logx(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
     let (x0, x1) = bounds(series, true, 0);
     let (y0, y1) = bounds(series, false, 1);
-    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), y0..y1, series);
+    let legend = legend_corner(series, (x0, x1, true), (y0, y1, false));
+    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), y0..y1, series, legend);
+}
+
+/// The corner of the plot with the fewest data points near it (axes as (lo, hi, log)),
+/// so the legend covers as little as it can.
+fn legend_corner(series: &[Series], x: (f64, f64, bool), y: (f64, f64, bool)) -> SeriesLabelPosition {
+    let unit = |v: f64, (lo, hi, log): (f64, f64, bool)| {
+        if log {
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    let corners = [
+        (SeriesLabelPosition::UpperRight, 1.0, 1.0),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0),
+        (SeriesLabelPosition::LowerRight, 1.0, 0.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+    ];
+    let crowding = |cx: f64, cy: f64| {
+        let points = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+        points.filter(|p| (unit(p.0, x) - cx).abs() < 0.45 && (unit(p.1, y) - cy).abs() < 0.35).count()
+    };
+    // ties keep the first (upper right)
+    corners.into_iter().min_by_key(|&(_, cx, cy)| crowding(cx, cy)).map(|c| c.0).unwrap()
 }
 
 /// Compact tick labels (plotters prints f64 in full: 3.0000000000000004e-5).
