@@ -303,6 +303,14 @@ static void world_create(void) {
     EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
     CHECK(w == NULL);
   }
+  /* More threads than a world may have is refused, not clamped. */
+  d = def;
+  d.thread_count = 1025;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
+  MESSAGE_HAS("thread_count = 1025");
+  CHECK(w == NULL);
+  d.thread_count = 0xFFFFFFFFu;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_create(&d, &w));
   /* thread_count 1 and 3 are fine. */
   d = def;
   d.thread_count = 1;
@@ -444,6 +452,11 @@ static void add_solid(void) {
   memcpy(t, tet_t, sizeof tet_t);
   t[3] = 4;
   BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, t, 1));
+  /* ... and, arguments left to right, before a bad tet count. */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, tet_t, 0));
+  MESSAGE_HAS("positions");
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, tet_t, SIZE_MAX / 4 + 1));
+  MESSAGE_HAS("positions");
   def.density = -1.0;
   BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, tet_x, 4, t, 1));
   def = sc_default_solid_def();
@@ -508,6 +521,9 @@ static void add_kinematic_mesh(void) {
   t[4] = 4;
   BAD(SC_ERROR_INVALID_MESH, ADD(ground_positions, 4, t, 2));
   BAD(SC_ERROR_INVALID_ARGUMENT, ADD(x, 4, t, 2)); /* values before mesh contents */
+  /* arguments left to right: the coordinates before the triangle count */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(x, 4, ground_triangles, SIZE_MAX / 3 + 1));
+  MESSAGE_HAS("positions");
   t[4] = t[3];
   BAD(SC_ERROR_INVALID_MESH, ADD(ground_positions, 4, t, 2));
 
@@ -556,6 +572,9 @@ static void animated(void) {
   list[8] = 0xFFFFFFFFu;
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, 9));
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, SIZE_MAX));
+  /* a list longer than the body is refused before it is read (list holds only 16) */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, solid, list, scene.solid_n + 1));
+  MESSAGE_HAS("exceeds");
   /* A kinematic mesh refuses an animated list (all its vertices are animated). */
   const uint32_t one[1] = {0};
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, scene.ground, one, 1));
@@ -569,6 +588,9 @@ static void animated(void) {
     BAD(SC_ERROR_INVALID_HANDLE, sc_body_set_animated_positions(w, bad_ids[i], targets, 9));
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 8));
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 10));
+  MESSAGE_HAS("count = 10");
+  /* a count above the list is refused before the buffer is read (targets holds MAXV) */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, 1000000));
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, NULL, 0));
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(w, solid, targets, SIZE_MAX));
   targets[3 * 4 + 1] = NAN;
@@ -798,6 +820,18 @@ static void add_contact(void) {
   EXPECT(SC_OK, sc_world_add_contact(other, a, k, &def));
   EXPECT(SC_OK, sc_world_remove_contact(other, k, a));
   EXPECT(SC_OK, sc_world_add_contact(other, k, a, &def));
+  /* A surface without a triangle of positive area has nothing to contact; a kernel radius
+   * whose square overflows is refused. */
+  def = sc_default_contact_def();
+  const float flat[9] = {0, 0, 0, 1, 0, 0, 2, 0, 0};
+  const uint32_t tri[3] = {0, 1, 2};
+  ScBodyId z;
+  MUST(sc_world_add_kinematic_mesh(other, flat, 3, tri, 1, &z));
+  EXPECT(SC_ERROR_INVALID_MESH, sc_world_add_contact(other, z, a, &def));
+  MESSAGE_HAS("positive area");
+  def.radius_multiplier = 1e300;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(other, k, b, &def));
+  MESSAGE_HAS("radius_multiplier");
   sc_world_destroy(other);
 }
 
@@ -1084,6 +1118,9 @@ int main(void) {
   implicit_surface_potential();
   expect_unchanged(__LINE__);
   still_steps();
+  /* No refused add_contact left a pair behind: the one tried most is still free. */
+  ScContactDef cdef = sc_default_contact_def();
+  EXPECT(SC_OK, sc_world_add_contact(scene.world, scene.plate, scene.solid, &cdef));
 
   sc_world_destroy(scene.world);
   sc_world_destroy(twin.world);

@@ -65,3 +65,14 @@ pub fn check_finite_points(what: &str, points: &[crate::math::Vec3]) -> Result<(
         }
     }
 }
+
+/// The message of a caught panic's payload.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(a panic without a message)".to_string()
+    }
+}

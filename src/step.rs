@@ -165,7 +165,15 @@ impl World {
         let mut stats = crate::world::StepStats::default();
         let scale = scene_scale(&self.bodies);
         let pool = self.pool.clone();
-        let result = pool.install(|| self.advance(&snapshot, 0.0, dt, dt, 0, scale, &mut stats));
+        // A panic inside must not leave the world half-stepped: caught here, rolled back below.
+        let result = pool.install(|| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                self.advance(&snapshot, 0.0, dt, dt, 0, scale, &mut stats)
+            }))
+            .unwrap_or_else(|payload| {
+                Err(Error::internal(format!("panic inside the step: {}", crate::error::panic_text(&*payload))))
+            })
+        });
         match result {
             Ok(()) => {
                 stats.seconds = started.elapsed().as_secs_f64();
@@ -174,6 +182,10 @@ impl World {
             }
             Err(e) => {
                 snapshot.restore(&mut self.bodies, &mut self.contacts);
+                if e.kind == crate::error::ErrorKind::Internal {
+                    // the step cache may hold a half-updated state: rebuild it next time
+                    self.cache = None;
+                }
                 Err(e)
             }
         }

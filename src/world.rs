@@ -66,6 +66,12 @@ impl WorldSettings {
         if self.friction_iterations < 1 {
             return Err(Error::invalid_argument("def->friction_iterations = 0 must be >= 1"));
         }
+        if self.thread_count > MAX_THREADS {
+            return Err(Error::invalid_argument(format!(
+                "def->thread_count = {} is more than {MAX_THREADS} (0: the machine's available parallelism)",
+                self.thread_count
+            )));
+        }
         Ok(())
     }
 }
@@ -113,6 +119,10 @@ pub struct World {
     /// Declared contact pairs, in declaration order.
     pub(crate) contacts: Vec<ContactPair>,
 }
+
+/// The most threads a world's pool may have (a larger `thread_count` is refused rather
+/// than silently clamped, or failing to spawn as an internal error).
+pub const MAX_THREADS: usize = 1024;
 
 impl World {
     /// Creates a world with its own thread pool of `settings.thread_count` threads.
@@ -271,9 +281,9 @@ impl World {
     pub fn set_animated_vertices(&mut self, id: BodyId, indices: &[u32]) -> Result<()> {
         let body = self.body(id)?;
         if body.is_kinematic() {
-            return Err(Error::invalid_argument(
-                "body is a kinematic mesh: all its vertices are animated, in mesh order; its list cannot be set",
-            ));
+            return Err(Error::invalid_argument(format!(
+                "body = {id} is a kinematic mesh: all its vertices are animated, in mesh order; its list cannot be set"
+            )));
         }
         let animated = Animated::from_list(indices, &body.positions)?;
         self.body_mut(id)?.animated = animated;
@@ -381,23 +391,25 @@ impl World {
         let p = self.body(point_body)?;
         params.validate()?;
         if surface_body == point_body {
-            return Err(Error::invalid_argument(
-                "surface_body and point_body are the same body: self-contact is not supported",
-            ));
+            return Err(Error::invalid_argument(format!(
+                "surface_body = point_body = {surface_body}, the same body: self-contact is not supported"
+            )));
         }
         if s.is_kinematic() && p.is_kinematic() {
-            return Err(Error::invalid_argument(
-                "surface_body and point_body are both kinematic: nothing would be simulated",
-            ));
+            return Err(Error::invalid_argument(format!(
+                "surface_body = {surface_body} and point_body = {point_body} are both kinematic: nothing would be simulated"
+            )));
         }
         if self.contacts.iter().any(|c| c.surface_body == surface_body && c.point_body == point_body) {
-            return Err(Error::invalid_argument("this (surface_body, point_body) pair is already declared"));
+            return Err(Error::invalid_argument(format!(
+                "the pair (surface_body = {surface_body}, point_body = {point_body}) is already declared"
+            )));
         }
         let rest: &[Vec3] = match &s.kind {
             BodyKind::Solid(solid) => &solid.mesh.positions,
             BodyKind::Kinematic(k) => &k.mesh.positions,
         };
-        let surface = ContactSurface::new(rest, s.surface_triangles(), params);
+        let surface = ContactSurface::new(rest, s.surface_triangles(), params)?;
         let points = match &p.kind {
             BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
             BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
@@ -423,7 +435,9 @@ impl World {
                 self.contacts.remove(i);
                 Ok(())
             }
-            None => Err(Error::invalid_argument("no contact is declared for this (surface_body, point_body) pair")),
+            None => Err(Error::invalid_argument(format!(
+                "no contact is declared for the pair (surface_body = {surface_body}, point_body = {point_body})"
+            ))),
         }
     }
 

@@ -24,6 +24,13 @@ pub struct BodyId {
     pub generation: u32,
 }
 
+impl std::fmt::Display for BodyId {
+    /// As the C API spells it: `{index 3, generation 7}`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{{index {}, generation {}}}", self.index, self.generation)
+    }
+}
+
 /// The kind-specific part of a body.
 #[derive(Clone, Debug)]
 pub enum BodyKind {

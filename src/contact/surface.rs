@@ -2,6 +2,7 @@
 //! interface that the constraint assembly uses.
 
 use super::{ContactParams, SurfaceModel};
+use crate::error::{Error, Result};
 use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface};
 use crate::math::Vec3;
 
@@ -19,21 +20,40 @@ pub enum ContactSurface {
 }
 
 impl ContactSurface {
-    /// Built from the rest shape (`positions`), which fixes the radius for good.
-    pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> ContactSurface {
+    /// Built from the rest shape (`positions`), which fixes the radius for good. Refused: a
+    /// mesh without a triangle of positive area (no sample, no surface), and a
+    /// `radius_multiplier` whose kernel radius (or its square) is not finite.
+    pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> Result<ContactSurface> {
+        let base = crate::implicit::base_radius(positions, triangles);
+        if triangles.is_empty() {
+            return Err(Error::invalid_argument("the surface has no triangles: nothing to contact"));
+        }
+        if base == 0.0 {
+            return Err(Error::invalid_mesh(format!(
+                "none of the {} triangles has a positive area: the mesh has no surface (zero-area \
+                 triangles carry no sample)",
+                triangles.len()
+            )));
+        }
+        let radius = params.radius_multiplier * base;
+        if !(radius * radius).is_finite() {
+            return Err(Error::invalid_argument(format!(
+                "radius_multiplier = {} times the mesh's base radius {base} m is too large (the kernel \
+                 radius squared is not finite)",
+                params.radius_multiplier
+            )));
+        }
         let kernel = KernelParams {
             kind: params.kernel,
             radius_multiplier: params.radius_multiplier,
             tolerance: params.kernel_tolerance,
         };
-        let smooth = ImplicitSurface::new(positions, triangles, kernel);
-        match params.surface {
-            SurfaceModel::Smooth => ContactSurface::Smooth(smooth),
-            SurfaceModel::Polygonal => ContactSurface::Polygonal {
-                range: smooth.radius(),
-                surface: PolygonalSurface::new(positions, triangles),
-            },
-        }
+        Ok(match params.surface {
+            SurfaceModel::Smooth => ContactSurface::Smooth(ImplicitSurface::new(positions, triangles, kernel)),
+            SurfaceModel::Polygonal => {
+                ContactSurface::Polygonal { range: radius, surface: PolygonalSurface::new(positions, triangles) }
+            }
+        })
     }
 
     /// Moves the surface to `positions` (same topology; the radius is kept).

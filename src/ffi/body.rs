@@ -6,8 +6,7 @@
 //! is touched), then values (by the Rust API).
 
 use super::args::{
-    check_point_count, check_vertex_count, clear, read_indices, read_points, require, require_buffer, write_elements,
-    write_points,
+    check_vertex_count, clear, read_indices, read_points, require, require_buffer, write_elements, write_points,
 };
 use super::status::{guard, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
 use super::world::{world_mut, world_ref, ScWorld};
@@ -83,8 +82,13 @@ pub unsafe extern "C" fn sc_body_set_animated_vertices(
     guard("sc_body_set_animated_vertices", || {
         let w = world_mut(world, "world")?;
         require_buffer(vertex_indices, count, "vertex_indices", "count")?;
-        let (id, _) = check_body(w, body, "body")?;
-        check_point_count(count, "count")?;
+        let (id, n) = check_body(w, body, "body")?;
+        // bounded before reading: a list longer than the body must repeat or overflow
+        if count > n {
+            return Err(Failure::invalid_argument(format!(
+                "count = {count} exceeds the body's {n} vertices (each vertex is listed at most once)"
+            )));
+        }
         w.set_animated_vertices(id, read_indices(vertex_indices, count))?;
         Ok(())
     })
@@ -108,7 +112,13 @@ pub unsafe extern "C" fn sc_body_set_animated_positions(
         let w = world_mut(world, "world")?;
         require_buffer(positions, count, "positions", "count")?;
         let (id, _) = check_body(w, body, "body")?;
-        check_point_count(count, "count")?;
+        // checked before reading: the caller's buffer is only as long as it says
+        let animated = w.animated(id)?.0.len();
+        if count != animated {
+            return Err(Failure::invalid_argument(format!(
+                "count = {count}, but the body has {animated} animated vertices"
+            )));
+        }
         w.set_animated_positions(id, &read_points(positions, count))?;
         Ok(())
     })

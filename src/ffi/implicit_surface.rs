@@ -14,7 +14,7 @@ use super::args::{
 };
 use super::contact::ScContactDef;
 use super::defs::check_def;
-use super::status::{guard, guard_query, Failure, ScStatus, SC_ERROR_INVALID_MESH};
+use super::status::{guard, guard_query, Failure, ScStatus};
 use crate::contact::ContactSurface;
 use crate::error::check_finite_points;
 use crate::math::Vec3;
@@ -78,23 +78,7 @@ pub unsafe extern "C" fn sc_implicit_surface_create(
         check_element_count::<3>(triangle_count, "triangle_count")?;
         let params = def.to_params()?;
         let mesh = TriMesh::new(points, read_elements(triangles, triangle_count))?;
-        let surface = ContactSurface::new(&mesh.positions, &mesh.triangles, &params);
-        let radius = surface.radius();
-        if radius == 0.0 {
-            return Err(Failure::new(
-                SC_ERROR_INVALID_MESH,
-                format!(
-                    "none of the {triangle_count} triangles has a positive area: the mesh has no \
-                     surface (zero-area triangles carry no sample)"
-                ),
-            ));
-        }
-        if !radius.is_finite() {
-            return Err(Failure::invalid_argument(format!(
-                "def->radius_multiplier = {} times the base radius of the mesh is not finite",
-                def.radius_multiplier
-            )));
-        }
+        let surface = ContactSurface::new(&mesh.positions, &mesh.triangles, &params)?;
         out_surface.write(Box::into_raw(Box::new(ScImplicitSurface { surface })));
         Ok(())
     })

@@ -141,8 +141,11 @@ pub unsafe extern "C" fn sc_world_add_solid(
         check_def(&def, "def")?;
         let params = def.to_params()?;
         check_point_count(vertex_count, "vertex_count")?;
+        // arguments left to right: the coordinates are checked before the element count
+        let points = read_points(positions, vertex_count);
+        crate::error::check_finite_points("positions", &points)?;
         check_element_count::<4>(tet_count, "tet_count")?;
-        let id = w.add_solid(&params, read_points(positions, vertex_count), read_elements(tets, tet_count))?;
+        let id = w.add_solid(&params, points, read_elements(tets, tet_count))?;
         out_body.write(id.into());
         Ok(())
     })

@@ -86,19 +86,9 @@ fn set_last_error(message: &str) {
     let _ = LAST_ERROR.try_with(|slot| *slot.borrow_mut() = text);
 }
 
-fn panic_text(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(a panic without a message)".to_string()
-    }
-}
-
 /// Records a caught panic as the last error and returns `SC_ERROR_INTERNAL`.
 fn record_panic(function: &str, payload: Box<dyn Any + Send>) -> ScStatus {
-    let text = panic_text(&*payload);
+    let text = crate::error::panic_text(&*payload);
     // Dropping the payload runs foreign code; a second panic there must not escape either.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
     set_last_error(&format!("{function}: internal error (a Rust panic, please report it): {text}"));

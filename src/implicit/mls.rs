@@ -98,6 +98,20 @@ struct Sums {
     wn: Vec3,
 }
 
+/// The base kernel radius of a mesh (m): the largest centroid-to-vertex distance over the
+/// triangles that carry a sample (positive area); 0 if none does.
+pub fn base_radius(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
+    let mut r: f64 = 0.0;
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let (s, _, _, ok) = triangle_sample(&a, &b, &c);
+        if ok {
+            r = r.max((a - s).norm()).max((b - s).norm()).max((c - s).norm());
+        }
+    }
+    r
+}
+
 impl ImplicitSurface {
     /// Builds the surface from the rest mesh. `triangles` must index `positions` (validated by
     /// the caller, e.g. [`TriMesh`](crate::mesh::TriMesh)). R = `radius_multiplier` times the
@@ -115,14 +129,7 @@ impl ImplicitSurface {
             "tolerance must be > 0, got {}",
             params.tolerance
         );
-        let mut base_radius: f64 = 0.0;
-        for t in triangles {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            let (s, _, _, ok) = triangle_sample(&a, &b, &c);
-            if ok {
-                base_radius = base_radius.max((a - s).norm()).max((b - s).norm()).max((c - s).norm());
-            }
-        }
+        let base_radius = base_radius(positions, triangles);
         let radius = params.radius_multiplier * base_radius;
         let mut me = ImplicitSurface {
             params,

@@ -37,10 +37,11 @@ impl TetMesh {
         if n == 0 {
             return Err(Error::invalid_argument("vertex_count = 0: a solid needs vertices"));
         }
+        // arguments left to right: the coordinates before the tet count
+        crate::error::check_finite_points("positions", &positions)?;
         if tets.is_empty() {
             return Err(Error::invalid_argument("tet_count = 0: a solid needs at least one tet"));
         }
-        crate::error::check_finite_points("positions", &positions)?;
         let mut tets = tets;
         let mut used = vec![false; n];
         for (t, tet) in tets.iter_mut().enumerate() {

@@ -82,7 +82,7 @@ pub fn chart_kernel(ctx: &mut Ctx) {
     let mults: &[f64] = &[1.0, 1.25, 1.5, 1.75, 2.0];
     let tols: &[f64] = &[1e-5, 1e-4, 1e-3, 1e-2];
     let mut run = |label: &str, p: ContactParams, knob: String, rows: &mut Vec<String>| -> ((f64, f64), (f64, f64)) {
-        let s = ContactSurface::new(&sp, &st, &p);
+        let s = ContactSurface::new(&sp, &st, &p).expect("a valid sphere surface");
         let a = phi_accuracy(&s, center, &queries);
         rows.push(format!(
             "{label},{},{:e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
