@@ -742,16 +742,18 @@ fn add_node_forces(x_ref: &mut [f64], base: &[f64], force: &[Vec3], mass: &[f64]
 /// `beta / h` times each element's projected elastic Hessian at the start of the step.
 fn damping_terms(bodies: &[Option<Body>], asm: &Assembly, x0: &[Vec<Vec3>], h: f64) -> Vec<crate::math::Mat12> {
     use rayon::prelude::*;
-    asm.elements
-        .par_iter()
-        .map(|e| {
-            let Some(Body { kind: BodyKind::Solid(s), .. }) = &bodies[e.slot as usize] else {
-                unreachable!("elements belong to solids")
-            };
-            let xe = s.corners(e.tet as usize, &x0[e.slot as usize]);
-            s.elements[e.tet as usize].hessian(&s.material, &xe, true) * (s.params.damping / h)
-        })
-        .collect()
+    let damping = |e: &crate::system::ElementRef| {
+        let Some(Body { kind: BodyKind::Solid(s), .. }) = &bodies[e.slot as usize] else {
+            unreachable!("elements belong to solids")
+        };
+        let xe = s.corners(e.tet as usize, &x0[e.slot as usize]);
+        s.elements[e.tet as usize].hessian(&s.material, &xe, true) * (s.params.damping / h)
+    };
+    if crate::parallel::inline() {
+        asm.elements.iter().map(damping).collect()
+    } else {
+        asm.elements.par_iter().map(damping).collect()
+    }
 }
 
 fn describe(f: &NewtonFailure) -> String {

@@ -107,7 +107,7 @@ fn next_generation() -> u32 {
 /// A simulation world.
 pub struct World {
     pub(crate) settings: WorldSettings,
-    pub(crate) pool: std::sync::Arc<rayon::ThreadPool>,
+    pub(crate) pool: crate::parallel::Executor,
     /// Body slots; `None` where a body was removed.
     pub(crate) bodies: Vec<Option<Body>>,
     /// Generation of the body in each slot.
@@ -133,14 +133,11 @@ impl World {
         } else {
             settings.thread_count
         };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("smoothcontact-{i}"))
-            .build()
+        let pool = crate::parallel::Executor::new(threads)
             .map_err(|e| Error::internal(format!("could not start {threads} threads: {e}")))?;
         Ok(World {
             settings,
-            pool: std::sync::Arc::new(pool),
+            pool,
             bodies: Vec::new(),
             generations: Vec::new(),
             topology_version: 0,
@@ -156,7 +153,7 @@ impl World {
 
     /// Threads in the world's pool.
     pub fn thread_count(&self) -> usize {
-        self.pool.current_num_threads()
+        self.pool.threads()
     }
 
     pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
@@ -212,7 +209,7 @@ impl World {
         self.cache.as_ref().map_or(0, |c| c.chol.factor_bytes())
     }
 
-    /// Runs `f` on the world's own thread pool.
+    /// Runs `f` on the world's own thread pool (one thread: inline on this thread).
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         self.pool.install(f)
     }

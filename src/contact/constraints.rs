@@ -65,21 +65,23 @@ pub fn linearize(
         let surface = &pair.surface;
         let offset = pair.params.offset;
         let m = margin[p];
-        let rows: Vec<Option<ContactRow>> = pair
-            .points
-            .par_iter()
-            .map_init(Vec::new, |jac, &v| {
-                let q = at[ps][v as usize];
-                let (phi, grad) = surface.query(&q, m, jac)?;
-                Some(ContactRow {
-                    pair: p as u32,
-                    point: v,
-                    value: phi - offset,
-                    normal: grad,
-                    surface_jacobian: jac.clone(),
-                })
+        let row = |jac: &mut Vec<(u32, Vec3)>, &v: &u32| {
+            let q = at[ps][v as usize];
+            let (phi, grad) = surface.query(&q, m, jac)?;
+            Some(ContactRow {
+                pair: p as u32,
+                point: v,
+                value: phi - offset,
+                normal: grad,
+                surface_jacobian: jac.clone(),
             })
-            .collect();
+        };
+        let rows: Vec<Option<ContactRow>> = if crate::parallel::inline() {
+            let mut jac = Vec::new();
+            pair.points.iter().map(|v| row(&mut jac, v)).collect()
+        } else {
+            pair.points.par_iter().map_init(Vec::new, row).collect()
+        };
         for row in rows.into_iter().flatten() {
             let mut constant = row.value;
             let mut entries: Vec<(u32, Vec3, Vec3)> = Vec::with_capacity(1 + row.surface_jacobian.len());
@@ -115,13 +117,22 @@ pub fn max_penetration(pairs: &mut [ContactPair], at: &[Vec<Vec3>]) -> f64 {
         pair.surface.update(&at[ss]);
         let surface = &pair.surface;
         let offset = pair.params.offset;
-        let w = pair
-            .points
-            .par_iter()
-            .map(|&v| surface.potential_in_range(&at[ps][v as usize]).map_or(0.0, |phi| (offset - phi).max(0.0)))
-            .collect::<Vec<f64>>()
-            .into_iter()
-            .fold(0.0f64, f64::max);
+        // a NaN potential counts as infinitely deep, not as clear (f64::max would drop it)
+        let depth = |&v: &u32| {
+            surface.potential_in_range(&at[ps][v as usize]).map_or(0.0, |phi| {
+                let d = offset - phi;
+                if d.is_nan() {
+                    f64::INFINITY
+                } else {
+                    d.max(0.0)
+                }
+            })
+        };
+        let w = if crate::parallel::inline() {
+            pair.points.iter().map(depth).fold(0.0f64, f64::max)
+        } else {
+            pair.points.par_iter().map(depth).reduce(|| 0.0, f64::max)
+        };
         worst = worst.max(w);
     }
     worst
@@ -135,18 +146,24 @@ pub fn linearization_error(set: &ContactSet, pairs: &mut [ContactPair], at: &[Ve
     for pair in pairs.iter_mut() {
         pair.surface.update(&at[pair.surface_body.index as usize]);
     }
-    set.rows
-        .par_iter()
-        .zip(&lin)
-        .map(|(row, c)| {
-            let pair = &pairs[row.pair as usize];
-            let q = at[pair.point_body.index as usize][row.point as usize];
-            let (phi, _) = pair.surface.potential_gradient(&q);
-            (phi - pair.params.offset - c).abs()
-        })
-        .collect::<Vec<f64>>()
-        .into_iter()
-        .fold(0.0f64, f64::max)
+    let pairs = &*pairs;
+    let gap = |(row, c): (&ContactRow, &f64)| {
+        let pair = &pairs[row.pair as usize];
+        let q = at[pair.point_body.index as usize][row.point as usize];
+        let (phi, _) = pair.surface.potential_gradient(&q);
+        let e = (phi - pair.params.offset - c).abs();
+        // NaN is the largest error, not none (f64::max would drop it)
+        if e.is_nan() {
+            f64::INFINITY
+        } else {
+            e
+        }
+    };
+    if crate::parallel::inline() {
+        set.rows.iter().zip(&lin).map(gap).fold(0.0f64, f64::max)
+    } else {
+        set.rows.par_iter().zip(&lin).map(gap).reduce(|| 0.0, f64::max)
+    }
 }
 
 /// Adds each row's impulse `h lambda_i J_i` to the per-vertex impulses of both bodies.

@@ -107,7 +107,7 @@ impl Delassus for BlockSparseDelassus {
         let m = self.contact_count();
         assert!(r.len() == 3 * m && out.len() == 3 * m, "Delassus::apply: lengths must be 3m");
         // Each output row is summed in a fixed order: the result does not depend on threads.
-        out.par_chunks_mut(3).with_min_len(256).enumerate().for_each(|(i, o)| {
+        let row = |(i, o): (usize, &mut [f64])| {
             let mut acc = [0.0f64; 3];
             for k in self.row_ptr[i]..self.row_ptr[i + 1] {
                 let j = self.cols[k] as usize;
@@ -118,6 +118,11 @@ impl Delassus for BlockSparseDelassus {
                 }
             }
             o.copy_from_slice(&acc);
-        });
+        };
+        if crate::parallel::inline() {
+            out.chunks_mut(3).enumerate().for_each(row);
+        } else {
+            out.par_chunks_mut(3).with_min_len(256).enumerate().for_each(row);
+        }
     }
 }

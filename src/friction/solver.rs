@@ -341,7 +341,7 @@ impl FrictionProblem {
     /// Runs `f(i)` for the contacts `s..e` (one colour) into `out`, in parallel when large.
     #[inline]
     fn map_colour<T: Send>(s: usize, e: usize, out: &mut Vec<T>, f: impl Fn(usize) -> T + Sync + Send) {
-        if e - s >= PARALLEL_MIN {
+        if e - s >= PARALLEL_MIN && !crate::parallel::inline() {
             // A few pieces per thread: each piece is cheap, and waking threads is not.
             let piece = ((e - s) / (4 * rayon::current_num_threads())).max(PARALLEL_MIN / 2);
             (s..e).into_par_iter().with_min_len(piece).map(f).collect_into_vec(out);

@@ -213,24 +213,24 @@ impl Objective for IncrementalPotential<'_> {
     fn energy(&mut self, x: &[f64]) -> f64 {
         self.scatter(x);
         let this = &*self;
-        let chunks: Vec<f64> = this
-            .asm
-            .elements
-            .par_chunks(SUM_CHUNK)
-            .enumerate()
-            .map(|(c, els)| {
-                let mut sum = 0.0;
-                for (i, e) in els.iter().enumerate() {
-                    let solid = this.solid(e.slot);
-                    let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
-                    sum += solid.elements[e.tet as usize].energy(&solid.material, &xe);
-                    if let Some((d, h0)) = this.damping_d(c * SUM_CHUNK + i, e, &xe) {
-                        sum += 0.5 * d.dot(&(h0 * d));
-                    }
+        // chunk sums in a fixed order: the total does not depend on the thread count
+        let chunk_sum = |(c, els): (usize, &[ElementRef])| {
+            let mut sum = 0.0;
+            for (i, e) in els.iter().enumerate() {
+                let solid = this.solid(e.slot);
+                let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
+                sum += solid.elements[e.tet as usize].energy(&solid.material, &xe);
+                if let Some((d, h0)) = this.damping_d(c * SUM_CHUNK + i, e, &xe) {
+                    sum += 0.5 * d.dot(&(h0 * d));
                 }
-                sum
-            })
-            .collect();
+            }
+            sum
+        };
+        let chunks: Vec<f64> = if crate::parallel::inline() {
+            this.asm.elements.chunks(SUM_CHUNK).enumerate().map(chunk_sum).collect()
+        } else {
+            this.asm.elements.par_chunks(SUM_CHUNK).enumerate().map(chunk_sum).collect()
+        };
         self.node_energy(x) + chunks.iter().sum::<f64>()
     }
 
@@ -256,40 +256,45 @@ impl Objective for IncrementalPotential<'_> {
         let hp = SyncPtr(h.values.as_mut_ptr());
         let hlen = h.values.len();
         let col_ptr = &h.col_ptr;
-        for color in &this.asm.colors {
-            color.par_iter().for_each(|&k| {
-                let k = k as usize;
-                let e = &this.asm.elements[k];
-                let solid = this.solid(e.slot);
-                let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
-                let (_, mut ge, mut he) =
-                    solid.elements[e.tet as usize].energy_gradient_hessian(&solid.material, &xe, this.projected);
-                if let Some((d, h0)) = this.damping_d(k, e, &xe) {
-                    ge += h0 * d;
-                    he += h0;
+        let add_element = |&k: &u32| {
+            let k = k as usize;
+            let e = &this.asm.elements[k];
+            let solid = this.solid(e.slot);
+            let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
+            let (_, mut ge, mut he) =
+                solid.elements[e.tet as usize].energy_gradient_hessian(&solid.material, &xe, this.projected);
+            if let Some((d, h0)) = this.damping_d(k, e, &xe) {
+                ge += h0 * d;
+                he += h0;
+            }
+            // SAFETY: elements of one colour share no node, so they write disjoint
+            // entries of g and of the matrix; the slices outlive the loop.
+            let g = unsafe { std::slice::from_raw_parts_mut(gp.get(), glen) };
+            let values = unsafe { std::slice::from_raw_parts_mut(hp.get(), hlen) };
+            for a in 0..4 {
+                let na = e.nodes[a];
+                if na == NO_NODE {
+                    continue;
                 }
-                // SAFETY: elements of one colour share no node, so they write disjoint
-                // entries of g and of the matrix; the slices outlive the loop.
-                let g = unsafe { std::slice::from_raw_parts_mut(gp.get(), glen) };
-                let values = unsafe { std::slice::from_raw_parts_mut(hp.get(), hlen) };
-                for a in 0..4 {
-                    let na = e.nodes[a];
-                    if na == NO_NODE {
+                for r in 0..3 {
+                    g[3 * na as usize + r] += ge[3 * a + r];
+                }
+                for b in 0..4 {
+                    let nb = e.nodes[b];
+                    if nb == NO_NODE || na > nb {
                         continue;
                     }
-                    for r in 0..3 {
-                        g[3 * na as usize + r] += ge[3 * a + r];
-                    }
-                    for b in 0..4 {
-                        let nb = e.nodes[b];
-                        if nb == NO_NODE || na > nb {
-                            continue;
-                        }
-                        let block: Mat3 = he.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
-                        add_block_raw(col_ptr, values, na, nb, e.offsets[4 * a + b], &block);
-                    }
+                    let block: Mat3 = he.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
+                    add_block_raw(col_ptr, values, na, nb, e.offsets[4 * a + b], &block);
                 }
-            });
+            }
+        };
+        for color in &this.asm.colors {
+            if crate::parallel::inline() {
+                color.iter().for_each(add_element);
+            } else {
+                color.par_iter().for_each(add_element);
+            }
         }
     }
 }
