@@ -372,7 +372,7 @@ impl World {
         // `friction`: the outcome of the last friction stage, and whether its impulses are
         // already in the solved positions (applied as forces in a final solve) or still to
         // be applied by the corrector.
-        let mut friction: Option<(FrictionOutcome, bool)> = None;
+        let mut friction: Option<FrictionOutcome> = None;
         let mut resolve_with: Option<FrictionOutcome> = None;
         let mut round = 0;
         loop {
@@ -408,8 +408,9 @@ impl World {
                 })?;
                 report.newton_iterations += r.iterations;
                 report.last_step = r.last_step;
-                // the true potentials at the solution (the config now holds it)
-                objective.energy(&x);
+                // the configuration at the solution, for the true potentials below (a
+                // copy, not an energy evaluation: nothing here needs the energy)
+                objective.scatter(&x);
                 if contacts.is_empty() {
                     break;
                 }
@@ -437,7 +438,7 @@ impl World {
                 }
             }
             if let Some(outcome) = resolve_with.take() {
-                friction = Some((outcome, true));
+                friction = Some(outcome);
                 break;
             }
             if !has_friction {
@@ -495,7 +496,7 @@ impl World {
                     x[3 * node..3 * node + 3].copy_from_slice(config[s as usize][v as usize].as_slice());
                 }
                 report.max_penetration = penetration;
-                friction = Some((outcome, false));
+                friction = Some(outcome);
                 break;
             }
             // The correction would push points into a surface (its elastic response moves
@@ -516,21 +517,21 @@ impl World {
         for (r, &l) in set.rows.iter().zip(&lambda) {
             contacts[r.pair as usize].warm.insert(r.point, l);
         }
-        // impulses: the normal ones of the solve, plus friction (and, after a corrector,
-        // the normal change it made)
+        // impulses: the normal ones of the solve, plus friction (the tangential projection
+        // keeps the normal impulses, so friction adds tangential ones only)
         let mut impulses: Vec<Vec<Vec3>> =
             bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
         contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
-        if let Some((f, in_solve)) = &friction {
-            let mut extra = f.r_new.clone();
+        if let Some(f) = &friction {
+            let mut tangential = f.r_new.clone();
             for i in 0..f.contacts.len() {
-                extra[3 * i] = if *in_solve { 0.0 } else { f.r_new[3 * i] - f.r_old[3 * i] };
+                tangential[3 * i] = 0.0;
             }
-            contact_jacobian::add_impulses(&f.contacts, &extra, &mut impulses);
-            for ((pair, point), force) in f.forwarded(h) {
-                let c = f.contacts.iter().find(|c| c.pair == pair && c.point == point).expect("own contact");
-                let normal = c.frame.row(0).transpose();
-                contacts[pair as usize].carried.insert(point, forwarding::Carried { force, normal });
+            contact_jacobian::add_impulses(&f.contacts, &tangential, &mut impulses);
+            for (i, c) in f.contacts.iter().enumerate() {
+                let carried =
+                    forwarding::Carried { force: f.tangential_force(i, h), normal: c.frame.row(0).transpose() };
+                contacts[c.pair as usize].carried.insert(c.point, carried);
             }
         }
         // commit
@@ -637,21 +638,19 @@ struct FrictionOutcome {
 impl FrictionOutcome {
     /// The new friction as forces (world axes) by (pair, point).
     fn forwarded(&self, h: f64) -> HashMap<(u32, u32), Vec3> {
-        self.contacts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let t = Vec3::new(0.0, self.r_new[3 * i + 1], self.r_new[3 * i + 2]);
-                ((c.pair, c.point), c.frame.transpose() * t / h)
-            })
-            .collect()
+        self.contacts.iter().enumerate().map(|(i, c)| ((c.pair, c.point), self.tangential_force(i, h))).collect()
+    }
+
+    /// Contact `i`'s new friction as a world-frame force (N): `F^T (0, r_T) / h`.
+    fn tangential_force(&self, i: usize, h: f64) -> Vec3 {
+        self.contacts[i].frame.transpose() * Vec3::new(0.0, self.r_new[3 * i + 1], self.r_new[3 * i + 2]) / h
     }
 
     /// The new friction as generalised node forces `J^T r_T / h`.
     fn node_forces(&self, h: f64, dofs: &crate::system::DofMap) -> Vec<Vec3> {
         let mut out = vec![Vec3::zeros(); dofs.node_count()];
         for (i, c) in self.contacts.iter().enumerate() {
-            let f = c.frame.transpose() * Vec3::new(0.0, self.r_new[3 * i + 1], self.r_new[3 * i + 2]) / h;
+            let f = self.tangential_force(i, h);
             for (s, v, b) in &c.terms {
                 let node = dofs.node_of[*s as usize][*v as usize];
                 if node != crate::system::NO_NODE {

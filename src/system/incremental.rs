@@ -172,7 +172,8 @@ impl SyncPtr {
 }
 
 impl IncrementalPotential<'_> {
-    fn scatter(&mut self, x: &[f64]) {
+    /// Writes the unknowns `x` into the configuration (every free vertex).
+    pub fn scatter(&mut self, x: &[f64]) {
         for (n, &(s, v)) in self.asm.dofs.vertex_of.iter().enumerate() {
             self.config[s as usize][v as usize] = Vec3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
         }
