@@ -180,8 +180,20 @@ fn print(scene: &str, surface: SurfaceModel, r: &Report, extra: &str) {
     eprintln!("STABILITY | {scene} | {} | {}{extra}", model_name(surface), r.outcome());
 }
 
+/// Only for the scenes docs/stability.md records as clean failures (polygonal 5a two-way
+/// edge, polygonal 5b corner): success, or a clean failure. A solver that always returned
+/// SolverFailed with the world unchanged would pass this, so every scene documented "ok"
+/// uses [`assert_ok`] instead.
 fn assert_ok_or_clean(scene: &str, surface: SurfaceModel, r: &Report) {
     assert!(r.succeeded() || r.clean_failure(), "{scene} {surface:?}: {}", r.outcome());
+}
+
+/// For the scenes documented "ok": every one of the `steps` steps succeeded (no `Err`, no
+/// NaN) and met the criteria (penetration stat and geometric depth within tol, energy
+/// bounded).
+fn assert_ok(scene: &str, surface: SurfaceModel, r: &Report, steps: usize) {
+    assert!(r.succeeded(), "{scene} {surface:?}: documented ok, got {}", r.outcome());
+    assert_eq!(r.steps_ok, steps, "{scene} {surface:?}: {} of {steps} steps committed", r.steps_ok);
 }
 
 fn min_over(w: &World, ids: &[BodyId], f: impl Fn(&Vec3) -> f64) -> f64 {
@@ -214,11 +226,11 @@ fn fast_impact(surface: SurfaceModel) -> Report {
 
 #[test]
 fn fast_impact_smooth() {
-    assert_ok_or_clean("fast impact", SurfaceModel::Smooth, &fast_impact(SurfaceModel::Smooth));
+    assert_ok("fast impact", SurfaceModel::Smooth, &fast_impact(SurfaceModel::Smooth), 30);
 }
 #[test]
 fn fast_impact_polygonal() {
-    assert_ok_or_clean("fast impact", SurfaceModel::Polygonal, &fast_impact(SurfaceModel::Polygonal));
+    assert_ok("fast impact", SurfaceModel::Polygonal, &fast_impact(SurfaceModel::Polygonal), 30);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -277,12 +289,18 @@ fn large_dt_slide(surface: SurfaceModel) {
         &r,
         &format!("; a = {a:.3} m/s^2 (Coulomb {expect:.3})"),
     );
-    assert_ok_or_clean("large dt slide", surface, &r);
+    assert_ok("large dt slide", surface, &r, 24);
+    // Coulomb: measured 1.609 for both models against 1.6088; 2% allows for the elastic
+    // block's vibration in the mean velocity at dt = 1/24 s.
+    assert!((a - expect).abs() < 0.02 * expect, "{surface:?}: slide a = {a} vs Coulomb {expect}");
 }
 fn large_dt_stick(surface: SurfaceModel) {
     let (r, v) = large_dt_incline(surface, 20.0);
     print("2b large dt 1/24 s, 20 deg mu 0.5 (stick)", surface, &r, &format!("; final mean speed {v:.2e} m/s"));
-    assert_ok_or_clean("large dt stick", surface, &r);
+    assert_ok("large dt stick", surface, &r, 24);
+    // Sticking: measured 2e-13 (smooth) and 6e-13 m/s (polygonal); 1e-5 m/s is the stick
+    // criterion of tests/friction.rs (10 um of creep per second).
+    assert!(v < 1e-5, "{surface:?}: stuck block still moving at {v:e} m/s");
 }
 
 #[test]
@@ -333,10 +351,8 @@ fn stiff_resting(surface: SurfaceModel) -> (Report, f64) {
 fn stiff(surface: SurfaceModel) {
     let (r, worst) = stiff_resting(surface);
     print("3 stiff E = 1e9 Pa resting, dt 1/60", surface, &r, &format!("; impulse/weight error {:.2}%", 100.0 * worst));
-    assert_ok_or_clean("stiff", surface, &r);
-    if r.succeeded() {
-        assert!(worst < 0.01, "{surface:?}: impulses vs weight off by {:.2}%", 100.0 * worst);
-    }
+    assert_ok("stiff", surface, &r, 30);
+    assert!(worst < 0.01, "{surface:?}: impulses vs weight off by {:.2}%", 100.0 * worst);
 }
 
 #[test]
@@ -410,11 +426,11 @@ fn heavy_on_light(surface: SurfaceModel) -> Report {
 
 #[test]
 fn heavy_on_light_smooth() {
-    assert_ok_or_clean("heavy on light", SurfaceModel::Smooth, &heavy_on_light(SurfaceModel::Smooth));
+    assert_ok("heavy on light", SurfaceModel::Smooth, &heavy_on_light(SurfaceModel::Smooth), 40);
 }
 #[test]
 fn heavy_on_light_polygonal() {
-    assert_ok_or_clean("heavy on light", SurfaceModel::Polygonal, &heavy_on_light(SurfaceModel::Polygonal));
+    assert_ok("heavy on light", SurfaceModel::Polygonal, &heavy_on_light(SurfaceModel::Polygonal), 40);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -502,7 +518,7 @@ fn corner(surface: SurfaceModel) -> Report {
 
 #[test]
 fn sharp_edge_smooth() {
-    assert_ok_or_clean("edge", SurfaceModel::Smooth, &sharp_edge(SurfaceModel::Smooth));
+    assert_ok("edge", SurfaceModel::Smooth, &sharp_edge(SurfaceModel::Smooth), 40);
 }
 #[test]
 fn sharp_edge_polygonal() {
@@ -552,12 +568,13 @@ fn inside(surface: SurfaceModel) {
     let (first, rest) = starts_inside(surface);
     let f = format!("; first step: {}", first.outcome());
     print("6 starts 1 mm inside the ground (steps 2..31)", surface, &rest, &f);
-    assert!(!first.nan && first.max_energy_growth <= 0.03, "{surface:?} first step: {}", first.outcome());
-    if let Some((_, k, _, unchanged)) = &first.failure {
-        assert!(*unchanged && matches!(k, ErrorKind::SolverFailed | ErrorKind::InvalidArgument), "{:?}", first.failure);
-        return;
-    }
-    assert_ok_or_clean("starts inside", surface, &rest);
+    // Documented ok: the first step succeeds (pushed out), judged on NaN and energy only.
+    assert!(
+        first.failure.is_none() && first.steps_ok == 1 && !first.nan && first.max_energy_growth <= 0.03,
+        "{surface:?} first step: {}",
+        first.outcome()
+    );
+    assert_ok("starts inside", surface, &rest, 30);
 }
 
 #[test]
@@ -627,11 +644,11 @@ fn degenerate(surface: SurfaceModel) -> Report {
 
 #[test]
 fn degenerate_triangles_smooth() {
-    assert_ok_or_clean("degenerate", SurfaceModel::Smooth, &degenerate(SurfaceModel::Smooth));
+    assert_ok("degenerate", SurfaceModel::Smooth, &degenerate(SurfaceModel::Smooth), 40);
 }
 #[test]
 fn degenerate_triangles_polygonal() {
-    assert_ok_or_clean("degenerate", SurfaceModel::Polygonal, &degenerate(SurfaceModel::Polygonal));
+    assert_ok("degenerate", SurfaceModel::Polygonal, &degenerate(SurfaceModel::Polygonal), 40);
 }
 
 // ---------------------------------------------------------------------------------------
