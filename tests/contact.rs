@@ -18,9 +18,48 @@ fn scene(surface: SurfaceModel, height: f64, n: usize) -> (World, BodyId, BodyId
 }
 
 fn tol_len(w: &World, block: BodyId) -> f64 {
-    let p = w.positions(block).unwrap();
+    tol_len_of(w, &[block])
+}
+
+/// The world's length tolerance: settings.tolerance x the bounding-box diagonal of the
+/// given solids (all non-kinematic vertices of the scene, as the solver measures it).
+fn tol_len_of(w: &World, solids: &[BodyId]) -> f64 {
+    let p: Vec<Vec3> = solids.iter().flat_map(|&id| w.positions(id).unwrap().iter().copied()).collect();
     let (lo, hi) = smoothcontact::math::bounding_box(p.iter()).unwrap();
     w.settings().tolerance * (hi - lo).norm()
+}
+
+fn min_y(w: &World, id: BodyId) -> f64 {
+    w.positions(id).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y))
+}
+
+/// How far the vertices `points` of body `pb` lie on the wrong side of the faces of body
+/// `sb` whose outward normal has a y component of sign `facing` (+1: upward faces, points
+/// must be above them; -1: downward faces, points must be below): the max over points of
+/// the vertical distance to the face above/below them, found by barycentric coordinates in
+/// the x-z projection (m; <= 0 when nothing penetrates). Points over no such face count 0.
+fn interface_depth(w: &World, sb: BodyId, facing: f64, pb: BodyId, points: &[usize]) -> f64 {
+    let sp = w.positions(sb).unwrap();
+    let pp = w.positions(pb).unwrap();
+    let mut depth = f64::NEG_INFINITY;
+    for &i in points {
+        let q = pp[i];
+        for tri in w.surface_triangles(sb).unwrap() {
+            let [a, b, c] = tri.map(|k| sp[k as usize]);
+            if (b - a).cross(&(c - a)).y * facing <= 0.0 {
+                continue;
+            }
+            let d = (b.x - a.x) * (c.z - a.z) - (c.x - a.x) * (b.z - a.z);
+            let u = ((q.x - a.x) * (c.z - a.z) - (c.x - a.x) * (q.z - a.z)) / d;
+            let v = ((b.x - a.x) * (q.z - a.z) - (q.x - a.x) * (b.z - a.z)) / d;
+            if u >= 0.0 && v >= 0.0 && u + v <= 1.0 {
+                let y = a.y + u * (b.y - a.y) + v * (c.y - a.y);
+                // facing up: penetration when the point is below the face (y - q.y > 0)
+                depth = depth.max(facing * (y - q.y));
+            }
+        }
+    }
+    depth
 }
 
 /// A block resting on a kinematic ground: every step the contact impulses on the block sum
@@ -40,6 +79,9 @@ fn resting_block_impulses_balance_its_weight() {
                 "{surface:?} step {step}: penetration {}",
                 st.max_penetration
             );
+            // geometric: the ground is the plane y = 0, so no vertex below -tol_len
+            let y = min_y(&w, block);
+            assert!(y >= -tol_len(&w, block) * 1.0001, "{surface:?} step {step}: vertex at y = {y:e}");
             if step >= 40 {
                 let on_block: Vec3 = w.contact_impulses(block).unwrap().iter().sum();
                 let on_ground: Vec3 = w.contact_impulses(ground).unwrap().iter().sum();
@@ -65,14 +107,17 @@ fn dropped_block_never_penetrates() {
     for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
         let (mut w, _, block) = scene(surface, 0.2, 2);
         let mut landed = false;
-        for _ in 0..60 {
+        for step in 0..60 {
+            // the solver's tolerance: tol x the diagonal at the start of the step
+            let tol = tol_len(&w, block);
             w.step(1.0 / 60.0).unwrap();
             let st = w.step_stats();
-            assert!(
-                st.max_penetration <= tol_len(&w, block) * 1.0001,
-                "{surface:?}: penetration {}",
-                st.max_penetration
-            );
+            assert!(st.max_penetration <= tol * 1.0001, "{surface:?}: penetration {}", st.max_penetration);
+            // geometric (the ground is the plane y = 0, whatever the surface model): every
+            // vertex at y >= -tol_len at every step, not only at the end; the 1.0001 is the
+            // same round-off allowance as for the stat.
+            let y = min_y(&w, block);
+            assert!(y >= -tol * 1.0001, "{surface:?} step {step}: vertex at y = {y:e}, tol {tol:e}");
             landed |= st.active_contacts > 0;
         }
         assert!(landed, "{surface:?}: never touched the ground");
@@ -87,8 +132,8 @@ fn dropped_block_never_penetrates() {
 /// p0 sqrt(1 - r^2 / a^2) is `a^2 (2 / 5)`. Tolerance 6%: the contact disc spans only
 /// two to three element widths at these resolutions (the coarsest, where a is smaller
 /// than one element, is reported but not held to it). The approach of the centre,
-/// reported too, falls 12-16% short of Hertz's delta: under self-weight much of the load
-/// sits close to the contact instead of far away as Hertz assumes.
+/// asserted one-sided, falls 12-16% short of Hertz's delta: under self-weight much of the
+/// load sits close to the contact instead of far away as Hertz assumes.
 #[test]
 fn soft_ball_on_a_plane_matches_hertz_contact_radius() {
     let (r, e, nu, rho) = (0.05f64, 1e5f64, 0.4f64, 1000.0f64);
@@ -125,7 +170,11 @@ fn soft_ball_on_a_plane_matches_hertz_contact_radius() {
         if n >= 8 {
             assert!((a / a_hertz - 1.0).abs() < 0.06, "n {n}: contact radius {a} vs Hertz {a_hertz}");
         }
-        assert!((delta / delta_hertz - 1.0).abs() < 0.25, "n {n}: approach {delta} vs Hertz {delta_hertz}");
+        // One-sided: measured -15.9%, -12.0%, -16.2% at n = 6, 8, 10 (the documented bias
+        // above); [-20%, -8%] is that range with 4 points of margin each side. Matching Hertz
+        // (0%) or overshooting it would mean the approach is measured or computed differently.
+        let bias = delta / delta_hertz - 1.0;
+        assert!((-0.20..=-0.08).contains(&bias), "n {n}: approach {delta} vs Hertz {delta_hertz} ({bias:+.3})");
     }
 }
 
@@ -145,15 +194,48 @@ fn two_soft_blocks_stack() {
     w.add_contact(ground, bottom, &cp).unwrap();
     w.add_contact(bottom, top, &cp).unwrap();
     w.add_contact(top, bottom, &cp).unwrap();
+    // Geometric interface check, both ways (the pair is declared both ways): the lower
+    // block's top-face vertices strictly inside the upper block's footprint against the upper
+    // block's downward-facing surface triangles, and the upper block's bottom-face vertices
+    // (all inside the lower block's top face) against the lower block's upward-facing ones.
+    // Tolerance: the solver's own, tol x the diagonal of both solids at the start of the step
+    // (x 1.0001 for round-off). Valid for both the exact faces and the MLS surface: for a
+    // convex body phi is a weighted mean of the plane distances of nearby faces, so never
+    // above the largest of them, and phi >= -tol puts a point within tol of the faces.
+    let rest_b = w.positions(bottom).unwrap().to_vec();
+    let rest_t = w.positions(top).unwrap().to_vec();
+    let under: Vec<usize> = (0..rest_b.len())
+        .filter(|&i| {
+            let p = rest_b[i];
+            p.y > 0.1 - 1e-9 && p.x > 0.021 && p.x < 0.079 && p.z > 0.016 && p.z < 0.074
+        })
+        .collect();
+    let top_bottom_face: Vec<usize> = (0..rest_t.len()).filter(|&i| rest_t[i].y < 0.1 + 1e-9).collect();
+    assert!(under.len() >= 4 && top_bottom_face.len() == 9, "{} / {}", under.len(), top_bottom_face.len());
     let dt = 0.01;
+    let mut worst = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::INFINITY);
     for step in 0..80 {
+        let tol = tol_len_of(&w, &[bottom, top]);
         w.step(dt).unwrap();
         assert!(
             w.step_stats().max_penetration <= tol_len(&w, bottom) * 2.0,
             "step {step}: penetration {}",
             w.step_stats().max_penetration
         );
+        let ground = min_y(&w, bottom).min(min_y(&w, top));
+        assert!(ground >= -tol * 1.0001, "step {step}: vertex at y = {ground:e} (tol {tol:e})");
+        let d1 = interface_depth(&w, top, -1.0, bottom, &under);
+        let d2 = interface_depth(&w, bottom, 1.0, top, &top_bottom_face);
+        assert!(d1 <= tol * 1.0001 && d2 <= tol * 1.0001, "step {step}: interface depths {d1:e} / {d2:e}, tol {tol:e}");
+        worst = (worst.0.max(d1), worst.1.max(d2), worst.2.min(ground));
     }
+    eprintln!(
+        "stack: worst interface depth {:.2e} m (lower into upper) / {:.2e} m (upper into lower), min y {:.2e} m, tol {:.2e} m",
+        worst.0,
+        worst.1,
+        worst.2,
+        tol_len_of(&w, &[bottom, top])
+    );
     let m_top: f64 = w.masses(top).unwrap().iter().sum();
     let m_bottom: f64 = w.masses(bottom).unwrap().iter().sum();
     let on_top: Vec3 = w.contact_impulses(top).unwrap().iter().sum();
@@ -180,19 +262,55 @@ fn linearised_and_nonlinear_constraints_on_a_curved_surface() {
     for nonlinear in [false, true] {
         let mut w =
             World::new(WorldSettings { thread_count: 2, nonlinear_contact: nonlinear, ..Default::default() }).unwrap();
-        let (sp, st) = smoothcontact::mesh::generate::icosphere(Vec3::new(0.05, -0.3, 0.05), 0.3, 4);
+        let (c, r) = (Vec3::new(0.05, -0.3, 0.05), 0.3);
+        let (sp, st) = smoothcontact::mesh::generate::icosphere(c, r, 4);
+        // Geometric checks. The dome is the convex polyhedron inscribed in the sphere (all
+        // vertices at |x - c| = r). A face whose circumcircle has radius rho_f lies in a
+        // plane at sqrt(r^2 - rho_f^2) from c, so the polyhedron contains the ball of radius
+        // r - s with the sagitta s = r - min_f dist(c, plane_f) = r - sqrt(r^2 - rho_max^2)
+        // ~ rho_max^2 / (2 r). For 4 subdivisions of the icosahedron (edge 1.05 r) the edges
+        // are 1.05 r / 16 = 0.02 m on average but up to ~0.025 m (the projected subdivision
+        // is not uniform): rho_max ~ edge / sqrt 3 ~ 0.014 m, s ~ 3.4e-4 m. s is computed
+        // exactly from the mesh below (3.41e-4 m) and must be under 5e-4 m. A point outside
+        // the polyhedron (less tol_len) is therefore at |x - c| >= r - s - tol_len.
+        // Stronger and exact: the depth of a point inside a convex polyhedron is
+        // -max_f n_f . (x - a_f); the MLS phi is a weighted mean of those plane distances over
+        // nearby faces (never above their max), so phi >= -tol_len implies
+        // max_f n_f . (x - a_f) >= -tol_len. Both are asserted with the solver's tol_len (at
+        // the start of the step) x 1.0001 for round-off.
+        let planes: Vec<(Vec3, f64)> = st
+            .iter()
+            .map(|tri| {
+                let [a, b, cc] = tri.map(|k| sp[k as usize]);
+                let n = (b - a).cross(&(cc - a)).normalize();
+                (n, n.dot(&a))
+            })
+            .collect();
+        let sagitta = r - planes.iter().map(|(n, d)| d - n.dot(&c)).fold(f64::INFINITY, f64::min);
+        assert!(sagitta > 0.0 && sagitta < 5e-4, "sagitta {sagitta:e}");
         let dome = w.add_kinematic_mesh(sp, st).unwrap();
         let (p, t) = box_tets(Vec3::new(0.0, 0.001, 0.0), Vec3::new(0.1, 0.101, 0.1), [3, 3, 3]);
         let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
         w.add_contact(dome, block, &ContactParams::default()).unwrap();
         let dt = 0.01;
+        let (mut worst_sphere, mut worst_poly) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
         for step in 0..40 {
+            let tol = tol_len(&w, block);
             w.step(dt).unwrap();
-            assert!(
-                w.step_stats().max_penetration <= tol_len(&w, block) * 1.0001,
-                "nonlinear {nonlinear}, step {step}"
-            );
+            assert!(w.step_stats().max_penetration <= tol * 1.0001, "nonlinear {nonlinear}, step {step}");
+            for x in w.positions(block).unwrap() {
+                let sphere = (r - sagitta) - (x - c).norm();
+                let poly = -planes.iter().map(|(n, d)| n.dot(x) - d).fold(f64::NEG_INFINITY, f64::max);
+                worst_sphere = worst_sphere.max(sphere);
+                worst_poly = worst_poly.max(poly);
+                assert!(sphere <= tol * 1.0001, "nonlinear {nonlinear}, step {step}: {x:?} at {sphere:e} inside r - s");
+                assert!(poly <= tol * 1.0001, "nonlinear {nonlinear}, step {step}: {x:?} {poly:e} inside the dome");
+            }
         }
+        eprintln!(
+            "dome nonlinear {nonlinear}: sagitta {sagitta:.3e} m, tol {:.2e}, worst depth below r - s {worst_sphere:.3e}, inside the polyhedron {worst_poly:.3e}",
+            tol_len(&w, block)
+        );
         let mass: f64 = w.masses(block).unwrap().iter().sum();
         let up: f64 = w.contact_impulses(block).unwrap().iter().map(|i| i.y).sum();
         assert!((up - mass * G * dt).abs() < 0.01 * mass * G * dt, "nonlinear {nonlinear}: {up} vs {}", mass * G * dt);
