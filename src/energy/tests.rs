@@ -269,6 +269,33 @@ fn inverted_and_degenerate_behaviour() {
         assert!(s.energy_density(&f).is_finite() && s.energy_density(&f) > 0.0);
         assert!(s.pk1(&f).iter().all(|v| v.is_finite()));
     }
+    // Known answer at the flat F = diag(1, 1, 0) (I_C = 2, J = 0, cof F = diag(0, 0, 1)), by
+    // hand from Psi = mu'/2 (I_C - 3) + lambda'/2 (J - alpha)^2 - mu'/2 log(I_C + 1) - Psi0,
+    // mu' = 4 mu / 3, lambda' = lambda + 5 mu / 6, alpha = 1 + mu / lambda',
+    // Psi0 = mu^2 / (2 lambda') - (4/3) mu log 2 (the shift making Psi(I) = 0):
+    //   2 Psi_I = mu' (1 - 1 / (I_C + 1)) = (4 mu / 3)(2 / 3) = 8 mu / 9,
+    //   Psi_J = lambda' (J - alpha) = -(lambda' + mu) = -(lambda + 11 mu / 6),
+    //   P = 2 Psi_I F + Psi_J cof F = diag(8 mu / 9, 8 mu / 9, -(lambda + 11 mu / 6)),
+    //   Psi = -mu' / 2 + lambda' alpha^2 / 2 - mu' / 2 log 3 - Psi0
+    //       = 2 mu / 3 (log(4 / 3) - 1) + lambda' / 2 + mu   (the expanded form, G = F - I).
+    {
+        let super::Lame { mu, lambda } = s.lame;
+        let lp = lambda + 5.0 * mu / 6.0;
+        let f = Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 0.0));
+        let want = Mat3::from_diagonal(&Vec3::new(8.0 * mu / 9.0, 8.0 * mu / 9.0, -(lambda + 11.0 * mu / 6.0)));
+        let got = s.pk1(&f);
+        assert!(rel_err(&got, &want) < 1e-12, "SNH P at diag(1, 1, 0): {got} vs {want}");
+        // the off-diagonal entries are exactly zero
+        assert!((0..3).all(|i| (0..3).all(|j| i == j || got[(i, j)] == 0.0)), "{got}");
+        let mp = 4.0 * mu / 3.0;
+        let alpha = 1.0 + mu / lp;
+        let psi0 = mu * mu / (2.0 * lp) - 4.0 / 3.0 * mu * 2f64.ln();
+        let psi_def = -mp / 2.0 + lp * alpha * alpha / 2.0 - mp / 2.0 * 3f64.ln() - psi0;
+        let psi_exp = 2.0 * mu / 3.0 * ((4.0f64 / 3.0).ln() - 1.0) + lp / 2.0 + mu;
+        assert!((psi_def - psi_exp).abs() < 1e-12 * psi_exp.abs(), "{psi_def} vs {psi_exp}");
+        let e = s.energy_density(&f);
+        assert!((e - psi_exp).abs() < 1e-12 * psi_exp.abs(), "SNH Psi at diag(1, 1, 0): {e} vs {psi_exp}");
+    }
     // Inverting through a face should cost energy: SNH energy increases as det goes 1 -> -1.
     let e1 = s.energy_density(&Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 0.5)));
     let e2 = s.energy_density(&Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -0.5)));
