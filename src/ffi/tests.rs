@@ -103,6 +103,60 @@ fn external_forces_null_clears_with_zero_or_the_vertex_count() {
     }
 }
 
+/// Known answer: with zero gravity, a uniform per-vertex force f on a free single tet at rest
+/// moves it rigidly. Backward Euler, M (v1 - v0) / h = f + f_el(x0 + h v1): the rigid
+/// translation x0 + h^2 f / m (every vertex has the same lumped mass m = rho V / 4) has
+/// f_el = 0 (rest shape; no damping force either), so it is the exact solution and
+/// dv = h f / m on every vertex, to round-off. After clearing the forces with NULL the
+/// tet keeps that velocity: dv = 0.
+#[test]
+fn external_forces_give_h_f_over_m_and_clearing_them_stops_the_acceleration() {
+    let mut wdef = sc_default_world_def();
+    wdef.gravity = [0.0; 3];
+    let mut w = null_mut();
+    assert_eq!(unsafe { sc_world_create(&wdef, &mut w) }, SC_OK, "{}", last());
+    let sdef = sc_default_solid_def();
+    let (st, id) = add_tet(w, &sdef);
+    assert_eq!(st, SC_OK);
+    // the unit right tet: V = 1/6, lumped mass rho V / 4 per vertex
+    let m = sdef.density / 6.0 / 4.0;
+    let rust_id = crate::BodyId::from(id);
+    let masses = unsafe { (*w).world.masses(rust_id).unwrap().to_vec() };
+    assert!(masses.iter().all(|&mv| (mv - m).abs() <= 1e-14 * m), "masses {masses:?} vs rho V / 4 = {m}");
+    let force = [1.0f32, -2.0, 0.5];
+    let f: Vec<f32> = (0..4).flat_map(|_| force).collect();
+    let h = 0.01;
+    let want: Vec<f64> = force.iter().map(|&c| h * c as f64 / m).collect();
+    unsafe {
+        assert_eq!(sc_body_set_external_forces(w, id, f.as_ptr(), 4), SC_OK);
+        assert_eq!(sc_world_step(w, h), SC_OK, "{}", last());
+        // f64, from the world itself: exact to round-off. The velocity comes from positions
+        // of size ~1 m (v = (x1 - x0) / h), so round-off is a few eps |x| / h = 2.2e-14 m/s
+        // per eps, against dv ~ 2.4e-4 m/s: 4 eps |x|_max / h (8.9e-14 m/s; measured 6.9e-15).
+        let round = 4.0 * f64::EPSILON * 1.0 / h;
+        let v1 = (*w).world.velocities(rust_id).unwrap().to_vec();
+        for v in &v1 {
+            for k in 0..3 {
+                assert!((v[k] - want[k]).abs() <= round, "dv {v:?} vs h f / m = {want:?}");
+            }
+        }
+        // the C read-back: the same numbers rounded to f32
+        let mut vc = [0f32; 12];
+        assert_eq!(sc_body_get_velocities(w, id, vc.as_mut_ptr(), 4), SC_OK);
+        for (i, c) in vc.iter().enumerate() {
+            assert_eq!(*c, v1[i / 3][i % 3] as f32, "f32 read-back of velocity component {i}");
+        }
+        // cleared: no acceleration in the next step
+        assert_eq!(sc_body_set_external_forces(w, id, null(), 0), SC_OK);
+        assert_eq!(sc_world_step(w, h), SC_OK, "{}", last());
+        let v2 = (*w).world.velocities(rust_id).unwrap().to_vec();
+        for (a, b) in v2.iter().zip(&v1) {
+            assert!((a - b).norm() <= round, "dv after clearing: {:?}", a - b);
+        }
+        sc_world_destroy(w);
+    }
+}
+
 #[test]
 fn const_calls_run_concurrently() {
     let w = world();
@@ -142,6 +196,31 @@ fn surface_triangles_count_then_fill() {
         assert_eq!(sc_body_get_surface_triangles(w, id, t.as_mut_ptr(), 4, &mut n), SC_OK);
         assert_eq!(n, 4);
         assert!(t.iter().all(|&v| v < 4));
+        // exactly the four faces of the tet, each once ...
+        let mut faces: Vec<[u32; 3]> = t
+            .chunks(3)
+            .map(|c| {
+                let mut f = [c[0], c[1], c[2]];
+                f.sort_unstable();
+                f
+            })
+            .collect();
+        faces.sort_unstable();
+        assert_eq!(faces, vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], "{t:?}");
+        // ... each oriented outward: normal . (face centroid - tet centroid) > 0
+        let p = |i: u32| {
+            crate::math::Vec3::new(
+                TET_X[3 * i as usize] as f64,
+                TET_X[3 * i as usize + 1] as f64,
+                TET_X[3 * i as usize + 2] as f64,
+            )
+        };
+        let centre = (p(0) + p(1) + p(2) + p(3)) / 4.0;
+        for c in t.chunks(3) {
+            let (a, b, d) = (p(c[0]), p(c[1]), p(c[2]));
+            let normal = (b - a).cross(&(d - a));
+            assert!(normal.dot(&((a + b + d) / 3.0 - centre)) > 0.0, "face {c:?} faces inward");
+        }
         sc_world_destroy(w);
     }
 }
