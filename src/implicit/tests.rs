@@ -442,6 +442,23 @@ fn weights_are_the_normalised_kernel_weights_of_the_neighbourhood() {
             (0..t.len() as u32).filter(|&s| (q - surf.sample_position(s)).norm() < surf.radius()).collect();
         assert_eq!(got, want);
         assert!((w.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-14);
+        // Each weight independently: w_s = k(|q - c_s|^2) / sum_t k(|q - c_t|^2) over the
+        // samples within R, with k a kernel built here from the parameters and R (not the
+        // surface's), and again with the DESIGN 4.1 closed form of the default (Local)
+        // kernel, g(u) / g(0), g(u) = (u + eps)^-2 - (1 + eps)^-2 + 2 (1 + eps)^-3 (u - 1),
+        // u = |q - c|^2 / R^2 (the closed form cancels near u = 1: 1e-9 absolute).
+        let kernel = kernel::Kernel::new(&KernelParams::default(), surf.radius());
+        let eps = KernelParams::default().tolerance;
+        let g = |u: f64| (u + eps).powi(-2) - (1.0 + eps).powi(-2) + 2.0 * (1.0 + eps).powi(-3) * (u - 1.0);
+        let r2 = |s: u32| (q - surf.sample_position(s)).norm_squared();
+        let sum_k: f64 = want.iter().map(|&s| kernel.weight(r2(s))).sum();
+        let sum_g: f64 = want.iter().map(|&s| g(r2(s) / surf.radius().powi(2)) / g(0.0)).sum();
+        for &(s, ws) in &w {
+            let k = kernel.weight(r2(s)) / sum_k;
+            assert!((ws - k).abs() <= 1e-14 * k.max(1e-300) + 1e-16, "sample {s}: w {ws} vs k / sum k = {k}");
+            let closed = g(r2(s) / surf.radius().powi(2)) / g(0.0) / sum_g;
+            assert!((ws - closed).abs() < 1e-9, "sample {s}: w {ws} vs closed form {closed}");
+        }
         // phi is the weighted mean of the samples' plane distances
         let phi: f64 = w.iter().map(|&(s, wb)| wb * surf.sample_normal(s).dot(&(q - surf.sample_position(s)))).sum();
         assert!((phi - surf.potential(&q)).abs() < 1e-14);
@@ -490,8 +507,21 @@ fn convergence_on_refined_icospheres() {
             let cos = g.normalize().dot(&q.normalize()).clamp(-1.0, 1.0);
             e_ang = e_ang.max(cos.acos());
         }
-        println!(" {sub:>5}  {:>9}  {r:9.5}    {e_phi:12.4e}       {e_ang:12.4e}", t.len());
+        println!(
+            " {sub:>5}  {:>9}  {r:9.5}    {e_phi:12.4e}       {e_ang:12.4e}   phi ratio {:.3}",
+            t.len(),
+            prev.0 / e_phi
+        );
         assert!(e_phi < prev.0 && e_ang < prev.1, "errors must shrink with refinement");
+        // O(h^2): each subdivision halves h, so e_phi(sub - 1) / e_phi(sub) ~ 4; [3, 5]
+        // (measured 3.71, 3.93, 3.99, 4.00 for sub 2..5, errors 6.6e-2 .. 2.8e-4). The normal
+        // is O(h): ratio ~ 2, [1.5, 2.5] (measured 1.85, 1.96, 2.04, 2.01).
+        if sub > 1 {
+            let ratio = prev.0 / e_phi;
+            assert!((3.0..=5.0).contains(&ratio), "sub {sub}: e_phi ratio {ratio} not O(h^2)");
+            let ratio = prev.1 / e_ang;
+            assert!((1.5..=2.5).contains(&ratio), "sub {sub}: normal-angle ratio {ratio} not O(h)");
+        }
         prev = (e_phi, e_ang);
     }
 }
