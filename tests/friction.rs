@@ -123,8 +123,8 @@ fn friction_is_isotropic_with_the_polar_cone() {
 
 /// The onset of sliding does not depend on mass: a plane tilting slowly (2 degrees per
 /// second, from 24 to 30 degrees) sets two blocks of different density sliding at
-/// atan(mu) = 26.57 degrees, within 1 degree, and within 0.5 degree of each other.
-/// Onset: the mean downhill speed first exceeds 1 mm/s (about 0.15 degree after the
+/// atan(mu) = 26.57 degrees, within [-0.15, +0.5] degree, and within 0.5 degree of each
+/// other. Onset: the mean downhill speed first exceeds 1 mm/s (about 0.15 degree after the
 /// true onset at this tilt rate).
 #[test]
 fn onset_of_sliding_is_independent_of_mass() {
@@ -151,7 +151,20 @@ fn onset_of_sliding_is_independent_of_mass() {
     let (a, b) = (onset(500.0), onset(2000.0));
     let expect = 0.5f64.atan().to_degrees();
     eprintln!("onset: {a:.2} deg (rho 500), {b:.2} deg (rho 2000), atan(mu) = {expect:.2}");
-    assert!((a - expect).abs() < 1.0 && (b - expect).abs() < 1.0);
+    // One-sided around atan(mu): measured 26.48 (rho 500) and 26.64 deg (rho 2000) against
+    // 26.565, i.e. -0.085 and +0.075 deg. The light block is detected slightly early (the
+    // soft block creeps before gross sliding), so the lower side is atan(mu) - 0.15 deg:
+    // the measured -0.085 plus 3 steps of the 0.02 deg/step tilt (0.065 deg). The upper
+    // side +0.5 deg is the 1 mm/s detection delay (~0.15 deg) plus margin; a friction
+    // law that held to a larger angle (e.g. a static coefficient above mu) fails it.
+    for (rho, onset) in [(500.0, a), (2000.0, b)] {
+        assert!(
+            onset >= expect - 0.15 && onset <= expect + 0.5,
+            "rho {rho}: onset {onset:.3} deg outside [atan mu - 0.15, atan mu + 0.5] = [{:.3}, {:.3}]",
+            expect - 0.15,
+            expect + 0.5
+        );
+    }
     assert!((a - b).abs() < 0.5);
 }
 
@@ -196,4 +209,60 @@ fn soft_block_drags_the_block_under_it() {
     eprintln!("drag: a_top {at:.4}, a_bottom {ab:.4}, expected {expect:.4}; v {vt:.4} / {vb:.4}");
     assert!((at - expect).abs() < 0.02 * expect && (ab - expect).abs() < 0.02 * expect);
     assert!((vt - vb).abs() < 0.02 * vb.abs());
+}
+
+/// A conveyor: the ground is a kinematic mesh moving at constant speed U along x (its
+/// targets are its rest positions + U t at the end of every step), and a block (3x3x3
+/// tets) is put at rest on it, mu = 0.3. Coulomb: the belt slides under the block, whose
+/// friction accelerates it at mu g (normal force = weight) until it reaches U at
+/// t = U / (mu g) = 0.34 s; from then on it rides along at U.
+/// Asserted: the acceleration during slip (mean velocity between t = 0.05 and 0.30 s) within
+/// 2% of mu g, as in the slide tests above (measured 2.9408 vs 2.9430 m/s^2, -0.07%; the
+/// first 5 steps are left out while the block settles onto the belt), and the mean
+/// velocity at t = 1 s within 1e-3 of U (relative) along x, with no sideways or vertical
+/// drift (1e-3 U). After the block catches up it overshoots (1.018 U at 0.4 s, the elastic
+/// block's shear rebound) and settles by 0.7 s.
+#[test]
+fn block_on_a_conveyor_accelerates_at_mu_g_then_moves_with_it() {
+    let (mu, u) = (0.3, 1.0);
+    let settings = WorldSettings { thread_count: 2, ..Default::default() };
+    let mut w = World::new(settings).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 1.0, 0.0, 20);
+    let belt = w.add_kinematic_mesh(gp.clone(), gt).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
+    let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    w.add_contact(belt, block, &ContactParams { friction: mu, ..Default::default() }).unwrap();
+    let dt = 0.01;
+    let (mut v5, mut v30) = (0.0, 0.0);
+    let mut history = Vec::new();
+    for k in 1..=100 {
+        let t_end = k as f64 * dt;
+        let targets: Vec<Vec3> = gp.iter().map(|x| x + Vec3::new(u * t_end, 0.0, 0.0)).collect();
+        w.set_animated_positions(belt, &targets).unwrap();
+        w.step(dt).unwrap();
+        // the belt is where it was told to be
+        let belt_x = w.positions(belt).unwrap()[0].x - gp[0].x;
+        assert!((belt_x - u * t_end).abs() < 1e-12, "step {k}: belt moved {belt_x} instead of {}", u * t_end);
+        let v = mean_velocity(&w, block);
+        history.push(v.x);
+        if k == 5 {
+            v5 = v.x;
+        }
+        if k == 30 {
+            v30 = v.x;
+        }
+    }
+    let a = (v30 - v5) / (25.0 * dt);
+    let expect = mu * G;
+    let v = mean_velocity(&w, block);
+    eprintln!(
+        "conveyor: a = {a:.4} m/s^2 (mu g = {expect:.4}), final v = U {:+.2e}, ({:.2e}, {:.2e}); v_x every 5 steps {:?}",
+        v.x - u,
+        v.y,
+        v.z,
+        history.iter().step_by(5).map(|x| format!("{x:.4}")).collect::<Vec<_>>()
+    );
+    assert!((a - expect).abs() < 0.02 * expect, "slip acceleration {a} vs mu g = {expect}");
+    assert!((v.x - u).abs() < 1e-3 * u, "final velocity {} vs belt {u}", v.x);
+    assert!(v.y.abs() < 1e-3 * u && v.z.abs() < 1e-3 * u, "drift {v:?}");
 }
