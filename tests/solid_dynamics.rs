@@ -129,14 +129,18 @@ fn hanging_bar_reaches_the_static_elongation() {
     assert!((drop2 - drop).abs() < 0.01 * expect, "dynamic rest {drop2:e} vs static {drop:e}");
 }
 
-/// Cantilever with a small tip load: the tip deflection approaches Euler-Bernoulli
-/// P L^3 / (3 E I) as the mesh is refined (linear tets are too stiff in bending, so the
-/// error must shrink with each refinement; shear adds ~3 (h/L)^2 = 3% at L/h = 10).
+/// Cantilever with a small tip load: the tip deflection approaches Timoshenko beam theory,
+/// delta = P L^3 / (3 E I) + P L / (kappa G A), kappa = 5/6 (rectangular section), as the
+/// mesh is refined (linear tets are too stiff in bending, so the error must shrink with each
+/// refinement). With nu = 0 (G = E / 2) the shear term is (E / G) (h / L)^2 / (4 kappa) =
+/// 0.6% of the bending term at L / h = 10.
 #[test]
 fn cantilever_tip_deflection_converges_to_beam_theory() {
     let (l, hgt, e, p_load): (f64, f64, f64, f64) = (1.0, 0.1, 1e7, 0.1);
     let inertia = hgt.powi(4) / 12.0;
-    let expect = p_load * l.powi(3) / (3.0 * e * inertia);
+    let (g_mod, kappa, area) = (e / 2.0, 5.0 / 6.0, hgt * hgt);
+    let bending = p_load * l.powi(3) / (3.0 * e * inertia);
+    let expect = bending + p_load * l / (kappa * g_mod * area);
     let mut errors = Vec::new();
     for n in [1usize, 2, 4, 8] {
         let mut w = world(Vec3::zeros());
@@ -153,9 +157,11 @@ fn cantilever_tip_deflection_converges_to_beam_theory() {
         w.set_external_forces(id, Some(&f)).unwrap();
         w.solve_quasi_static().unwrap();
         let d = tip.iter().map(|&i| p[i].y - w.positions(id).unwrap()[i].y).sum::<f64>() / tip.len() as f64;
+        // linear tets lock in bending: always stiffer than the beam, never softer
+        assert!(d > 0.0 && d < expect, "{}x{n}x{n}: deflection {d:e} not below Timoshenko {expect:e}", 10 * n);
         errors.push((d - expect).abs() / expect);
         eprintln!(
-            "cantilever {}x{}x{}: deflection {d:.4e} (beam theory {expect:.4e}), error {:.1}%",
+            "cantilever {}x{}x{}: deflection {d:.5e} (Timoshenko {expect:.5e}, Euler-Bernoulli {bending:.5e}), error {:.2}%",
             10 * n,
             n,
             n,
@@ -163,7 +169,9 @@ fn cantilever_tip_deflection_converges_to_beam_theory() {
         );
     }
     assert!(errors.windows(2).all(|e| e[1] < e[0]), "errors {errors:?} do not shrink");
-    assert!(*errors.last().unwrap() < 0.08, "errors {errors:?}");
+    // Finest (80x8x8): measured 5.14% below Timoshenko (75.6, 45.0, 17.6, 5.1% over the
+    // levels); 6% is that plus 0.9 points of margin.
+    assert!(*errors.last().unwrap() < 0.06, "errors {errors:?}");
 }
 
 fn max_shape_error(w: &World, id: smoothcontact::BodyId, rest: &[Vec3]) -> f64 {
