@@ -613,6 +613,12 @@ impl World {
                     let body = self.bodies[s as usize].as_mut().expect("live body");
                     body.positions[v as usize] = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
                 }
+                // the bodies moved (as with set_positions): carried friction and warm starts
+                // belong to the old pose
+                for c in self.contacts.iter_mut() {
+                    c.carried.clear();
+                    c.warm.clear();
+                }
                 Ok(report)
             }
             Err(f) => {

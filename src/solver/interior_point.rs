@@ -301,7 +301,9 @@ pub fn minimize_constrained(
         let violation = ws.c.iter().fold(0.0f64, |a, c| a.max(-c));
         report.max_violation = violation;
         let avg = if m > 0 { s.iter().zip(lambda.iter()).map(|(s, l)| s * l).sum::<f64>() / m as f64 } else { 0.0 };
-        if alpha * step <= tol && violation <= tol && avg <= 10.0 * mu_min {
+        // the full Newton step, not the one taken: a step cut short by the boundary or the
+        // line search is not convergence
+        if step <= tol && violation <= tol && avg <= 10.0 * mu_min {
             report.newton.converged = true;
             return Ok(report);
         }
