@@ -60,3 +60,16 @@ mod tests {
         assert!((skew(&a) * b - a.cross(&b)).norm() < 1e-15);
     }
 }
+
+/// A unit vector perpendicular to the unit vector `n`: `n` crossed with the coordinate
+/// axis least aligned with it (well conditioned).
+pub fn perpendicular(n: &Vec3) -> Vec3 {
+    let e = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
+        Vec3::x()
+    } else if n.y.abs() <= n.z.abs() {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
+    n.cross(&e).normalize()
+}

@@ -93,14 +93,7 @@ impl ContactSurface {
             }
             ContactSurface::Polygonal { surface, range } => {
                 let c = surface.closest_point_within(q, range + margin.max(0.0))?;
-                jac.clear();
-                let tri = surface.triangles()[c.triangle as usize];
-                for k in 0..3 {
-                    if c.barycentric[k] != 0.0 {
-                        jac.push((tri[k], -c.barycentric[k] * c.gradient));
-                    }
-                }
-                jac.sort_unstable_by_key(|e| e.0);
+                surface.closest_jacobian(&c, jac);
                 Some((c.distance, c.gradient))
             }
         }

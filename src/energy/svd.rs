@@ -64,21 +64,6 @@ fn swap_cols(b: &mut [Vec3; 3], v: &mut [Vec3; 3], i: usize, j: usize) {
     v[j] = -v[j];
 }
 
-/// A unit vector orthogonal to the unit vector `a`.
-#[inline]
-fn any_orthogonal(a: &Vec3) -> Vec3 {
-    // Cross with the axis along which `a` is smallest: well conditioned.
-    let (x, y, z) = (a.x.abs(), a.y.abs(), a.z.abs());
-    let axis = if x <= y && x <= z {
-        Vec3::x()
-    } else if y <= z {
-        Vec3::y()
-    } else {
-        Vec3::z()
-    };
-    a.cross(&axis).normalize()
-}
-
 /// Rotation-variant SVD (see the module documentation).
 pub fn svd3_rv(f: &Mat3) -> Svd3 {
     svd3_impl(f).0
@@ -116,7 +101,7 @@ fn svd3_impl(f: &Mat3) -> (Svd3, usize) {
     let u0 = if s0 > 0.0 { b[0] / s0 } else { Vec3::x() };
     let w = b[1] - u0 * u0.dot(&b[1]);
     let wn = w.norm();
-    let u1 = if wn > 0.0 { w / wn } else { any_orthogonal(&u0) };
+    let u1 = if wn > 0.0 { w / wn } else { crate::math::perpendicular(&u0) };
     let u2 = u0.cross(&u1);
     let sigma = Vec3::new(s0, u1.dot(&b[1]), u2.dot(&b[2]));
     let svd = Svd3 { u: Mat3::from_columns(&[u0, u1, u2]), sigma, v: Mat3::from_columns(&v) };

@@ -87,12 +87,7 @@ pub fn velocity_map(
         }
         ContactSurface::Polygonal { surface, .. } => {
             let c = surface.closest_point(&q)?;
-            let tri = surface.triangles()[c.triangle as usize];
-            for k in 0..3 {
-                if c.barycentric[k] != 0.0 {
-                    terms.push((ss, tri[k], Mat3::identity() * -c.barycentric[k]));
-                }
-            }
+            terms.extend(surface.closest_weights(&c).map(|(v, beta)| (ss, v, Mat3::identity() * -beta)));
             c.gradient.try_normalize(1e-300)?
         }
     };

@@ -65,8 +65,19 @@ impl Cone<'_> {
     /// Euclidean projection onto the cone's section of circumradius `radius`.
     #[inline]
     fn project(&self, y: [f64; 2], radius: f64) -> [f64; 2] {
-        let id = Sym2 { a: 1.0, b: 0.0, c: 1.0 };
-        self.minimise(&id, [-y[0], -y[1]], radius)
+        match self {
+            // closed form: scale radially onto the disc
+            Cone::Disc => {
+                let n = (y[0] * y[0] + y[1] * y[1]).sqrt();
+                if n <= radius {
+                    y
+                } else {
+                    let s = radius.max(0.0) / n;
+                    [y[0] * s, y[1] * s]
+                }
+            }
+            Cone::Polygon(_) => self.minimise(&Sym2 { a: 1.0, b: 0.0, c: 1.0 }, [-y[0], -y[1]], radius),
+        }
     }
 }
 
@@ -309,19 +320,8 @@ impl FrictionProblem {
             .zip(&self.mu)
             .map(|((&i, &n), &mu)| {
                 let i = i as usize;
-                let y = [r[3 * i + 1], r[3 * i + 2]];
-                let x = cone.project(y, mu * n);
-                // Scale radially (keeps the direction of the warm start).
-                let ny = (y[0] * y[0] + y[1] * y[1]).sqrt();
-                let nx = (x[0] * x[0] + x[1] * x[1]).sqrt();
-                if ny > 0.0 && nx < ny {
-                    let s = nx / ny;
-                    if let Cone::Disc = cone {
-                        return [y[0] * s, y[1] * s];
-                    }
-                    return x;
-                }
-                y
+                // the warm start, projected into the cone (a disc keeps its direction)
+                cone.project([r[3 * i + 1], r[3 * i + 2]], mu * n)
             })
             .collect();
         (rn, rt)

@@ -1,7 +1,7 @@
 //! Contact frames and the minimal rotation between unit vectors (parallel transport of
 //! sample normals onto the contact normal, and of carried impulses onto new frames).
 
-use crate::math::{skew, Mat3, Vec3};
+use crate::math::{perpendicular, skew, Mat3, Vec3};
 
 /// The rotation taking unit `a` onto unit `b` about `a x b` (Rodrigues:
 /// `I + [c]x + [c]x^2 / (1 + a.b)`, c = a x b). For `a.b` near -1 (opposite vectors) the
@@ -16,19 +16,6 @@ pub fn minimal_rotation(a: &Vec3, b: &Vec3) -> Mat3 {
         // rotation by pi about a unit axis u: 2 u u^T - I
         2.0 * axis * axis.transpose() - Mat3::identity()
     }
-}
-
-/// A unit vector perpendicular to unit `n`.
-pub fn perpendicular(n: &Vec3) -> Vec3 {
-    // cross with the axis least aligned with n
-    let e = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
-        Vec3::x()
-    } else if n.y.abs() <= n.z.abs() {
-        Vec3::y()
-    } else {
-        Vec3::z()
-    };
-    n.cross(&e).normalize()
 }
 
 /// The contact frame of unit normal `n`: rows (n, t1, t2), right-handed, so

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use super::bvh::Bvh;
-use super::mls::{merge_by_vertex, BATCH_MIN_LEN};
+use super::mls::BATCH_MIN_LEN;
 use crate::math::Vec3;
 
 /// The feature of a triangle that holds the closest point.
@@ -278,19 +278,25 @@ impl PolygonalSurface {
         self.closest_point(q).map_or((f64::INFINITY, Vec3::zeros()), |c| (c.distance, c.gradient))
     }
 
-    /// d(sd)/dx_v for the vertices of the closest feature: `-beta_v grad`, with beta the
-    /// barycentric weights of the closest point, sorted by vertex (`out` is cleared first).
-    /// Only vertices with a non-zero weight are listed.
+    /// The mesh vertices a closest point moves with: (vertex, barycentric weight), the
+    /// non-zero weights of its triangle (three distinct vertices), in triangle order.
+    pub fn closest_weights<'a>(&'a self, c: &'a ClosestPoint) -> impl Iterator<Item = (u32, f64)> + 'a {
+        self.triangles[c.triangle as usize].into_iter().zip(c.barycentric).filter(|&(_, beta)| beta != 0.0)
+    }
+
+    /// d(sd)/dx_v at a closest point: `-beta_v grad` for the vertices of its feature, sorted
+    /// by vertex (`out` is cleared first).
+    pub fn closest_jacobian(&self, c: &ClosestPoint, out: &mut Vec<(u32, Vec3)>) {
+        out.clear();
+        out.extend(self.closest_weights(c).map(|(v, beta)| (v, -beta * c.gradient)));
+        out.sort_unstable_by_key(|e| e.0);
+    }
+
+    /// d(sd)/dx_v at `q` (see [`PolygonalSurface::closest_jacobian`]); empty for an empty mesh.
     pub fn vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) {
         out.clear();
         if let Some(c) = self.closest_point(q) {
-            let tri = self.triangles[c.triangle as usize];
-            for (&v, &beta) in tri.iter().zip(&c.barycentric) {
-                if beta != 0.0 {
-                    out.push((v, -beta * c.gradient));
-                }
-            }
-            merge_by_vertex(out);
+            self.closest_jacobian(&c, out);
         }
     }
 

@@ -13,9 +13,10 @@ pub trait Objective {
     /// (whose pattern the objective fixed). `h` arrives cleared.
     fn gradient_hessian(&mut self, x: &[f64], g: &mut [f64], h: &mut BlockSparseMatrix);
     /// Whether [`Objective::gradient_hessian`] should PSD-project its element Hessians.
-    /// Solvers try the exact Hessian first (quadratic convergence) and switch projection
-    /// on for the rest of a solve when the exact one is not positive definite. Objectives
-    /// whose Hessian is always PSD ignore it.
+    /// Solvers try the exact Hessian first (quadratic convergence); when it is not positive
+    /// definite they use the projected one for that iteration and retry the exact one the
+    /// iteration after (see [`assemble_and_factorize`]). Objectives whose Hessian is always
+    /// PSD ignore it.
     fn set_projection(&mut self, _on: bool) {}
 }
 
@@ -23,8 +24,9 @@ pub trait Objective {
 /// false and it factorises, else the projected one, regularised if even that is
 /// singular. `*projected` tells the caller which was used; a caller passes it back false
 /// after a projected iteration, so the exact Hessian is retried every other iteration
-/// (near a minimum it is usually positive definite, and converges quadratically). `extra` adds terms to the matrix after assembly
-/// (the interior point's barrier block).
+/// (near a minimum it is usually positive definite, and converges quadratically). `extra`
+/// adds terms to the matrix after assembly (the interior point's barrier block); the
+/// finiteness check covers them too.
 pub fn assemble_and_factorize(
     obj: &mut impl Objective,
     x: &[f64],
@@ -38,15 +40,15 @@ pub fn assemble_and_factorize(
         obj.set_projection(*projected);
         h.clear();
         obj.gradient_hessian(x, g, h);
+        extra(h);
         if !g.iter().all(|v| v.is_finite()) || !h.values.iter().all(|v| v.is_finite()) {
             return Err(AssemblyError::NotFinite);
         }
-        extra(h);
         if *projected {
             return factorize_regularized(h, chol).map_err(AssemblyError::Linear);
         }
-        // Exact curvature first: an indefiniteness within a 1e-6 relative shift is round-off
-        // or a nearly flat mode, not worth the projection's slower convergence.
+        // Exact curvature first: an indefiniteness within a 1e-10 x mean-diagonal shift is
+        // round-off or a nearly flat mode, not worth the projection's slower convergence.
         match factorize_shifted(h, chol, 1) {
             Ok(()) => return Ok(()),
             Err(CholeskyError::NotPositiveDefinite) => *projected = true,
