@@ -75,19 +75,8 @@ impl Solid {
     pub fn new(params: SolidParams, mesh: TetMesh) -> Result<Solid> {
         params.validate()?;
         let material = Material::new(params.model, params.youngs_modulus, params.poisson_ratio);
-        let mut mass = vec![0.0; mesh.vertex_count()];
-        let elements: Vec<TetElement> = mesh
-            .tets
-            .iter()
-            .map(|t| {
-                let x = t.map(|v| mesh.positions[v as usize]);
-                let e = TetElement::new(&x);
-                for &v in t {
-                    mass[v as usize] += params.density * e.rest_volume / 4.0;
-                }
-                e
-            })
-            .collect();
+        let elements = crate::energy::tet_elements(&mesh);
+        let mass = crate::energy::lumped_masses(&mesh, &elements, params.density);
         Ok(Solid { mesh, params, material, elements, mass })
     }
 

@@ -35,14 +35,13 @@ pub fn tet_elements(mesh: &TetMesh) -> Vec<TetElement> {
         .collect()
 }
 
-/// Lumped (diagonal) vertex masses: density * rest_volume / 4 to each corner of every tet (kg).
-pub fn lumped_masses(mesh: &TetMesh, density: f64) -> Vec<f64> {
+/// Lumped (diagonal) vertex masses (kg): each tet's [`TetElement::corner_mass`] to each of
+/// its corners; `elements` are the mesh's, in mesh order ([`tet_elements`]).
+pub fn lumped_masses(mesh: &TetMesh, elements: &[TetElement], density: f64) -> Vec<f64> {
     let mut m = vec![0.0; mesh.positions.len()];
-    for t in &mesh.tets {
-        let p = |i: usize| mesh.positions[t[i] as usize];
-        let v = crate::mesh::tet_mesh::tet_det(&p(0), &p(1), &p(2), &p(3)) / 6.0;
+    for (t, e) in mesh.tets.iter().zip(elements) {
         for &i in t {
-            m[i as usize] += 0.25 * density * v;
+            m[i as usize] += e.corner_mass(density);
         }
     }
     m
