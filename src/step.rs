@@ -78,12 +78,14 @@ pub enum SubstepFailure {
     Newton(NewtonFailure, u32),
     /// Points still violate by this much (m) after every outer pass.
     Penetration(f64, u32),
+    /// The friction problem was refused (e.g. a non-finite velocity or operator entry).
+    Friction(String, u32),
 }
 
 impl SubstepFailure {
     fn iterations(&self) -> u32 {
         match self {
-            SubstepFailure::Newton(_, k) | SubstepFailure::Penetration(_, k) => *k,
+            SubstepFailure::Newton(_, k) | SubstepFailure::Penetration(_, k) | SubstepFailure::Friction(_, k) => *k,
         }
     }
     fn describe(&self) -> String {
@@ -92,6 +94,7 @@ impl SubstepFailure {
             SubstepFailure::Penetration(d, _) => {
                 format!("points still penetrate by {d:e} m after {MAX_CONTACT_PASSES} contact passes")
             }
+            SubstepFailure::Friction(why, _) => format!("the friction problem was refused: {why}"),
         }
     }
 }
@@ -465,7 +468,8 @@ impl World {
                 &mut cache.chol,
                 h,
                 settings.friction_cone,
-            );
+            )
+            .map_err(|why| SubstepFailure::Friction(why, report.newton_iterations))?;
             round += 1;
             report.friction_seconds += friction_started.elapsed().as_secs_f64();
             if outcome.contacts.is_empty() {
@@ -685,10 +689,10 @@ fn friction_stage(
     chol: &mut SparseCholesky,
     h: f64,
     cone: crate::friction::ConeKind,
-) -> FrictionOutcome {
+) -> std::result::Result<FrictionOutcome, String> {
     let fc = contact_jacobian::friction_contacts(set, lambda, active, contacts, config);
     if fc.is_empty() {
-        return FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() };
+        return Ok(FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() });
     }
     // The implicit Delassus costs 3 solves per contact and is dense: beyond
     // IMPLICIT_DELASSUS_MAX_CONTACTS contacts or IMPLICIT_DELASSUS_MAX_WORK the lumped one
@@ -718,12 +722,10 @@ fn friction_stage(
     }
     let mu: Vec<f64> = fc.iter().map(|c| c.mu).collect();
     let fsettings = crate::friction::FrictionSettings { cone, ..Default::default() };
-    let r_new = match crate::friction::solve_tangential(&w, &b, &mu, &r_old, &fsettings) {
-        Ok(result) => result.impulses,
-        // a malformed problem (it cannot be, by construction): keep the solve's impulses
-        Err(_) => r_old.clone(),
-    };
-    FrictionOutcome { contacts: fc, r_old, r_new }
+    // refused only for non-finite data (well formed by construction otherwise): the
+    // substep fails and is split or rolled back, rather than dropping friction silently
+    let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &fsettings).map_err(|e| e.message)?.impulses;
+    Ok(FrictionOutcome { contacts: fc, r_old, r_new })
 }
 
 /// The contacts counted as active at the solution `x`: a non-negligible multiplier and the
