@@ -37,7 +37,7 @@ impl From<BodyId> for ScBodyId {
 /// Checks the handle `body` against `world`; returns the body's id and vertex count.
 pub(crate) fn check_body(world: &World, body: ScBodyId, name: &str) -> FfiResult<(BodyId, usize)> {
     let id = BodyId::from(body);
-    if !world.contains(id) {
+    let Ok(n) = world.vertex_count(id) else {
         let why = if body.generation == 0 { " (generation 0 is never valid)" } else { "" };
         return Err(Failure::new(
             SC_ERROR_INVALID_HANDLE,
@@ -47,8 +47,23 @@ pub(crate) fn check_body(world: &World, body: ScBodyId, name: &str) -> FfiResult
                 body.index, body.generation
             ),
         ));
-    }
-    Ok((id, world.vertex_count(id)?))
+    };
+    Ok((id, n))
+}
+
+/// The checks of every per-vertex get/set: `buffer` (named `name`) is not NULL unless
+/// `vertex_count` is 0, `body` is a body of `world`, and `vertex_count` is its vertex count.
+pub(crate) fn check_vertex_buffer<T>(
+    world: &World,
+    body: ScBodyId,
+    buffer: *const T,
+    vertex_count: usize,
+    name: &str,
+) -> FfiResult<BodyId> {
+    require_buffer(buffer, vertex_count, name, "vertex_count")?;
+    let (id, n) = check_body(world, body, "body")?;
+    check_vertex_count(vertex_count, n, "vertex_count")?;
+    Ok(id)
 }
 
 /// Removes a body, and with it its contacts.
@@ -160,9 +175,7 @@ pub unsafe extern "C" fn sc_body_get_positions(
 ) -> ScStatus {
     guard("sc_body_get_positions", || {
         let w = world_ref(world, "world")?;
-        require_buffer(out_positions, vertex_count, "out_positions", "vertex_count")?;
-        let (id, n) = check_body(w, body, "body")?;
-        check_vertex_count(vertex_count, n, "vertex_count")?;
+        let id = check_vertex_buffer(w, body, out_positions, vertex_count, "out_positions")?;
         write_points(out_positions, w.positions(id)?);
         Ok(())
     })
@@ -184,9 +197,7 @@ pub unsafe extern "C" fn sc_body_get_velocities(
 ) -> ScStatus {
     guard("sc_body_get_velocities", || {
         let w = world_ref(world, "world")?;
-        require_buffer(out_velocities, vertex_count, "out_velocities", "vertex_count")?;
-        let (id, n) = check_body(w, body, "body")?;
-        check_vertex_count(vertex_count, n, "vertex_count")?;
+        let id = check_vertex_buffer(w, body, out_velocities, vertex_count, "out_velocities")?;
         write_points(out_velocities, w.velocities(id)?);
         Ok(())
     })
@@ -207,9 +218,7 @@ pub unsafe extern "C" fn sc_body_set_velocities(
 ) -> ScStatus {
     guard("sc_body_set_velocities", || {
         let w = world_mut(world, "world")?;
-        require_buffer(velocities, vertex_count, "velocities", "vertex_count")?;
-        let (id, n) = check_body(w, body, "body")?;
-        check_vertex_count(vertex_count, n, "vertex_count")?;
+        let id = check_vertex_buffer(w, body, velocities, vertex_count, "velocities")?;
         w.set_velocities(id, &read_points(velocities, vertex_count))?;
         Ok(())
     })
@@ -231,9 +240,7 @@ pub unsafe extern "C" fn sc_body_set_positions(
 ) -> ScStatus {
     guard("sc_body_set_positions", || {
         let w = world_mut(world, "world")?;
-        require_buffer(positions, vertex_count, "positions", "vertex_count")?;
-        let (id, n) = check_body(w, body, "body")?;
-        check_vertex_count(vertex_count, n, "vertex_count")?;
+        let id = check_vertex_buffer(w, body, positions, vertex_count, "positions")?;
         w.set_positions(id, &read_points(positions, vertex_count))?;
         Ok(())
     })

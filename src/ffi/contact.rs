@@ -6,10 +6,10 @@
 //! then the pair itself (the same body twice, two kinematic bodies, a pair already declared;
 //! all SC_ERROR_INVALID_ARGUMENT).
 
-use super::args::{check_vertex_count, require, require_buffer, write_points};
-use super::body::{check_body, ScBodyId};
+use super::args::{require, write_points};
+use super::body::{check_body, check_vertex_buffer, ScBodyId};
 use super::defs::{check_def, Def};
-use super::status::{guard, guard_query, Failure, FfiResult, ScStatus, SC_ERROR_INTERNAL};
+use super::status::{guard, guard_query, Failure, FfiResult, ScStatus};
 use super::world::{world_mut, world_ref, ScWorld};
 use crate::contact::{ContactParams, SurfaceModel};
 
@@ -184,17 +184,8 @@ pub unsafe extern "C" fn sc_body_get_contact_impulses(
 ) -> ScStatus {
     guard("sc_body_get_contact_impulses", || {
         let w = world_ref(world, "world")?;
-        require_buffer(out_impulses, vertex_count, "out_impulses", "vertex_count")?;
-        let (id, n) = check_body(w, body, "body")?;
-        check_vertex_count(vertex_count, n, "vertex_count")?;
-        let impulses = w.contact_impulses(id)?;
-        if impulses.len() != n {
-            return Err(Failure::new(
-                SC_ERROR_INTERNAL,
-                format!("the body has {n} vertices but {} contact impulses", impulses.len()),
-            ));
-        }
-        write_points(out_impulses, impulses);
+        let id = check_vertex_buffer(w, body, out_impulses, vertex_count, "out_impulses")?;
+        write_points(out_impulses, w.contact_impulses(id)?);
         Ok(())
     })
 }

@@ -68,19 +68,16 @@ impl ScSolidDef {
     /// is reported): the doubles, then `model`, then the combination (NEO_HOOKEAN needs
     /// poisson_ratio >= 0).
     fn to_params(self) -> FfiResult<SolidParams> {
-        let model = model_from_c(self.model);
         let mut params = SolidParams {
             density: self.density,
             youngs_modulus: self.youngs_modulus,
             poisson_ratio: self.poisson_ratio,
             damping: self.damping,
-            model: ElasticModel::StableNeoHookean,
+            model: ElasticModel::StableNeoHookean, // valid with any valid doubles
         };
-        if model.is_err() {
-            params.validate()?;
-        }
-        params.model = model?;
-        params.validate()?;
+        params.validate()?; // the doubles
+        params.model = model_from_c(self.model)?;
+        params.validate()?; // the combination
         Ok(params)
     }
 }
