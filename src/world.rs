@@ -100,8 +100,9 @@ pub struct StepStats {
 /// Process-wide generation counter: ids are never reused, across worlds too.
 static NEXT_GENERATION: AtomicU32 = AtomicU32::new(1);
 
-fn next_generation() -> u32 {
-    NEXT_GENERATION.fetch_add(1, Ordering::Relaxed)
+/// The next unused generation; `None` once all 2^32 - 1 are spent (never wraps to reuse).
+fn next_generation() -> Option<u32> {
+    NEXT_GENERATION.fetch_update(Ordering::Relaxed, Ordering::Relaxed, |g| g.checked_add(1)).ok()
 }
 
 /// A simulation world.
@@ -214,8 +215,9 @@ impl World {
         self.pool.install(f)
     }
 
-    fn insert(&mut self, body: Body) -> BodyId {
-        let generation = next_generation();
+    fn insert(&mut self, body: Body) -> Result<BodyId> {
+        let generation = next_generation()
+            .ok_or_else(|| Error::internal("all 2^32 - 1 body generations of this process are used"))?;
         let index = match self.bodies.iter().position(|b| b.is_none()) {
             Some(i) => {
                 self.bodies[i] = Some(body);
@@ -229,7 +231,7 @@ impl World {
             }
         };
         self.topology_version += 1;
-        BodyId { index: index as u32, generation }
+        Ok(BodyId { index: index as u32, generation })
     }
 
     /// Adds a tetrahedral solid at rest in the shape given (which is its rest shape).
@@ -239,14 +241,14 @@ impl World {
         let solid = Solid::new(*params, mesh)?;
         let n = solid.mesh.vertex_count();
         let positions = solid.mesh.positions.clone();
-        Ok(self.insert(Body {
+        self.insert(Body {
             kind: BodyKind::Solid(solid),
             velocities: vec![Vec3::zeros(); n],
             external_forces: None,
             contact_impulses: vec![Vec3::zeros(); n],
             animated: Animated::none(n),
             positions,
-        }))
+        })
     }
 
     /// Adds a triangle mesh moved only by the host (all vertices animated, in mesh order).
@@ -254,14 +256,14 @@ impl World {
         let mesh = TriMesh::new(positions, triangles)?;
         let n = mesh.positions.len();
         let positions = mesh.positions.clone();
-        Ok(self.insert(Body {
+        self.insert(Body {
             kind: BodyKind::Kinematic(Kinematic { mesh }),
             velocities: vec![Vec3::zeros(); n],
             external_forces: None,
             contact_impulses: vec![Vec3::zeros(); n],
             animated: Animated::all(&positions),
             positions,
-        }))
+        })
     }
 
     /// Removes a body and every contact pair it is part of.
