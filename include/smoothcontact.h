@@ -88,7 +88,8 @@ typedef struct ScWorldDef {
   uint32_t friction_iterations;
   /**
    * Threads of the world's own pool. 0: the machine's available parallelism; 1: the
-   * calling thread only. Default 0. Results are bitwise identical for every value.
+   * calling thread only (no pool); at most 1024. Default 0. Results are bitwise
+   * identical for every value.
    */
   uint32_t thread_count;
   /**

@@ -29,7 +29,8 @@ pub struct ScWorldDef {
     /// Solve <-> friction passes per step, >= 1; default 1.
     pub friction_iterations: u32,
     /// Threads of the world's own pool. 0: the machine's available parallelism; 1: the
-    /// calling thread only. Default 0. Results are bitwise identical for every value.
+    /// calling thread only (no pool); at most 1024. Default 0. Results are bitwise
+    /// identical for every value.
     pub thread_count: u32,
     /// Set by sc_default_world_def; do not touch.
     pub internal_cookie: u32,
