@@ -13,6 +13,8 @@
 //! `--nocapture`); docs/stability.md tabulates them. Scenes where we produce garbage are
 //! `#[ignore = "known failure: ..."]` and document the current behaviour.
 
+mod common;
+use common::interface_depth;
 use smoothcontact::contact::{ContactParams, SurfaceModel};
 use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::{box_tets, ground_grid};
@@ -399,25 +401,7 @@ fn heavy_on_light(surface: SurfaceModel) -> Report {
         let ground_pen = (-min_over(w, &[bottom, top], |p| p.y)).max(0.0);
         // exact: the height of the upper block's downward-facing surface triangles above
         // each vertex (barycentric in the x-z projection)
-        let tp = w.positions(top).unwrap();
-        let bp = w.positions(bottom).unwrap();
-        let mut interface = 0.0f64;
-        for &i in &under {
-            let q = bp[i];
-            for tri in w.surface_triangles(top).unwrap() {
-                let [a, b, c] = tri.map(|k| tp[k as usize]);
-                if (b - a).cross(&(c - a)).y >= 0.0 {
-                    continue;
-                }
-                let d = (b.x - a.x) * (c.z - a.z) - (c.x - a.x) * (b.z - a.z);
-                let u = ((q.x - a.x) * (c.z - a.z) - (c.x - a.x) * (q.z - a.z)) / d;
-                let v = ((b.x - a.x) * (q.z - a.z) - (q.x - a.x) * (b.z - a.z)) / d;
-                if u >= 0.0 && v >= 0.0 && u + v <= 1.0 {
-                    let y = a.y + u * (b.y - a.y) + v * (c.y - a.y);
-                    interface = interface.max(q.y - y);
-                }
-            }
-        }
+        let interface = interface_depth(w, top, -1.0, bottom, &under).max(0.0);
         ground_pen.max(interface)
     });
     print("4 heavy on light (density 1e6 on 1e3), two-way pair", surface, &r, "");
