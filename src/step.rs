@@ -372,9 +372,8 @@ impl World {
         let mut report = SubstepReport::default();
         let mut lambda: Vec<f64> =
             set.rows.iter().map(|r| contacts[r.pair as usize].warm.get(&r.point).copied().unwrap_or(0.0)).collect();
-        // `friction`: the outcome of the last friction stage, and whether its impulses are
-        // already in the solved positions (applied as forces in a final solve) or still to
-        // be applied by the corrector.
+        // `friction`: the outcome of the last friction stage, its impulses in the solved
+        // positions (through the corrector, or as forces in a final solve).
         let mut friction: Option<FrictionOutcome> = None;
         let mut resolve_with: Option<FrictionOutcome> = None;
         let mut round = 0;
