@@ -194,35 +194,64 @@ class LatticeMesh:
         return (1.0 - w[0] - w[1] - w[2], w[0], w[1], w[2])
 
     def embed(self, points):
-        """For each point, (tet, (w0, w1, w2, w3)): the kept tet that contains it, or the
-        one it is least outside of among the nearest kept cells (weights then extrapolate).
-        Cells are searched in growing shells around the point's cell."""
+        """For each point, (tet, (w0, w1, w2, w3)): a kept tet that contains it, else a tet
+        of the kept cells nearest to it (weights then extrapolate; an affine motion of the
+        tet mesh still moves the point exactly). Cells are searched in growing shells around
+        the point's cell, one shell beyond the first hit (a cell there can be nearer)."""
         out = []
         h = self.cell_size
         o = self.origin
         for p in points:
-            # The point's cell, clamped into the lattice (every kept cell is then within
-            # max(shape) shells).
-            c = [min(self.shape[r] - 1, max(0, int(math.floor((p[r] - o[r]) / h)))) for r in range(3)]
-            best = None
-            found_at = None
-            for radius in range(max(self.shape) + 1):
-                for cell in _shell(c, radius):
-                    for tet in self._cell_tets.get(cell, ()):
-                        w = self.barycentric(tet, p)
-                        score = min(w)
-                        if best is None or score > best[0]:
-                            best = (score, tet, w)
-                if best is None:
-                    continue
-                # A containing tet ends the search (1e-9: rounding of points on a face);
-                # otherwise one more shell after the first hit, as a cell there can be closer.
-                if best[0] >= -1e-9 or (found_at is not None and radius > found_at):
-                    break
-                if found_at is None:
-                    found_at = radius
+            own = tuple(int(math.floor((p[r] - o[r]) / h)) for r in range(3))
+            best = self._best_tet(own, p) if own in self._cell_tets else None
+            if best is None or best[0] < -1e-9:  # 1e-9: rounding of points on a face
+                best = self._best_tet_near(own, p)
             out.append((best[1], best[2]))
         return out
+
+    def _best_tet(self, cell, p):
+        """(min weight, tet, weights) of the tet of cell with the largest minimum weight."""
+        best = None
+        for tet in self._cell_tets[cell]:
+            w = self.barycentric(tet, p)
+            if best is None or min(w) > best[0]:
+                best = (min(w), tet, w)
+        return best
+
+    def _best_tet_near(self, own, p):
+        """The best tet among the kept cells nearest to p (distance to the cell's box)."""
+        h = self.cell_size
+        o = self.origin
+        # The point's cell, clamped into the lattice: every kept cell is then within
+        # max(shape) shells of it.
+        c = [min(self.shape[r] - 1, max(0, own[r])) for r in range(3)]
+        found = []
+        found_at = None
+        for radius in range(max(self.shape) + 1):
+            for cell in _shell(c, radius):
+                if cell in self._cell_tets:
+                    d2 = 0.0
+                    for r in range(3):
+                        lo = o[r] + cell[r] * h
+                        gap = max(lo - p[r], 0.0, p[r] - lo - h)
+                        d2 += gap * gap
+                    found.append((d2, cell))
+            if found and found_at is None:
+                found_at = radius
+            elif found_at is not None:
+                break
+        found.sort()
+        nearest = found[0][0]
+        best = None
+        # Cells at (nearly) the nearest distance: a point nearest to a shared face, edge or
+        # corner is as near to every cell around it.
+        for d2, cell in found:
+            if d2 > nearest + 1e-12 * h * h and best is not None:
+                break
+            candidate = self._best_tet(cell, p)
+            if best is None or candidate[0] > best[0]:
+                best = candidate
+        return best
 
     def interpolate(self, embedding, positions):
         """The embedded points for tet-mesh positions (flat, 3 per vertex): a flat list."""

@@ -109,8 +109,11 @@ class Lattice(unittest.TestCase):
             q = f(p)
             for r in range(3):
                 self.assertAlmostEqual(out[3 * i + r], q[r], delta=1e-12)
-        # Vertices outside the kept cells use a nearby tet: weights stay bounded (the worst
-        # point is within about a cell of its tet, so no weight exceeds a few units).
+        # Vertices outside the kept cells use a tet of the nearest kept cell. The weights of
+        # a Kuhn tet of edge h are 1 - x, x - y, y - z, z (in units of h): gradients of norm
+        # <= sqrt(2) / h, so a point at distance d from its tet has weights <= 1 + sqrt(2) d / h.
+        # A surface vertex is within a cell diagonal (sqrt(3) h) of a kept cell, hence < 3.5;
+        # a search that picked a far tet would give weights of many units.
         self.assertLess(max(max(abs(x) for x in w) for _, w in emb), 4.0)
 
 
