@@ -17,6 +17,7 @@ from array import array
 
 import addon_utils
 import bpy
+import mathutils
 
 ADDON = "smoothcontact_blender"
 FPS, START, END, SUBSTEPS = 24, 1, 72, 2
@@ -40,7 +41,7 @@ def world_vertices(obj, frame):
     mesh.vertices.foreach_get("co", co)
     m = ev.matrix_world.copy()
     ev.to_mesh_clear()
-    return [tuple(m @ __import__("mathutils").Vector(co[n : n + 3])) for n in range(0, len(co), 3)]
+    return [tuple(m @ mathutils.Vector(co[n : n + 3])) for n in range(0, len(co), 3)]
 
 
 def max_distance(a, b):

@@ -50,6 +50,7 @@ __all__ = [
     "NEO_HOOKEAN",
     "SURFACE_SMOOTH",
     "SURFACE_POLYGONAL",
+    "tetmesh",
 ]
 
 # Status values (ScStatus).
@@ -616,3 +617,5 @@ class ImplicitSurface:
         _check(status, "sc_implicit_surface_potential")
         return phi, grad
 
+
+from . import tetmesh  # noqa: E402,F401  (pure Python: loads no library)
