@@ -269,13 +269,18 @@ def bake(context, library_path=""):
     dt = 1.0 / (fps * substeps)
     gravity = tuple(scene.gravity) if scene.use_gravity else (0.0, 0.0, 0.0)
 
-    free_bake(scene)
     saved_frame = scene.frame_current
     clock = time.perf_counter()
+    wm = context.window_manager
+    wm.progress_begin(start, end)
     try:
+        # A bake left on an object that is no longer SOLID would show in its evaluated mesh.
+        free_bake(scene, [o for o in scene.objects if o.smoothcontact.kind != "SOLID"])
         scene.frame_set(start)
         depsgraph = context.evaluated_depsgraph_get()
+        # Building the bodies checks the scene; a refused scene keeps its previous bake.
         bodies = [KINDS[o.smoothcontact.kind](sc, o, depsgraph) for o in objects]
+        free_bake(scene, [b.obj for b in bodies if isinstance(b, SolidAdapter)])
         meshing = time.perf_counter() - clock
         try:
             world = sc.World(
@@ -297,6 +302,7 @@ def bake(context, library_path=""):
                 b.record()
             failure = None
             for frame in range(start + 1, end + 1):
+                wm.progress_update(frame)
                 scene.frame_set(frame)
                 depsgraph = context.evaluated_depsgraph_get()
                 for b in bodies:
@@ -314,6 +320,7 @@ def bake(context, library_path=""):
         for b in bodies:
             b.store(start)
     finally:
+        wm.progress_end()
         scene.frame_set(saved_frame)
     seconds = time.perf_counter() - clock
     settings.bake_seconds = seconds
@@ -351,11 +358,11 @@ def _declare_contacts(sc, world, a, b):
             raise BakeError("smoothcontact: contact %s / %s: %s" % (surface.obj.name, points.obj.name, e))
 
 
-def free_bake(scene):
-    """Removes the baked shape keys (and their action) of every mesh object of the scene;
-    returns how many objects had a bake."""
+def free_bake(scene, objects=None):
+    """Removes the baked shape keys (and their action) of the given objects (default: every
+    object of the scene); returns how many objects had a bake."""
     count = 0
-    for obj in scene.objects:
+    for obj in scene.objects if objects is None else objects:
         if obj.type != "MESH" or obj.data.shape_keys is None:
             continue
         key = obj.data.shape_keys

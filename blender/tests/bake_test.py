@@ -4,8 +4,8 @@
     blender -b --factory-startup --python-exit-code 1 --python blender/tests/bake_test.py
 
 A soft 0.2 m cube (rho 1000, E 1e5, nu 0.4, mu 0.5) falls from 0.1 m onto a kinematic
-1 m grid that slides 0.2 m along +x between frames 20 and 50 (Blender's default Bezier
-easing); 72 frames at 24 fps, 2 substeps. Every check raises AssertionError (exit code 1);
+1 m grid that slides 0.2 m along +x between frames 20 and 50 (object transform, Blender's
+default Bezier easing) and is lifted 5 cm by a shape key between frames 52 and 62; 72 frames at 24 fps, 2 substeps. Every check raises AssertionError (exit code 1);
 the last line printed on success is SC_BLENDER_TEST_OK.
 """
 
@@ -21,7 +21,7 @@ import mathutils
 
 ADDON = "smoothcontact_blender"
 FPS, START, END, SUBSTEPS = 24, 1, 72, 2
-SIZE, DROP, SLIDE = 0.2, 0.1, 0.2
+SIZE, DROP, SLIDE, LIFT = 0.2, 0.1, 0.2, 0.05
 
 
 def check(ok, what, value, bound):
@@ -64,6 +64,16 @@ def build_scene():
     ground.keyframe_insert("location", index=0, frame=20)
     ground.location.x = SLIDE
     ground.keyframe_insert("location", index=0, frame=50)
+    # A deformation too (KINEMATIC follows the evaluated mesh, not only the transform): a
+    # shape key lifts the whole grid by LIFT between frames 52 and 62.
+    ground.shape_key_add(name="Basis", from_mix=False)
+    lifted = ground.shape_key_add(name="Lifted", from_mix=False)
+    for point in lifted.data:
+        point.co.z += LIFT
+    lifted.value = 0.0
+    lifted.keyframe_insert("value", frame=52)
+    lifted.value = 1.0
+    lifted.keyframe_insert("value", frame=62)
 
     bpy.ops.mesh.primitive_cube_add(size=SIZE, location=(0.0, 0.0, DROP + SIZE / 2))
     cube = bpy.context.active_object
@@ -135,6 +145,7 @@ def main():
     # (measured: 0.06 mm).
     moved = sum(p[0] for p in last) / len(last) - sum(p[0] for p in first) / len(first)
     check(abs(plane_x - SLIDE) < 1e-6, "plane x at the last frame - 0.2 m", plane_x - SLIDE, 1e-6)
+    check(abs(plane_z - LIFT) < 1e-6, "plane height at the last frame - 0.05 m (shape key)", plane_z - LIFT, 1e-6)
     check(abs(moved - SLIDE) < 1e-3, "cube centre x displacement - plane displacement (m)", moved - SLIDE, 1e-3)
 
     # Scrubbing back shows the first frame (float rounding of the local <-> world maps).
@@ -149,12 +160,7 @@ def main():
     check(max_distance(world_vertices(cube, END), last) < 1e-6, "reloaded without the add-on: last frame unchanged", max_distance(world_vertices(cube, END), last), 1e-6)
     addon_utils.enable(ADDON, default_set=True)
 
-    # free_bake removes the keys: the cube is back to its rest shape at every frame.
-    assert bpy.ops.smoothcontact.free_bake() == {"FINISHED"}
-    check(cube.data.shape_keys is None, "free_bake: shape keys left", 0 if cube.data.shape_keys is None else len(cube.data.shape_keys.key_blocks), 0)
-    check(max_distance(world_vertices(cube, END), first) < 1e-6, "free_bake: last frame shows the rest shape", max_distance(world_vertices(cube, END), first), 1e-6)
-
-    # Bad input is refused with a message naming the object, and nothing is baked.
+    # Bad input is refused with a message naming the object, and the previous bake stays.
     bpy.ops.mesh.primitive_plane_add(size=0.5, location=(0.0, 0.0, 1.0))
     sheet = bpy.context.active_object
     sheet.name = "OpenSheet"
@@ -167,7 +173,18 @@ def main():
         raise AssertionError("baking an open surface as SOLID did not fail")
     print("refused:", message)
     assert "OpenSheet" in message and "cannot tet-mesh" in message, message
-    assert cube.data.shape_keys is None and sheet.data.shape_keys is None
+    assert sheet.data.shape_keys is None
+    keys = len(cube.data.shape_keys.key_blocks)
+    check(keys == END - START + 2, "refused bake: baked keys kept (frames + Basis)", keys, END - START + 2)
+    check(max_distance(world_vertices(cube, END), last) < 1e-6, "refused bake: last frame unchanged", max_distance(world_vertices(cube, END), last), 1e-6)
+    bpy.data.objects.remove(sheet)
+
+    # free_bake removes the keys: the cube is back to its rest shape at every frame.
+    assert bpy.ops.smoothcontact.free_bake() == {"FINISHED"}
+    check(cube.data.shape_keys is None, "free_bake: shape keys left", 0 if cube.data.shape_keys is None else len(cube.data.shape_keys.key_blocks), 0)
+    check(max_distance(world_vertices(cube, END), first) < 1e-6, "free_bake: last frame shows the rest shape", max_distance(world_vertices(cube, END), first), 1e-6)
+    ground_keys = [kb.name for kb in bpy.data.objects["Ground"].data.shape_keys.key_blocks]
+    assert ground_keys == ["Basis", "Lifted"], "free_bake touched the ground's own keys: %s" % ground_keys
 
     addon_utils.disable(ADDON, default_set=True)
     assert not hasattr(bpy.types.Object, "smoothcontact"), "unregister left obj.smoothcontact"
