@@ -301,6 +301,7 @@ def bake(context, library_path=""):
             for b in bodies:
                 b.record()
             failure = None
+            solver = 0.0
             for frame in range(start + 1, end + 1):
                 wm.progress_update(frame)
                 scene.frame_set(frame)
@@ -312,6 +313,7 @@ def bake(context, library_path=""):
                         for b in bodies:
                             b.substep((s + 1) / substeps)
                         world.step(dt)
+                        solver += world.stats().seconds
                 except sc.Error as e:
                     failure = "smoothcontact: frame %d: %s (frames %d..%d are stored)" % (frame, e, start, frame - 1)
                     break
@@ -329,12 +331,13 @@ def bake(context, library_path=""):
     if failure:
         raise BakeError(failure)
     tets = sum(b.lattice.tet_count for b in solids)
-    return "smoothcontact: baked %d frames of %d object(s), %d tets, in %.2f s (meshing %.2f s)" % (
+    return "smoothcontact: baked %d frames of %d object(s), %d tets, in %.2f s (meshing %.2f s, solver %.2f s)" % (
         len(solids[0].frames),
         len(bodies),
         tets,
         seconds,
         meshing,
+        solver,
     )
 
 
