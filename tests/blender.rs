@@ -122,3 +122,25 @@ fn the_addon_zip_installs_and_bakes_with_its_bundled_library() {
         "SC_ZIP_TEST_OK",
     );
 }
+
+/// Pinning: a soft cube hangs from a vertex group while its object slides; the pinned
+/// corners follow the transform exactly and the stored frames account for the moving
+/// object (blender/tests/pin_test.py).
+#[test]
+fn pinned_vertices_follow_the_animated_object() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scripts = fresh_dir("blender_pin_scripts");
+    let addons = scripts.join("addons");
+    std::fs::create_dir_all(&addons).expect("create the add-ons directory");
+    std::os::unix::fs::symlink(
+        root.join("blender").join("smoothcontact_blender"),
+        addons.join("smoothcontact_blender"),
+    )
+    .expect("link the add-on into the user scripts directory");
+    let lib = library();
+    run_blender(
+        &root.join("blender").join("tests").join("pin_test.py"),
+        &[("BLENDER_USER_SCRIPTS", Some(scripts.as_os_str())), ("SMOOTHCONTACT_LIB", Some(lib.as_os_str()))],
+        "SC_PIN_TEST_OK",
+    );
+}

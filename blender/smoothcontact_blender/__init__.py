@@ -3,7 +3,8 @@ geometry with the smoothcontact library (through its ctypes binding, python/smoo
 
 Per object (Properties > Physics > smoothcontact): ``obj.smoothcontact.kind`` is 'NONE',
 'SOLID' (a closed surface mesh simulated as an elastic solid, tet-meshed by the add-on) or
-'KINEMATIC' (follows its animation: transform, modifiers, deformation). Scene settings:
+'KINEMATIC' (follows its animation: transform, modifiers, deformation). A SOLID's pin
+group (a vertex group) follows the object's animated transform. Scene settings:
 ``scene.smoothcontact.substeps`` and the solver's tolerance and iteration limits.
 ``bpy.ops.smoothcontact.bake()`` simulates frame_start..frame_end and stores every frame as a
 shape key of each SOLID object (keyed: value 1 on its frame, 0 on its neighbours), so the
@@ -68,6 +69,11 @@ class SmoothContactObjectSettings(bpy.types.PropertyGroup):
         default=6,
         min=1,
         soft_max=40,
+    )
+    pin_group: StringProperty(
+        name="Pin group",
+        description="Vertex group whose vertices (weight >= 0.5) follow the object's animated transform",
+        default="",
     )
     initial_velocity: FloatVectorProperty(
         name="Initial velocity", description="m/s, world axes", default=(0.0, 0.0, 0.0), subtype="VELOCITY", size=3
@@ -163,6 +169,7 @@ class SMOOTHCONTACT_PT_physics(bpy.types.Panel):
             col.prop(s, "poisson_ratio")
             col.prop(s, "damping")
             col.prop(s, "resolution")
+            col.prop_search(s, "pin_group", context.object, "vertex_groups")
             col.prop(s, "initial_velocity")
             if s.baked_tets:
                 col.label(text="Baked with %d tets" % s.baked_tets)

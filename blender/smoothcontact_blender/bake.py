@@ -99,7 +99,11 @@ def _friction(a, b):
 class SolidAdapter:
     """A closed surface mesh simulated as an elastic solid: a Kuhn-lattice tet mesh of its
     inside at frame_start (world space), its vertices embedded in the tets. The base mesh
-    (obj.data, without modifiers) is simulated; its transform at frame_start places it."""
+    (obj.data, without modifiers) is simulated; its transform at frame_start places it.
+    Each frame is stored in the object's local space of that frame, so an animated
+    transform does not move the result. With a pin group, the 4 tet-mesh vertices of the
+    tet that each pinned vertex (weight >= 0.5) is embedded in follow the object's animated
+    transform (rigidly, from their frame_start place)."""
 
     def __init__(self, sc, obj, depsgraph):
         from smoothcontact.tetmesh import LatticeMesh
@@ -116,19 +120,40 @@ class SolidAdapter:
         co, tris = _mesh_arrays(mesh)
         if len(tris) == 0:
             raise BakeError("%s: SOLID needs a closed surface mesh with faces; it has none" % obj.name)
-        self.rows = _matrix_rows(obj.matrix_world)
-        self.inverse = _matrix_rows(obj.matrix_world.inverted_safe())
-        world = _transform(self.rows, co)
+        matrix = obj.evaluated_get(depsgraph).matrix_world.copy()
+        self.start_inverse = _matrix_rows(matrix.inverted_safe())
+        self.inverse = self.start_inverse  # of the current frame
+        world = _transform(_matrix_rows(matrix), co)
         points = [tuple(world[n : n + 3]) for n in range(0, len(world), 3)]
-        triangles = _oriented(tris, obj.matrix_world)
+        triangles = _oriented(tris, matrix)
         triangles = [tuple(triangles[n : n + 3]) for n in range(0, len(triangles), 3)]
         try:
             self.lattice = LatticeMesh(points, triangles, settings.resolution)
         except ValueError as e:
             raise BakeError("%s: cannot tet-mesh it (resolution %d): %s" % (obj.name, settings.resolution, e))
         self.embedding = self.lattice.embed(points)
+        self.pins = self._pinned_lattice_vertices(mesh, settings.pin_group)
+        x = self.lattice.positions
+        self.pin_rest = [x[3 * v + r] for v in self.pins for r in range(3)]
+        self.pin_targets = self.pin_prev = self.pin_rest
         self.frames = []
         self.body = None
+
+    def _pinned_lattice_vertices(self, mesh, group_name):
+        if not group_name:
+            return []
+        group = self.obj.vertex_groups.get(group_name)
+        if group is None:
+            raise BakeError("%s: pin group %r is not a vertex group of the object" % (self.obj.name, group_name))
+        pinned = set()
+        for v in mesh.vertices:
+            for g in v.groups:
+                if g.group == group.index and g.weight >= 0.5:
+                    tet = self.embedding[v.index][0]
+                    pinned.update(self.lattice.tets[4 * tet : 4 * tet + 4])
+        if not pinned:
+            raise BakeError("%s: pin group %r has no vertex of weight >= 0.5" % (self.obj.name, group_name))
+        return sorted(pinned)
 
     def add(self, sc, world):
         s = self.obj.smoothcontact
@@ -144,18 +169,26 @@ class SolidAdapter:
             v = tuple(s.initial_velocity)
             if any(v):
                 self.body.set_velocities(list(v) * self.lattice.vertex_count)
+            if self.pins:
+                self.body.set_animated_vertices(self.pins)
         except sc.Error as e:
             raise BakeError("%s: %s" % (self.obj.name, e))
         s.baked_tets = self.lattice.tet_count
 
     def begin_frame(self, depsgraph):
-        pass
+        matrix = self.obj.evaluated_get(depsgraph).matrix_world.copy()
+        self.inverse = _matrix_rows(matrix.inverted_safe())
+        if self.pins:
+            self.pin_prev = self.pin_targets
+            self.pin_targets = _transform(_matrix_rows(matrix), _transform(self.start_inverse, self.pin_rest))
 
     def substep(self, alpha):
-        pass
+        if self.pins:
+            p, q = self.pin_prev, self.pin_targets
+            self.body.set_animated_positions([a + alpha * (b - a) for a, b in zip(p, q)])
 
     def record(self):
-        self.frames.append(self.lattice.interpolate(self.embedding, self.body.positions()))
+        self.frames.append((self.lattice.interpolate(self.embedding, self.body.positions()), self.inverse))
 
     def store(self, first_frame):
         """Writes frame k as shape key sc_frame_<k>, keyed 1 at k and 0 at k -/+ 1 (linear:
@@ -166,10 +199,10 @@ class SolidAdapter:
             obj.shape_key_add(name="Basis", from_mix=False)
             obj.smoothcontact.created_basis = True
         names = []
-        for n, world in enumerate(self.frames):
+        for n, (world, inverse) in enumerate(self.frames):
             frame = first_frame + n
             kb = obj.shape_key_add(name="%s%05d" % (FRAME_KEY_PREFIX, frame), from_mix=False)
-            kb.data.foreach_set("co", array("f", _transform(self.inverse, world)))
+            kb.data.foreach_set("co", array("f", _transform(inverse, world)))
             kb.value = 0.0
             names.append((kb.name, frame))
         key = obj.data.shape_keys
