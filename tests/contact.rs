@@ -68,6 +68,7 @@ fn resting_block_impulses_balance_its_weight() {
                 assert!(st.active_contacts > 0);
             }
         }
+        common::fingerprint(&format!("contact resting {surface:?}"), &w);
         // at rest on the plane: the bottom stays at y = 0 to the tolerance
         let min_y = w.positions(block).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y));
         assert!(min_y > -tol_len(&w, block) * 1.0001 && min_y < 1e-4, "{surface:?}: bottom at {min_y}");
@@ -93,6 +94,7 @@ fn dropped_block_never_penetrates() {
             assert!(y >= -tol * 1.0001, "{surface:?} step {step}: vertex at y = {y:e}, tol {tol:e}");
             landed |= st.active_contacts > 0;
         }
+        common::fingerprint(&format!("contact dropped {surface:?}"), &w);
         assert!(landed, "{surface:?}: never touched the ground");
         let min_y = w.positions(block).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y));
         assert!(min_y > -tol_len(&w, block) * 1.0001 && min_y < 2e-3, "{surface:?}: bottom at {min_y}");
@@ -124,6 +126,7 @@ fn soft_ball_on_a_plane_matches_hertz_contact_radius() {
         for _ in 0..30 {
             w.step(dt).unwrap();
         }
+        common::fingerprint(&format!("contact hertz n {n}"), &w);
         let f = w.masses(ball).unwrap().iter().sum::<f64>() * G;
         let x = w.positions(ball).unwrap();
         let imp = w.contact_impulses(ball).unwrap();
@@ -202,6 +205,7 @@ fn two_soft_blocks_stack() {
         assert!(d1 <= tol * 1.0001 && d2 <= tol * 1.0001, "step {step}: interface depths {d1:e} / {d2:e}, tol {tol:e}");
         worst = (worst.0.max(d1), worst.1.max(d2), worst.2.min(ground));
     }
+    common::fingerprint("contact stack", &w);
     eprintln!(
         "stack: worst interface depth {:.2e} m (lower into upper) / {:.2e} m (upper into lower), min y {:.2e} m, tol {:.2e} m",
         worst.0,
@@ -280,6 +284,7 @@ fn linearised_and_nonlinear_constraints_on_a_curved_surface() {
                 assert!(poly <= tol * 1.0001, "nonlinear {nonlinear}, step {step}: {x:?} {poly:e} inside the dome");
             }
         }
+        common::fingerprint(&format!("contact dome nonlinear {nonlinear}"), &w);
         eprintln!(
             "dome nonlinear {nonlinear}: sagitta {sagitta:.3e} m, tol {:.2e}, worst depth below r - s {worst_sphere:.3e}, inside the polyhedron {worst_poly:.3e}",
             tol_len(&w, block)

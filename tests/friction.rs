@@ -2,6 +2,7 @@
 //! E = 1e5 Pa, nu = 0.4, rho = 1000) on a kinematic plane, g = 9.81. The slope is made by
 //! tilting gravity (the same physics as tilting the plane, and exact for every azimuth).
 
+mod common;
 use smoothcontact::contact::{ContactParams, SurfaceModel};
 use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::{box_tets, ground_grid};
@@ -48,6 +49,7 @@ fn block_sticks_below_the_friction_angle() {
         let v = mean_velocity(&w, block);
         assert!(v.norm() < 1e-5, "creeping at {:?}", v);
     }
+    common::fingerprint("friction sticks", &w);
     let drift = (w.positions(block).unwrap()[0] - x_settled).norm();
     assert!(drift < 1e-5, "moved {drift} m in 0.5 s");
 }
@@ -68,6 +70,7 @@ fn block_slides_with_the_coulomb_acceleration() {
             v_mid = mean_velocity(&w, block).x;
         }
     }
+    common::fingerprint("friction slides", &w);
     let a = (mean_velocity(&w, block).x - v_mid) / (30.0 * dt);
     assert!((a - expect).abs() < 0.02 * expect, "a = {a}, expected {expect}");
 }
@@ -94,6 +97,7 @@ fn slide_accelerations(cone: smoothcontact::friction::ConeKind, azimuths: usize)
                     v_mid = mean_velocity(&w, block).dot(&downhill);
                 }
             }
+            common::fingerprint(&format!("friction slide {cone:?} azimuth {k}"), &w);
             (mean_velocity(&w, block).dot(&downhill) - v_mid) / (20.0 * dt)
         })
         .collect()
@@ -143,6 +147,7 @@ fn onset_of_sliding_is_independent_of_mass() {
             w.set_gravity(g).unwrap();
             w.step(dt).unwrap();
             if mean_velocity(&w, block).x > 1e-3 {
+                common::fingerprint(&format!("friction onset rho {density}"), &w);
                 return theta.to_degrees();
             }
         }
@@ -203,6 +208,7 @@ fn soft_block_drags_the_block_under_it() {
             v_mid = (mean_velocity(&w, top).x, mean_velocity(&w, bottom).x);
         }
     }
+    common::fingerprint("friction drag", &w);
     let (vt, vb) = (mean_velocity(&w, top).x, mean_velocity(&w, bottom).x);
     let expect = f_total / (m_top + m_bottom);
     let (at, ab) = ((vt - v_mid.0) / (20.0 * dt), (vb - v_mid.1) / (20.0 * dt));
@@ -252,6 +258,7 @@ fn block_on_a_conveyor_accelerates_at_mu_g_then_moves_with_it() {
             v30 = v.x;
         }
     }
+    common::fingerprint("friction conveyor", &w);
     let a = (v30 - v5) / (25.0 * dt);
     let expect = mu * G;
     let v = mean_velocity(&w, block);

@@ -14,7 +14,7 @@
 //! `#[ignore = "known failure: ..."]` and document the current behaviour.
 
 mod common;
-use common::interface_depth;
+use common::{fingerprint_into, interface_depth, print_fingerprint, FNV_OFFSET};
 use smoothcontact::contact::{ContactParams, SurfaceModel};
 use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::{box_tets, ground_grid};
@@ -86,6 +86,8 @@ struct Report {
     nan: bool,
     /// The first failed step: (index, kind, message, world unchanged?).
     failure: Option<(usize, ErrorKind, String, bool)>,
+    /// The state of every body after every step, hashed (common::fingerprint_into).
+    fingerprint: u64,
 }
 
 impl Report {
@@ -135,7 +137,7 @@ impl Report {
 /// Steps `steps` times; `geo(w)` is the scene's own measure of penetration depth (m).
 /// Stops at the first failed step (after checking it left the world unchanged).
 fn run(w: &mut World, solids: &[BodyId], dt: f64, steps: usize, mut geo: impl FnMut(&World) -> f64) -> Report {
-    let mut r = Report::default();
+    let mut r = Report { fingerprint: FNV_OFFSET, ..Default::default() };
     let (ke0, pe0) = energies(w, solids);
     let weight: f64 = solids.iter().map(|&id| w.masses(id).unwrap().iter().sum::<f64>()).sum::<f64>() * G;
     let diag = tol_len(w, solids) / w.settings().tolerance;
@@ -151,6 +153,7 @@ fn run(w: &mut World, solids: &[BodyId], dt: f64, steps: usize, mut geo: impl Fn
             }
             Ok(()) => {
                 r.steps_ok += 1;
+                r.fingerprint = fingerprint_into(r.fingerprint, w);
                 let finite = solids.iter().all(|&id| {
                     w.positions(id)
                         .unwrap()
@@ -180,6 +183,7 @@ fn run(w: &mut World, solids: &[BodyId], dt: f64, steps: usize, mut geo: impl Fn
 
 fn print(scene: &str, surface: SurfaceModel, r: &Report, extra: &str) {
     eprintln!("STABILITY | {scene} | {} | {}{extra}", model_name(surface), r.outcome());
+    print_fingerprint(&format!("{scene} {}", model_name(surface)), r.fingerprint);
 }
 
 /// Only for the scenes docs/stability.md records as clean failures (polygonal 5a two-way
@@ -279,6 +283,7 @@ fn merge(r: &mut Report, r2: Report) {
     r.max_energy_growth = r.max_energy_growth.max(r2.max_energy_growth);
     r.nan |= r2.nan;
     r.failure = r.failure.take().or(r2.failure);
+    r.fingerprint = r.fingerprint.rotate_left(1) ^ r2.fingerprint;
 }
 
 fn large_dt_slide(surface: SurfaceModel) {

@@ -1,4 +1,6 @@
-//! Geometric checks shared by the integration tests (each test file includes this module).
+//! Geometric checks shared by the integration tests (each test file includes this module),
+//! and a fingerprint of a world's state for checking that a refactor changes no bits.
+#![allow(dead_code)] // each test file uses only some of these helpers
 
 use smoothcontact::{BodyId, World};
 
@@ -29,4 +31,39 @@ pub fn interface_depth(w: &World, sb: BodyId, facing: f64, pb: BodyId, points: &
         }
     }
     depth
+}
+
+/// FNV-1a over the f64 bits of every live body's positions, velocities and contact
+/// impulses (slot order), folded into `seed`: equal fingerprints mean bitwise-equal state
+/// (up to a 64-bit collision). Seed with [`FNV_OFFSET`], or with the previous value to
+/// fingerprint a whole run step by step.
+pub fn fingerprint_into(seed: u64, w: &World) -> u64 {
+    let mut h = seed;
+    let ids: Vec<BodyId> = w.bodies().map(|(id, _)| id).collect();
+    for id in ids {
+        let buffers = [w.positions(id).unwrap(), w.velocities(id).unwrap(), w.contact_impulses(id).unwrap()];
+        for p in buffers.iter().flat_map(|b| b.iter()) {
+            for c in p.iter() {
+                for byte in c.to_bits().to_le_bytes() {
+                    h ^= byte as u64;
+                    h = h.wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        }
+    }
+    h
+}
+
+/// The FNV-1a 64-bit offset basis: the seed of a fresh fingerprint.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// Prints `FINGERPRINT | label | hash` (visible with `--nocapture`): compare the lines
+/// before and after a change that must not change results.
+pub fn print_fingerprint(label: &str, hash: u64) {
+    eprintln!("FINGERPRINT | {label} | {hash:016x}");
+}
+
+/// Prints the fingerprint of the world's current state.
+pub fn fingerprint(label: &str, w: &World) {
+    print_fingerprint(label, fingerprint_into(FNV_OFFSET, w));
 }
