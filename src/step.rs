@@ -101,8 +101,7 @@ impl SubstepFailure {
 
 /// The dynamic state a failed step restores.
 struct Snapshot {
-    warm: Vec<std::collections::HashMap<u32, f64>>,
-    carried: Vec<std::collections::HashMap<u32, forwarding::Carried>>,
+    memory: Vec<HashMap<u32, contact::PointMemory>>,
     positions: Vec<Option<Vec<Vec3>>>,
     velocities: Vec<Option<Vec<Vec3>>>,
     impulses: Vec<Option<Vec<Vec3>>>,
@@ -111,17 +110,15 @@ struct Snapshot {
 impl Snapshot {
     fn take(bodies: &[Option<Body>], contacts: &[crate::contact::ContactPair]) -> Snapshot {
         Snapshot {
-            warm: contacts.iter().map(|c| c.warm.clone()).collect(),
-            carried: contacts.iter().map(|c| c.carried.clone()).collect(),
+            memory: contacts.iter().map(|c| c.memory.clone()).collect(),
             positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
             velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
             impulses: bodies.iter().map(|b| b.as_ref().map(|b| b.contact_impulses.clone())).collect(),
         }
     }
     fn restore(&self, bodies: &mut [Option<Body>], contacts: &mut [crate::contact::ContactPair]) {
-        for ((c, w), f) in contacts.iter_mut().zip(&self.warm).zip(&self.carried) {
-            c.warm.clone_from(w);
-            c.carried.clone_from(f);
+        for (c, m) in contacts.iter_mut().zip(&self.memory) {
+            c.memory.clone_from(m);
         }
         for (i, b) in bodies.iter_mut().enumerate() {
             if let Some(b) = b {
@@ -370,8 +367,11 @@ impl World {
             }
         }
         let mut report = SubstepReport::default();
-        let mut lambda: Vec<f64> =
-            set.rows.iter().map(|r| contacts[r.pair as usize].warm.get(&r.point).copied().unwrap_or(0.0)).collect();
+        let mut lambda: Vec<f64> = set
+            .rows
+            .iter()
+            .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.multiplier))
+            .collect();
         // `friction`: the outcome of the last friction stage, its impulses in the solved
         // positions (through the corrector, or as forces in a final solve).
         let mut friction: Option<FrictionOutcome> = None;
@@ -514,11 +514,10 @@ impl World {
             active_rows(&set, &x, &lambda, NEGLIGIBLE_MULTIPLIER * force_scale, tol_len).iter().filter(|&&a| a).count()
                 as u32;
         for c in contacts.iter_mut() {
-            c.warm.clear();
-            c.carried.clear();
+            c.forget();
         }
         for (r, &l) in set.rows.iter().zip(&lambda) {
-            contacts[r.pair as usize].warm.insert(r.point, l);
+            contacts[r.pair as usize].memory.entry(r.point).or_default().multiplier = l;
         }
         // impulses: the normal ones of the solve, plus friction (the tangential projection
         // keeps the normal impulses, so friction adds tangential ones only)
@@ -533,8 +532,8 @@ impl World {
             contact_jacobian::add_impulses(&f.contacts, &tangential, &mut impulses);
             for (i, c) in f.contacts.iter().enumerate() {
                 let carried =
-                    forwarding::Carried { force: f.tangential_force(i, h), normal: c.frame.row(0).transpose() };
-                contacts[c.pair as usize].carried.insert(c.point, carried);
+                    contact::CarriedFriction { force: f.tangential_force(i, h), normal: c.frame.row(0).transpose() };
+                contacts[c.pair as usize].memory.entry(c.point).or_default().friction = Some(carried);
             }
         }
         // commit
@@ -619,8 +618,7 @@ impl World {
                 // the bodies moved (as with set_positions): carried friction and warm starts
                 // belong to the old pose
                 for c in self.contacts.iter_mut() {
-                    c.carried.clear();
-                    c.warm.clear();
+                    c.forget();
                 }
                 Ok(report)
             }

@@ -340,8 +340,7 @@ impl World {
         Self::check_count(self.body(id)?, p.len())?;
         check_finite_points("positions", p)?;
         for c in self.contacts.iter_mut().filter(|c| c.surface_body == id || c.point_body == id) {
-            c.carried.clear();
-            c.warm.clear();
+            c.forget();
         }
         let body = self.body_mut(id)?;
         body.positions.copy_from_slice(p);
@@ -419,8 +418,7 @@ impl World {
             params: *params,
             surface,
             points,
-            warm: Default::default(),
-            carried: Default::default(),
+            memory: Default::default(),
         });
         Ok(())
     }

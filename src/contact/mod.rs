@@ -8,9 +8,12 @@ pub mod surface;
 pub use constraints::{ContactRow, ContactSet};
 pub use surface::ContactSurface;
 
+use std::collections::HashMap;
+
 use crate::body::BodyId;
 use crate::error::{Error, Result};
 pub use crate::implicit::KernelKind;
+use crate::math::Vec3;
 
 /// Which potential a pair's surface uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,9 +86,34 @@ pub struct ContactPair {
     pub surface: ContactSurface,
     /// The vertices of the point body that act as contact points.
     pub points: Vec<u32>,
-    /// Multipliers (N) of the last committed substep by contact point: the next solve's
-    /// warm start.
-    pub warm: std::collections::HashMap<u32, f64>,
-    /// Friction carried into the next step, by contact point.
-    pub carried: std::collections::HashMap<u32, crate::friction::forwarding::Carried>,
+    /// What the last committed substep left at each contact point (by point): the next
+    /// solve's warm start and the friction carried into the next step.
+    pub memory: HashMap<u32, PointMemory>,
+}
+
+impl ContactPair {
+    /// Forgets the multipliers and carried friction (the bodies moved, or a new pose).
+    pub fn forget(&mut self) {
+        self.memory.clear();
+    }
+}
+
+/// One contact point's record from the last committed substep.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointMemory {
+    /// The constraint's multiplier (N): the next solve's warm start (0 where the point was
+    /// not constrained).
+    pub multiplier: f64,
+    /// The friction it carries into the next step, if it had friction.
+    pub friction: Option<CarriedFriction>,
+}
+
+/// Friction carried by one contact point into the next step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CarriedFriction {
+    /// The friction force (N, world axes): the step's friction impulse over its length,
+    /// so that a next step of another length carries the same force.
+    pub force: Vec3,
+    /// The contact normal it was computed with.
+    pub normal: Vec3,
 }

@@ -11,16 +11,6 @@ use crate::system::{DofMap, NO_NODE};
 use super::contact_jacobian::velocity_map;
 use super::transport::minimal_rotation;
 
-/// Friction carried by one contact point into the next step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Carried {
-    /// The friction force (N, world axes): the step's friction impulse over its length,
-    /// so that a next step of another length carries the same force.
-    pub force: Vec3,
-    /// The contact normal it was computed with.
-    pub normal: Vec3,
-}
-
 /// The carried friction of the contacts in `set` (linearised at `at`): per row, the
 /// carried force transported to the row's current normal (`None` where nothing is
 /// carried), and per node the generalised force `sum_i B_ik^T f_i` of them all.
@@ -35,7 +25,7 @@ pub fn transported_forces(
     let mut weights = Vec::new();
     for (i, row) in set.rows.iter().enumerate() {
         let pair = &pairs[row.pair as usize];
-        let Some(carried) = pair.carried.get(&row.point) else { continue };
+        let Some(carried) = pair.memory.get(&row.point).and_then(|m| m.friction) else { continue };
         let Some(map) = velocity_map(pair, row.point, at, &mut weights) else { continue };
         let n = map.frame.row(0).transpose();
         let mut f = minimal_rotation(&carried.normal, &n) * carried.force;
