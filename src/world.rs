@@ -1,5 +1,6 @@
 //! The world: bodies, settings and per-step statistics, and the Rust API that the C layer
-//! wraps. One step's stages live in [`crate::step`].
+//! wraps. The world holds state; a step's scratch and stages are [`crate::step`]'s
+//! [`Stepper`].
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -8,7 +9,8 @@ use crate::contact::{ContactPair, ContactParams, ContactSurface};
 use crate::error::{check_finite_points, Error, Result};
 use crate::math::Vec3;
 use crate::mesh::{TetMesh, TriMesh};
-use crate::step::StepCache;
+pub use crate::step::StepStats;
+use crate::step::{Scene, StepSettings, Stepper};
 
 pub use crate::energy::ElasticModel;
 
@@ -76,25 +78,18 @@ impl WorldSettings {
     }
 }
 
-/// What the last step did (see `ScStepStats`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StepStats {
-    /// All Newton iterations of the last step, rolled-back attempts included.
-    pub newton_iterations: u32,
-    /// Committed substeps: 1 unless the step had to be split.
-    pub substeps: u32,
-    /// Constraints with a non-negligible multiplier, last substep.
-    pub active_contacts: u32,
-    /// Dimensionless: the last Newton step's largest component over the scene's
-    /// bounding-box diagonal; converged means residual <= tolerance.
-    pub residual: f64,
-    /// m: max over constrained points of max(0, offset - phi), committed positions.
-    pub max_penetration: f64,
-    /// Wall time of the last step, all attempts (s).
-    pub seconds: f64,
-    /// Of which the friction stage (frames, Delassus, projections, corrector), committed
-    /// substeps (s). Rust-side only.
-    pub friction_seconds: f64,
+impl WorldSettings {
+    /// What a step needs of these settings.
+    fn step_settings(&self) -> StepSettings {
+        StepSettings {
+            gravity: self.gravity,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            friction_iterations: self.friction_iterations,
+            friction_cone: self.friction_cone,
+            nonlinear_contact: self.nonlinear_contact,
+        }
+    }
 }
 
 /// Process-wide generation counter: ids are never reused, across worlds too.
@@ -116,7 +111,8 @@ pub struct World {
     /// Bumped whenever the unknowns or the coupling pattern change.
     pub(crate) topology_version: u64,
     pub(crate) stats: StepStats,
-    pub(crate) cache: Option<StepCache>,
+    /// The step's scratch (not state: a fresh one gives the same results).
+    pub(crate) stepper: Stepper,
     /// Declared contact pairs, in declaration order.
     pub(crate) contacts: Vec<ContactPair>,
 }
@@ -143,7 +139,7 @@ impl World {
             generations: Vec::new(),
             topology_version: 0,
             stats: StepStats::default(),
-            cache: None,
+            stepper: Stepper::new(),
             contacts: Vec::new(),
         })
     }
@@ -207,7 +203,26 @@ impl World {
 
     /// Bytes held by the numeric Cholesky factor of the last step (0 before the first).
     pub fn factor_bytes(&self) -> usize {
-        self.cache.as_ref().map_or(0, |c| c.chol.factor_bytes())
+        self.stepper.factor_bytes()
+    }
+
+    /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged.
+    pub fn step(&mut self, dt: f64) -> Result<()> {
+        let settings = self.settings.step_settings();
+        let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };
+        self.stats = self.stepper.step(scene, &settings, self.topology_version, &self.pool, dt)?;
+        Ok(())
+    }
+
+    /// A rest pose: minimises elastic energy minus the work of gravity and the external
+    /// forces, with animated vertices at their targets (no inertia, damping or friction).
+    /// Velocities become zero. Needs enough animated vertices to hold every solid in place
+    /// (else the problem has rigid null directions and is regularised). On failure the
+    /// world is unchanged.
+    pub fn solve_quasi_static(&mut self) -> Result<crate::solver::newton::NewtonReport> {
+        let settings = self.settings.step_settings();
+        let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };
+        self.stepper.solve_quasi_static(scene, &settings, self.topology_version, &self.pool)
     }
 
     /// Runs `f` on the world's own thread pool (one thread: inline on this thread).

@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 st.substeps,
                 st.active_contacts,
                 st.max_penetration,
-                st.residual,
+                st.newton_step,
                 st.seconds,
                 c.x,
                 c.y

@@ -93,7 +93,7 @@ impl From<StepStats> for ScStepStats {
             newton_iterations: s.newton_iterations,
             substeps: s.substeps,
             active_contacts: s.active_contacts,
-            residual: s.residual,
+            residual: s.newton_step,
             max_penetration: s.max_penetration,
             seconds: s.seconds,
         }

@@ -1,14 +1,14 @@
 //! Friction forwarding (DESIGN Sec. 5): a step's friction impulse enters the next step's
 //! elasticity solve as an external force, transported to the contact's new frame by the
 //! minimal rotation from the old normal to the new one (not merely projected); the
-//! friction stage then removes it again (`b = v - W r_fwd`) and the corrector applies the
+//! friction round then removes it again (`b = v - W r_fwd`) and the corrector applies the
 //! difference, so the net friction impulse of a step is exactly the one it solved for.
 
 use crate::contact::{ContactPair, ContactSet};
 use crate::math::Vec3;
 use crate::system::{DofMap, NO_NODE};
 
-use super::contact_jacobian::velocity_map;
+use super::contact_space::velocity_map;
 use super::transport::minimal_rotation;
 
 /// The carried friction of the contacts in `set` (linearised at `at`): per row, the

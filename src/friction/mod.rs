@@ -70,7 +70,7 @@ mod solver;
 mod tests;
 
 // The step's side of friction: contact frames and velocity maps, forwarding.
-pub mod contact_jacobian;
+pub mod contact_space;
 pub mod forwarding;
 pub mod transport;
 

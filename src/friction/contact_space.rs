@@ -1,4 +1,10 @@
-//! The friction contacts of a step: each active contact's frame, and its velocity map
+//! Contact space, for friction: the friction contacts of a step (each active contact's
+//! frame and velocity map, i.e. the rows of the contact Jacobian `J`), and what is built
+//! from them: relative velocities `J v`, impulses `J^T r`, the lumped Delassus operator
+//! `J M^-1 J^T`, and the solves through the step's Newton matrix `H` (the Delassus
+//! operator `J H^-1 J^T / h^2` and the corrector's position change).
+//!
+//! Each contact's velocity map
 //! (the paper's parallel-transport approximation, DESIGN Sec. 5): the velocity of the
 //! implicit surface at contact point x is
 //! `u(x) = sum_s wbar_s(x) Q_s(x) (1/3) sum_{p in tri(s)} v_p`, with wbar the normalised
@@ -115,7 +121,7 @@ pub fn relative_velocities(contacts: &[FrictionContact], velocities: &[Vec<Vec3>
 
 /// The Delassus operator `W = J M^-1 J^T` over the free nodes (lumped masses), in the
 /// contact frames. Vertices without a node (animated, kinematic) have infinite mass.
-pub fn delassus(contacts: &[FrictionContact], dofs: &DofMap, node_mass: &[f64]) -> BlockSparseDelassus {
+pub fn lumped_delassus(contacts: &[FrictionContact], dofs: &DofMap, node_mass: &[f64]) -> BlockSparseDelassus {
     // per node: the contacts touching it with their frame-rotated maps F_i B_ik
     let mut by_node: Vec<Vec<(usize, Mat3)>> = vec![Vec::new(); dofs.node_count()];
     for (i, c) in contacts.iter().enumerate() {
@@ -169,7 +175,8 @@ fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut
     }
 }
 
-/// The Delassus operator of the implicit step, `W = J (M + h^2 K)^-1 J^T = J H^-1 J^T / h^2`,
+/// The Delassus operator through the step's Newton matrix,
+/// `W = J (M + h^2 K)^-1 J^T = J H^-1 J^T / h^2`,
 /// with H the step's Newton matrix whose factor `chol` holds (elastic stiffness and the
 /// contact barrier included): the velocity response of the contacts to an impulse once
 /// the elastic body reacts within the step. With it, friction's corrector is consistent
@@ -177,7 +184,7 @@ fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut
 /// when `h^2 k / m` of a vertex is large (soft solids at animation time steps) the
 /// staggered scheme then pumps energy into the body (measured: a sticking block rocks with
 /// growing amplitude at dt = 0.01 s). Dense over the contacts: 3 solves per contact.
-pub fn implicit_delassus(
+pub fn delassus_through_newton_matrix(
     contacts: &[FrictionContact],
     dofs: &DofMap,
     chol: &mut SparseCholesky,
@@ -242,9 +249,10 @@ pub fn implicit_delassus(
     BlockSparseDelassus::from_rows(rows).expect("consistent contact indices")
 }
 
-/// The implicit corrector: the position change `h dv = H^-1 J^T dr / h` of the free nodes
-/// (3 per node) for an impulse change `dr` (contact frames).
-pub fn implicit_position_change(
+/// The corrector through the step's Newton matrix: the position change
+/// `h dv = H^-1 J^T dr / h` (m) of the free nodes (3 per node) for an impulse change `dr`
+/// (N s, 3 per contact, contact frames).
+pub fn position_change_through_newton_matrix(
     contacts: &[FrictionContact],
     dr: &[f64],
     dofs: &DofMap,

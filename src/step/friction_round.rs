@@ -1,0 +1,202 @@
+//! The friction rounds of a substep (DESIGN Sec. 5): on the contacts active after a solve,
+//! the Delassus operator and the relative velocities, a tangential polar projection from
+//! the impulses already in the velocities (`b = v - W r_old`, so the forwarded friction
+//! is not counted twice), then either another round with the new friction as a force,
+//! or the corrector.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use super::substep::{add_node_forces, Substep, SubstepFailure};
+use super::{NEGLIGIBLE_MULTIPLIER, NEWTON_DELASSUS_MAX_CONTACTS, NEWTON_DELASSUS_MAX_WORK};
+use crate::contact::{self, CarriedFriction, ContactPair};
+use crate::friction::contact_space::{self, FrictionContact};
+use crate::friction::{Delassus, FrictionSettings};
+use crate::math::Vec3;
+use crate::system::{DofMap, NO_NODE};
+
+/// Where a substep's friction stands between two solves.
+pub(super) enum FrictionRound {
+    /// `rounds` friction projections done; the next solution gets another.
+    Open { rounds: u32 },
+    /// The corrector would push points into a surface (its elastic response moves
+    /// contact points that carry no normal force): the solve runs once more under the
+    /// constraints with this outcome's friction as a force, and then it is final.
+    Resolving(FrictionOutcome),
+    /// Done: the friction whose impulses are in the solved positions (through the
+    /// corrector or as forces in the last solve), `None` where no friction acted.
+    Closed(Option<FrictionOutcome>),
+}
+
+/// What one friction projection found.
+pub(super) struct FrictionOutcome {
+    pub(super) contacts: Vec<FrictionContact>,
+    /// Impulses (3 per contact, contact frames) already in the solved velocities: the
+    /// normal impulses h lambda and the forwarded friction.
+    r_old: Vec<f64>,
+    /// The impulses friction solved for.
+    r_new: Vec<f64>,
+}
+
+impl Substep<'_> {
+    /// The friction step after a solve: advances `round` (see [`FrictionRound`]).
+    pub(super) fn friction_round(&mut self, round: FrictionRound) -> Result<FrictionRound, SubstepFailure> {
+        let rounds = match round {
+            FrictionRound::Resolving(outcome) => return Ok(FrictionRound::Closed(Some(outcome))),
+            FrictionRound::Closed(friction) => return Ok(FrictionRound::Closed(friction)),
+            FrictionRound::Open { .. } if !self.has_friction => return Ok(FrictionRound::Closed(None)),
+            FrictionRound::Open { rounds } => rounds + 1,
+        };
+        let started = Instant::now();
+        let outcome = self
+            .project_friction()
+            .map_err(|reason| SubstepFailure::Friction { reason, iterations: self.report.newton_iterations })?;
+        self.add_friction_time(started);
+        if outcome.contacts.is_empty() {
+            return Ok(FrictionRound::Closed(None));
+        }
+        if rounds < self.frame.settings.friction_iterations {
+            // another round: the new friction becomes the forwarded force and the
+            // elasticity solve runs again from here
+            self.apply_as_force(&outcome);
+            return Ok(FrictionRound::Open { rounds });
+        }
+        if self.correct(&outcome) {
+            return Ok(FrictionRound::Closed(Some(outcome)));
+        }
+        self.apply_as_force(&outcome);
+        Ok(FrictionRound::Resolving(outcome))
+    }
+
+    /// The tangential projection on the contacts whose normal impulse is not negligible
+    /// (a lightly loaded contact may sit a little off the surface and still carry load),
+    /// at the current solution. `Err`: the friction problem was refused (only for
+    /// non-finite data: the substep fails and is split or rolled back, rather than
+    /// dropping friction silently).
+    fn project_friction(&mut self) -> Result<FrictionOutcome, String> {
+        let h = self.h;
+        let velocities: Vec<Vec<Vec3>> = self
+            .config
+            .iter()
+            .zip(&self.terms.x0)
+            .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
+            .collect();
+        let threshold = NEGLIGIBLE_MULTIPLIER * self.force_scale;
+        let fc = contact_space::friction_contacts(&self.set, &self.lambda, threshold, self.contacts, &self.config);
+        if fc.is_empty() {
+            return Ok(FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() });
+        }
+        // The Delassus operator through the Newton matrix costs 3 solves per contact and
+        // is dense: beyond NEWTON_DELASSUS_MAX_CONTACTS contacts or NEWTON_DELASSUS_MAX_WORK
+        // the lumped one (sparse) is used; with the corrector through the Newton matrix it
+        // under-corrects (the elastic body is stiffer than free particles), which is
+        // stable but needs a few steps to reach sticking.
+        let (asm, chol) = (&self.work.assembly, &mut self.work.chol);
+        let cost = 3.0 * fc.len() as f64 * chol.factor_bytes() as f64 / 8.0;
+        let w = if fc.len() <= NEWTON_DELASSUS_MAX_CONTACTS && cost <= NEWTON_DELASSUS_MAX_WORK {
+            contact_space::delassus_through_newton_matrix(&fc, &asm.dofs, chol, h)
+        } else {
+            contact_space::lumped_delassus(&fc, &asm.dofs, &asm.node_mass)
+        };
+        let v = contact_space::relative_velocities(&fc, &velocities);
+        let mut r_old = vec![0.0; 3 * fc.len()];
+        for (i, c) in fc.iter().enumerate() {
+            r_old[3 * i] = h * self.lambda[c.row as usize];
+            if let Some(f) = self.forwarded.get(&(c.pair, c.point)) {
+                let local = c.frame * (f * h);
+                r_old[3 * i + 1] = local.y;
+                r_old[3 * i + 2] = local.z;
+            }
+        }
+        let mut b = vec![0.0; v.len()];
+        Delassus::apply(&w, &r_old, &mut b);
+        for (bi, vi) in b.iter_mut().zip(&v) {
+            *bi = vi - *bi;
+        }
+        let mu: Vec<f64> = fc.iter().map(|c| c.mu).collect();
+        let settings = FrictionSettings { cone: self.frame.settings.friction_cone, ..Default::default() };
+        let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message)?.impulses;
+        Ok(FrictionOutcome { contacts: fc, r_old, r_new })
+    }
+
+    /// The corrector: `x = x0 + h (v + H^-1 J^T (r - r_old) / h)`, through the step's
+    /// Newton matrix. Applied (and true returned) only if it leaves no point deeper than
+    /// the tolerance.
+    fn correct(&mut self, outcome: &FrictionOutcome) -> bool {
+        let started = Instant::now();
+        let change: Vec<f64> = outcome.r_new.iter().zip(&outcome.r_old).map(|(a, b)| a - b).collect();
+        let dofs = &self.work.assembly.dofs;
+        let dx = contact_space::position_change_through_newton_matrix(
+            &outcome.contacts,
+            &change,
+            dofs,
+            &mut self.work.chol,
+            self.h,
+        );
+        let mut corrected = self.config.clone();
+        for (node, &(s, v)) in dofs.vertex_of.iter().enumerate() {
+            corrected[s as usize][v as usize] += Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
+        }
+        let penetration = contact::constraints::max_penetration(self.contacts, &corrected);
+        self.report.friction_seconds += started.elapsed().as_secs_f64();
+        if penetration > self.tol_len {
+            return false;
+        }
+        self.config = corrected;
+        for (node, &(s, v)) in dofs.vertex_of.iter().enumerate() {
+            self.x[3 * node..3 * node + 3].copy_from_slice(self.config[s as usize][v as usize].as_slice());
+        }
+        self.report.max_penetration = penetration;
+        true
+    }
+
+    /// The outcome's friction as the forwarded force of the next solve.
+    fn apply_as_force(&mut self, outcome: &FrictionOutcome) {
+        let asm = &self.work.assembly;
+        self.forwarded = outcome.forwarded(self.h);
+        let node_force = outcome.node_forces(self.h, &asm.dofs);
+        add_node_forces(&mut self.terms.x_ref, &self.base_x_ref, &node_force, &asm.node_mass, self.h);
+    }
+}
+
+impl FrictionOutcome {
+    /// The new friction as forces (world axes) by (pair, point).
+    fn forwarded(&self, h: f64) -> HashMap<(u32, u32), Vec3> {
+        self.contacts.iter().enumerate().map(|(i, c)| ((c.pair, c.point), self.tangential_force(i, h))).collect()
+    }
+
+    /// Contact `i`'s new friction as a world-frame force (N): `F^T (0, r_T) / h`.
+    fn tangential_force(&self, i: usize, h: f64) -> Vec3 {
+        self.contacts[i].frame.transpose() * Vec3::new(0.0, self.r_new[3 * i + 1], self.r_new[3 * i + 2]) / h
+    }
+
+    /// The new friction as generalised node forces `J^T r_T / h`.
+    fn node_forces(&self, h: f64, dofs: &DofMap) -> Vec<Vec3> {
+        let mut out = vec![Vec3::zeros(); dofs.node_count()];
+        for (i, c) in self.contacts.iter().enumerate() {
+            let f = self.tangential_force(i, h);
+            for (s, v, b) in &c.terms {
+                let node = dofs.node_of[*s as usize][*v as usize];
+                if node != NO_NODE {
+                    out[node as usize] += b.transpose() * f;
+                }
+            }
+        }
+        out
+    }
+
+    /// The committed substep's friction: its tangential impulses (the normal ones are the
+    /// solve's) into `impulses`, and the friction each contact point carries into the
+    /// next step.
+    pub(super) fn commit(&self, contacts: &mut [ContactPair], h: f64, impulses: &mut [Vec<Vec3>]) {
+        let mut tangential = self.r_new.clone();
+        for i in 0..self.contacts.len() {
+            tangential[3 * i] = 0.0;
+        }
+        contact_space::add_impulses(&self.contacts, &tangential, impulses);
+        for (i, c) in self.contacts.iter().enumerate() {
+            let carried = CarriedFriction { force: self.tangential_force(i, h), normal: c.frame.row(0).transpose() };
+            contacts[c.pair as usize].memory.entry(c.point).or_default().friction = Some(carried);
+        }
+    }
+}

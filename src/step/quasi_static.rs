@@ -1,0 +1,87 @@
+//! The quasi-static solve: a rest pose under gravity and the external forces, through the
+//! same assembly and Newton solver as a step.
+
+use super::{describe, scene_scale, Scene, Snapshot, StepSettings, Stepper, Workspace};
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+use crate::parallel::Executor;
+use crate::solver::newton::{minimize, NewtonReport, NewtonSettings};
+use crate::system::{IncrementalPotential, StepTerms};
+
+impl Stepper {
+    /// A rest pose of `scene`: minimises elastic energy minus the work of gravity and the
+    /// external forces, with animated vertices at their targets (no inertia, damping or
+    /// friction). Velocities become zero; the contact memory is forgotten. On failure the
+    /// scene is unchanged.
+    pub fn solve_quasi_static(
+        &mut self,
+        scene: Scene,
+        settings: &StepSettings,
+        topology: u64,
+        pool: &Executor,
+    ) -> Result<NewtonReport> {
+        let Scene { bodies, contacts } = scene;
+        let snapshot = Snapshot::take(bodies, contacts);
+        let scale = scene_scale(bodies);
+        self.ensure_assembly(bodies, topology);
+        let Workspace { assembly: asm, matrix, chol, newton, .. } = &mut self.work;
+        let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(bodies.len());
+        for body in bodies.iter() {
+            let Some(body) = body else {
+                config.push(Vec::new());
+                continue;
+            };
+            let mut c = body.positions.clone();
+            for (&v, t) in body.animated.vertices.iter().zip(&body.animated.targets) {
+                c[v as usize] = *t;
+            }
+            config.push(c);
+        }
+        let n = asm.node_count();
+        let mut x_ref = vec![0.0; 3 * n];
+        let mut force = vec![0.0; 3 * n];
+        for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+            let body = bodies[s as usize].as_ref().expect("live body");
+            let f = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f[v as usize])
+                + settings.gravity * asm.node_mass[node];
+            x_ref[3 * node..3 * node + 3].copy_from_slice(body.positions[v as usize].as_slice());
+            force[3 * node..3 * node + 3].copy_from_slice(f.as_slice());
+        }
+        let terms = StepTerms { h: 1.0, inertia: false, x_ref, force, damping: Vec::new(), x0: Vec::new() };
+        let newton_settings = NewtonSettings {
+            max_iterations: settings.max_iterations.max(100),
+            step_tolerance: settings.tolerance * scale,
+            ..Default::default()
+        };
+        let mut x = terms.x_ref.clone();
+        let result = pool.install(|| {
+            let bodies = &*bodies;
+            let mut objective =
+                IncrementalPotential { bodies, asm, terms: &terms, config: &mut config, projected: true };
+            minimize(&mut objective, &mut x, matrix, chol, newton, &newton_settings)
+        });
+        match result {
+            Ok(report) => {
+                for (slot, body) in bodies.iter_mut().enumerate() {
+                    let Some(body) = body else { continue };
+                    for &v in &body.animated.vertices {
+                        body.positions[v as usize] = config[slot][v as usize];
+                    }
+                    body.velocities.iter_mut().for_each(|v| *v = Vec3::zeros());
+                }
+                for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                    let body = bodies[s as usize].as_mut().expect("live body");
+                    body.positions[v as usize] = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
+                }
+                // the bodies moved (as with set_positions): carried friction and warm
+                // starts belong to the old pose
+                contacts.iter_mut().for_each(|c| c.forget());
+                Ok(report)
+            }
+            Err(f) => {
+                snapshot.restore(bodies, contacts);
+                Err(Error::solver_failed(format!("the quasi-static solve did not converge ({})", describe(&f))))
+            }
+        }
+    }
+}

@@ -1,0 +1,464 @@
+//! One backward Euler substep as a sequence of stages over one context ([`Substep`]):
+//! prescribe, inertial target, linearise contacts, solve with contact passes, friction
+//! rounds (`friction_round.rs`), commit.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use super::friction_round::{FrictionOutcome, FrictionRound};
+use super::{describe, Scene, Snapshot, Span, StepFrame, Workspace, MAX_CONTACT_PASSES, NEGLIGIBLE_MULTIPLIER};
+use crate::body::{Body, BodyKind};
+use crate::contact::{self, ContactPair, ContactSet};
+use crate::friction::forwarding;
+use crate::math::Vec3;
+use crate::solver::interior_point::{minimize_constrained, InteriorPointSettings};
+use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, Objective};
+use crate::system::{Assembly, IncrementalPotential, StepTerms};
+
+/// What one committed substep did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct SubstepReport {
+    pub newton_iterations: u32,
+    /// Largest component of the last Newton step (m).
+    pub last_step: f64,
+    pub active_contacts: u32,
+    /// m, committed positions.
+    pub max_penetration: f64,
+    /// Wall time of the friction rounds and the corrector (s).
+    pub friction_seconds: f64,
+}
+
+/// Why a substep failed, with the Newton iterations it spent.
+#[derive(Clone, Debug)]
+pub(super) enum SubstepFailure {
+    Newton {
+        failure: NewtonFailure,
+        iterations: u32,
+    },
+    /// Points still violate by `depth` (m) after every outer pass.
+    Penetration {
+        depth: f64,
+        iterations: u32,
+    },
+    /// The friction problem was refused (e.g. a non-finite velocity or operator entry).
+    Friction {
+        reason: String,
+        iterations: u32,
+    },
+}
+
+impl SubstepFailure {
+    pub(super) fn iterations(&self) -> u32 {
+        match self {
+            SubstepFailure::Newton { iterations, .. }
+            | SubstepFailure::Penetration { iterations, .. }
+            | SubstepFailure::Friction { iterations, .. } => *iterations,
+        }
+    }
+
+    pub(super) fn describe(&self) -> String {
+        match self {
+            SubstepFailure::Newton { failure, .. } => describe(failure),
+            SubstepFailure::Penetration { depth, .. } => {
+                format!("points still penetrate by {depth:e} m after {MAX_CONTACT_PASSES} contact passes")
+            }
+            SubstepFailure::Friction { reason, .. } => format!("the friction problem was refused: {reason}"),
+        }
+    }
+}
+
+/// Everything one substep works on: the borrowed scene and workspace, and the substep's
+/// own quantities, filled in stage by stage.
+pub(super) struct Substep<'a> {
+    pub(super) bodies: &'a mut [Option<Body>],
+    pub(super) contacts: &'a mut [ContactPair],
+    pub(super) work: &'a mut Workspace,
+    pub(super) frame: &'a StepFrame<'a>,
+    /// The substep's length (s).
+    pub(super) h: f64,
+    /// The length tolerance (m): settings.tolerance x the step's scale.
+    pub(super) tol_len: f64,
+    /// The force scale of the problem (N).
+    pub(super) force_scale: f64,
+    /// Per body slot: every vertex, animated ones at their end-of-substep positions, the
+    /// others at the latest solution.
+    pub(super) config: Vec<Vec<Vec3>>,
+    pub(super) terms: StepTerms,
+    /// The inertial target before any friction force was added.
+    pub(super) base_x_ref: Vec<f64>,
+    /// Outer-pass search margins per pair (m).
+    margins: Vec<f64>,
+    /// The contact constraints and their multipliers (N).
+    pub(super) set: ContactSet,
+    pub(super) lambda: Vec<f64>,
+    /// Whether any pair has friction.
+    pub(super) has_friction: bool,
+    /// Friction acting as a force in the solve (world axes, N) by (pair, point).
+    pub(super) forwarded: HashMap<(u32, u32), Vec3>,
+    /// The unknowns: 3 per free node (m).
+    pub(super) x: Vec<f64>,
+    pub(super) report: SubstepReport,
+}
+
+impl<'a> Substep<'a> {
+    /// Runs one substep over `span` (its end is where animated vertices are prescribed).
+    pub(super) fn run(
+        scene: Scene<'a>,
+        work: &'a mut Workspace,
+        frame: &'a StepFrame<'a>,
+        span: Span,
+    ) -> Result<SubstepReport, SubstepFailure> {
+        let mut s = Substep::new(scene, work, frame, span);
+        s.linearise_contacts();
+        s.start_point();
+        let mut round = FrictionRound::Open { rounds: 0 };
+        let friction = loop {
+            s.solve_with_contact_passes()?;
+            round = s.friction_round(round)?;
+            if let FrictionRound::Closed(friction) = round {
+                break friction;
+            }
+        };
+        Ok(s.commit(friction))
+    }
+
+    /// Prescribe and inertial target: the configuration, `xhat`, damping and the force scale.
+    fn new(scene: Scene<'a>, work: &'a mut Workspace, frame: &'a StepFrame<'a>, span: Span) -> Substep<'a> {
+        let Scene { bodies, contacts } = scene;
+        let h = span.t1 - span.t0;
+        let config = prescribe(bodies, frame.start, span.t1, frame.dt);
+        let (x_ref, force_scale) = inertial_target(bodies, &work.assembly, frame.settings.gravity, h);
+        let terms = step_terms(bodies, &work.assembly, h, x_ref);
+        Substep {
+            bodies,
+            contacts,
+            work,
+            frame,
+            h,
+            tol_len: frame.settings.tolerance * frame.scale,
+            force_scale,
+            config,
+            base_x_ref: Vec::new(),
+            terms,
+            margins: Vec::new(),
+            set: ContactSet::default(),
+            lambda: Vec::new(),
+            has_friction: false,
+            forwarded: HashMap::new(),
+            x: Vec::new(),
+            report: SubstepReport::default(),
+        }
+    }
+
+    /// Linearise contacts at x0 (the search widened by how far each body can move in the
+    /// substep), and the friction carried from the last step, transported to the frames
+    /// at x0, as an external force on the nodes (the forwarded impulse over h).
+    fn linearise_contacts(&mut self) {
+        let (h, g) = (self.h, self.frame.settings.gravity.norm());
+        let reach: Vec<f64> = self
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(slot, b)| {
+                b.as_ref().map_or(0.0, |b| {
+                    b.positions
+                        .iter()
+                        .zip(&b.velocities)
+                        .zip(&self.config[slot])
+                        .fold(0.0f64, |r, ((x, v), e)| r.max((h * v).norm() + h * h * g).max((e - x).norm()))
+                })
+            })
+            .collect();
+        self.margins = self
+            .contacts
+            .iter()
+            .map(|c| reach[c.surface_body.index as usize] + reach[c.point_body.index as usize] + self.tol_len)
+            .collect();
+        let asm = &mut self.work.assembly;
+        self.set = contact::constraints::linearize(
+            self.contacts,
+            self.bodies,
+            &asm.dofs,
+            &self.terms.x0,
+            &self.config,
+            &self.margins,
+        );
+        if asm.set_extra_stencils(self.set.stencils()) {
+            self.work.matrix = asm.new_matrix();
+        }
+        self.has_friction = self.contacts.iter().any(|c| c.params.friction > 0.0);
+        self.base_x_ref = self.terms.x_ref.clone();
+        if self.has_friction {
+            let asm = &self.work.assembly;
+            let (per_row, node_force) =
+                forwarding::transported_forces(&self.set, self.contacts, &self.terms.x0, &asm.dofs);
+            for (row, f) in self.set.rows.iter().zip(per_row) {
+                if let Some(f) = f {
+                    self.forwarded.insert((row.pair, row.point), f);
+                }
+            }
+            add_node_forces(&mut self.terms.x_ref, &self.base_x_ref, &node_force, &asm.node_mass, h);
+        }
+    }
+
+    /// The solve's start: xhat (the answer in free flight); with contact constraints, or
+    /// where xhat is outside the energy's domain (an inverted classic neo-Hookean element),
+    /// x0, which satisfies the constraints linearised there. Multipliers warm-start from
+    /// the last committed substep.
+    fn start_point(&mut self) {
+        self.x = self.terms.x_ref.clone();
+        let bodies: &[Option<Body>] = self.bodies;
+        let asm = &self.work.assembly;
+        let mut objective =
+            IncrementalPotential { bodies, asm, terms: &self.terms, config: &mut self.config, projected: true };
+        if !self.set.is_empty() || !objective.energy(&self.x).is_finite() {
+            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+                let p = bodies[s as usize].as_ref().expect("live").positions[v as usize];
+                self.x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+            }
+        }
+        let contacts: &[ContactPair] = self.contacts;
+        self.lambda = self
+            .set
+            .rows
+            .iter()
+            .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.multiplier))
+            .collect();
+    }
+
+    /// Solve: elasticity + inertia + forwarded friction, under the contact constraints;
+    /// outer passes re-linearise every constraint at the solution while points violate
+    /// (or, with nonlinear contact, while the linearisation is off by more than the
+    /// tolerance), warm-starting the multipliers of the points that stay constrained.
+    pub(super) fn solve_with_contact_passes(&mut self) -> Result<(), SubstepFailure> {
+        for pass in 0..MAX_CONTACT_PASSES {
+            let result = self.newton_solve();
+            let r = result.map_err(|failure| {
+                self.report.newton_iterations += failure.report().iterations;
+                SubstepFailure::Newton { failure, iterations: self.report.newton_iterations }
+            })?;
+            self.report.newton_iterations += r.iterations;
+            self.report.last_step = r.last_step;
+            if self.contacts.is_empty() {
+                break;
+            }
+            let tol_len = self.tol_len;
+            self.report.max_penetration = contact::constraints::max_penetration(self.contacts, &self.config);
+            let settled = self.report.max_penetration <= tol_len
+                && (!self.frame.settings.nonlinear_contact
+                    || contact::constraints::linearization_error(&self.set, self.contacts, &self.config, &self.x)
+                        <= tol_len);
+            if settled {
+                break;
+            }
+            if pass + 1 == MAX_CONTACT_PASSES {
+                if self.report.max_penetration > tol_len {
+                    let (depth, iterations) = (self.report.max_penetration, self.report.newton_iterations);
+                    return Err(SubstepFailure::Penetration { depth, iterations });
+                }
+                break; // feasible; the nonlinear variant's linearisation is as good as it gets
+            }
+            let previous: HashMap<(u32, u32), f64> =
+                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point), l)).collect();
+            let asm = &mut self.work.assembly;
+            self.set = contact::constraints::linearize(
+                self.contacts,
+                self.bodies,
+                &asm.dofs,
+                &self.config,
+                &self.config,
+                &self.margins,
+            );
+            self.lambda =
+                self.set.rows.iter().map(|r| previous.get(&(r.pair, r.point)).copied().unwrap_or(0.0)).collect();
+            if asm.set_extra_stencils(self.set.stencils()) {
+                self.work.matrix = asm.new_matrix();
+            }
+        }
+        Ok(())
+    }
+
+    /// One Newton (or, with constraints, interior-point) minimisation from `x`; leaves the
+    /// configuration at the solution, for the true potentials after it.
+    fn newton_solve(&mut self) -> Result<NewtonReport, NewtonFailure> {
+        let settings = self.frame.settings;
+        let newton_settings = NewtonSettings {
+            max_iterations: settings.max_iterations,
+            step_tolerance: self.tol_len,
+            ..Default::default()
+        };
+        let Workspace { assembly, matrix, chol, newton, interior } = &mut *self.work;
+        let mut objective = IncrementalPotential {
+            bodies: self.bodies,
+            asm: assembly,
+            terms: &self.terms,
+            config: &mut self.config,
+            projected: true,
+        };
+        let result = if self.set.is_empty() {
+            minimize(&mut objective, &mut self.x, matrix, chol, newton, &newton_settings)
+        } else {
+            let ip_settings = InteriorPointSettings {
+                max_iterations: settings.max_iterations,
+                step_tolerance: self.tol_len,
+                force_scale: self.force_scale,
+                armijo: newton_settings.armijo,
+                max_halvings: newton_settings.max_halvings,
+            };
+            let constraints = &self.set.linear;
+            minimize_constrained(
+                &mut objective,
+                constraints,
+                &mut self.x,
+                &mut self.lambda,
+                matrix,
+                chol,
+                interior,
+                &ip_settings,
+            )
+            .map(|r| r.newton)
+        };
+        if result.is_ok() {
+            // a copy, not an energy evaluation: nothing after the solve needs the energy
+            objective.scatter(&self.x);
+        }
+        result
+    }
+
+    /// Commit: the contact memory (multipliers and carried friction), the impulses, and
+    /// positions and velocities of every vertex.
+    fn commit(self, friction: Option<FrictionOutcome>) -> SubstepReport {
+        let Substep { bodies, contacts, work, h, tol_len, force_scale, set, lambda, x, config, mut report, .. } = self;
+        let asm = &work.assembly;
+        report.active_contacts =
+            active_rows(&set, &x, &lambda, NEGLIGIBLE_MULTIPLIER * force_scale, tol_len).iter().filter(|&&a| a).count()
+                as u32;
+        for c in contacts.iter_mut() {
+            c.forget();
+        }
+        for (r, &l) in set.rows.iter().zip(&lambda) {
+            contacts[r.pair as usize].memory.entry(r.point).or_default().multiplier = l;
+        }
+        // impulses: the normal ones of the solve, plus friction (the tangential projection
+        // keeps the normal impulses, so friction adds tangential ones only)
+        let mut impulses: Vec<Vec<Vec3>> =
+            bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
+        contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
+        if let Some(f) = &friction {
+            f.commit(contacts, h, &mut impulses);
+        }
+        for (slot, body) in bodies.iter_mut().enumerate() {
+            let Some(body) = body else { continue };
+            for &v in &body.animated.vertices {
+                let v = v as usize;
+                body.velocities[v] = (config[slot][v] - body.positions[v]) / h;
+                body.positions[v] = config[slot][v];
+            }
+            body.contact_impulses = std::mem::take(&mut impulses[slot]);
+        }
+        for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+            let body = bodies[s as usize].as_mut().expect("live body");
+            let xn = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
+            body.velocities[v as usize] = (xn - body.positions[v as usize]) / h;
+            body.positions[v as usize] = xn;
+        }
+        report
+    }
+
+    /// Wall time since `started` into the friction stat.
+    pub(super) fn add_friction_time(&mut self, started: Instant) {
+        self.report.friction_seconds += started.elapsed().as_secs_f64();
+    }
+}
+
+/// Prescribe: the configuration buffer holds every vertex; animated ones at the position
+/// they must reach at step time `t_end` (linear from the step's start, exactly the target
+/// at `t_end = dt`).
+pub(super) fn prescribe(bodies: &[Option<Body>], start: &Snapshot, t_end: f64, dt: f64) -> Vec<Vec<Vec3>> {
+    let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(bodies.len());
+    for (slot, body) in bodies.iter().enumerate() {
+        let Some(body) = body else {
+            config.push(Vec::new());
+            continue;
+        };
+        let mut c = body.positions.clone();
+        let step_start = start.positions(slot);
+        for (&v, target) in body.animated.vertices.iter().zip(&body.animated.targets) {
+            c[v as usize] = prescribed(&step_start[v as usize], target, t_end, dt);
+        }
+        config.push(c);
+    }
+    config
+}
+
+/// Where an animated vertex must be at time `t` of a step of length `dt` that started at
+/// `start`: linear, and exactly the target at `t = dt`.
+#[inline]
+fn prescribed(start: &Vec3, target: &Vec3, t: f64, dt: f64) -> Vec3 {
+    if t >= dt {
+        *target
+    } else {
+        start + (target - start) * (t / dt)
+    }
+}
+
+/// The inertial target `xhat = x0 + h v0 + h^2 (g + f / m)` (3 per node, m) and the force
+/// scale of the problem (N, at least 1e-12).
+pub(super) fn inertial_target(bodies: &[Option<Body>], asm: &Assembly, gravity: Vec3, h: f64) -> (Vec<f64>, f64) {
+    let mut x_ref = vec![0.0; 3 * asm.node_count()];
+    let mut force_scale = 0.0;
+    for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+        let body = bodies[s as usize].as_ref().expect("live body");
+        let m = asm.node_mass[node];
+        let f = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f[v as usize]);
+        let v0 = body.velocities[v as usize];
+        let xhat = body.positions[v as usize] + h * v0 + h * h * (gravity + f / m);
+        x_ref[3 * node..3 * node + 3].copy_from_slice(xhat.as_slice());
+        force_scale += m * (gravity.norm() + v0.norm() / h) + f.norm();
+    }
+    (x_ref, f64::max(force_scale, 1e-12))
+}
+
+/// The backward Euler terms of the substep: `xhat`, the start positions and, when a solid
+/// is damped, the damping Hessians at the start.
+fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) -> StepTerms {
+    let damped = bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
+    let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
+    let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
+    StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 }
+}
+
+/// `beta / h` times each element's projected elastic Hessian at the start of the step.
+fn damping_terms(bodies: &[Option<Body>], asm: &Assembly, x0: &[Vec<Vec3>], h: f64) -> Vec<crate::math::Mat12> {
+    use rayon::prelude::*;
+    let damping = |e: &crate::system::ElementRef| {
+        let Some(Body { kind: BodyKind::Solid(s), .. }) = &bodies[e.slot as usize] else {
+            unreachable!("elements belong to solids")
+        };
+        let xe = s.corners(e.tet as usize, &x0[e.slot as usize]);
+        s.elements[e.tet as usize].hessian(&s.material, &xe, true) * (s.params.damping / h)
+    };
+    if crate::parallel::inline() {
+        asm.elements.iter().map(damping).collect()
+    } else {
+        asm.elements.par_iter().map(damping).collect()
+    }
+}
+
+/// The contacts counted as active at the solution `x`: a non-negligible multiplier and the
+/// point at the surface (its linearised gap within 100 length tolerances). Constraints
+/// off the surface keep only the barrier's residual multiplier `mu / s`, which is not contact.
+fn active_rows(set: &ContactSet, x: &[f64], lambda: &[f64], min_lambda: f64, tol_len: f64) -> Vec<bool> {
+    let mut c = vec![0.0; set.linear.len()];
+    set.linear.eval(x, &mut c);
+    c.iter().zip(lambda).map(|(&c, &l)| l > min_lambda && c <= 100.0 * tol_len).collect()
+}
+
+/// `x_ref = base + h^2 f / m` per node.
+pub(super) fn add_node_forces(x_ref: &mut [f64], base: &[f64], force: &[Vec3], mass: &[f64], h: f64) {
+    for (n, f) in force.iter().enumerate() {
+        for k in 0..3 {
+            x_ref[3 * n + k] = base[3 * n + k] + h * h * f[k] / mass[n];
+        }
+    }
+}
