@@ -150,18 +150,25 @@ pub struct InteriorPointWorkspace {
     w: Vec<f64>,
 }
 
-/// Minimises `obj` over `x` subject to `cons`; `lambda` (one per row) is the warm start
-/// on entry (zeros or a previous step's multipliers) and the multipliers on return.
+/// The constraints of a minimisation with their multipliers.
+pub struct Constraints<'a> {
+    pub linear: &'a LinearConstraints,
+    /// One per row (N): the warm start on entry (zeros or a previous step's multipliers),
+    /// the multipliers on return.
+    pub lambda: &'a mut [f64],
+}
+
+/// Minimises `obj` over `x` subject to `constraints`.
 pub fn minimize_constrained(
     obj: &mut impl Objective,
-    cons: &LinearConstraints,
+    constraints: Constraints,
     x: &mut [f64],
-    lambda: &mut [f64],
     h: &mut BlockSparseMatrix,
     chol: &mut SparseCholesky,
     ws: &mut InteriorPointWorkspace,
     settings: &InteriorPointSettings,
 ) -> Result<InteriorPointReport, NewtonFailure> {
+    let Constraints { linear: cons, lambda } = constraints;
     let n = x.len();
     let m = cons.len();
     assert_eq!(lambda.len(), m);
@@ -354,9 +361,8 @@ mod tests {
         };
         let r = minimize_constrained(
             &mut obj,
-            &cons,
+            Constraints { linear: &cons, lambda: &mut lambda },
             &mut x,
-            &mut lambda,
             &mut h,
             &mut SparseCholesky::new(),
             &mut InteriorPointWorkspace::default(),

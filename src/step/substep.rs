@@ -11,7 +11,7 @@ use crate::body::{Body, BodyKind};
 use crate::contact::{self, ContactPair, ContactSet};
 use crate::friction::forwarding;
 use crate::math::Vec3;
-use crate::solver::interior_point::{minimize_constrained, InteriorPointSettings};
+use crate::solver::interior_point::{minimize_constrained, Constraints, InteriorPointSettings};
 use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, Objective};
 use crate::system::{Assembly, IncrementalPotential, StepTerms};
 
@@ -305,18 +305,9 @@ impl<'a> Substep<'a> {
                 armijo: newton_settings.armijo,
                 max_halvings: newton_settings.max_halvings,
             };
-            let constraints = &self.set.linear;
-            minimize_constrained(
-                &mut objective,
-                constraints,
-                &mut self.x,
-                &mut self.lambda,
-                matrix,
-                chol,
-                interior,
-                &ip_settings,
-            )
-            .map(|r| r.newton)
+            let constraints = Constraints { linear: &self.set.linear, lambda: &mut self.lambda };
+            minimize_constrained(&mut objective, constraints, &mut self.x, matrix, chol, interior, &ip_settings)
+                .map(|r| r.newton)
         };
         if result.is_ok() {
             // a copy, not an energy evaluation: nothing after the solve needs the energy
