@@ -1,25 +1,15 @@
 //! Friction forwarding (DESIGN Sec. 5): a step's friction impulse enters the next step's
 //! elasticity solve as an external force, transported to the contact's new frame by the
 //! minimal rotation from the old normal to the new one (not merely projected); the
-//! friction stage then removes it again (`b = v - W r_fwd`) and the corrector applies the
+//! friction round then removes it again (`b = v - W r_fwd`) and the corrector applies the
 //! difference, so the net friction impulse of a step is exactly the one it solved for.
 
 use crate::contact::{ContactPair, ContactSet};
 use crate::math::Vec3;
 use crate::system::{DofMap, NO_NODE};
 
-use super::contact_jacobian::velocity_map;
+use super::contact_space::velocity_map;
 use super::transport::minimal_rotation;
-
-/// Friction carried by one contact point into the next step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Carried {
-    /// The friction force (N, world axes): the step's friction impulse over its length,
-    /// so that a next step of another length carries the same force.
-    pub force: Vec3,
-    /// The contact normal it was computed with.
-    pub normal: Vec3,
-}
 
 /// The carried friction of the contacts in `set` (linearised at `at`): per row, the
 /// carried force transported to the row's current normal (`None` where nothing is
@@ -35,7 +25,7 @@ pub fn transported_forces(
     let mut weights = Vec::new();
     for (i, row) in set.rows.iter().enumerate() {
         let pair = &pairs[row.pair as usize];
-        let Some(carried) = pair.carried.get(&row.point) else { continue };
+        let Some(carried) = pair.memory.get(&row.point).and_then(|m| m.friction) else { continue };
         let Some(map) = velocity_map(pair, row.point, at, &mut weights) else { continue };
         let n = map.frame.row(0).transpose();
         let mut f = minimal_rotation(&carried.normal, &n) * carried.force;
