@@ -16,6 +16,16 @@ fn main() {
     // So that `SC_BLESS=1 cargo build` also repairs a hand-edited checked-in header.
     println!("cargo:rerun-if-changed=include/smoothcontact.h");
 
+    // The shared library's SONAME, libsmoothcontact.so.MAJOR.MINOR (before 1.0 a minor release
+    // may change the ABI, so the minor is part of it): a host linked against it records this
+    // name, not the build path, and finds it through its rpath or the loader's search path.
+    // The top-level CMakeLists.txt installs the library under this name (plus symlinks).
+    let major_minor =
+        format!("{}.{}", env::var("CARGO_PKG_VERSION_MAJOR").unwrap(), env::var("CARGO_PKG_VERSION_MINOR").unwrap());
+    if env::var("CARGO_CFG_TARGET_OS").is_ok_and(|os| os == "linux") {
+        println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,libsmoothcontact.so.{major_minor}");
+    }
+
     let mut config =
         cbindgen::Config::from_file(root.join("cbindgen.toml")).unwrap_or_else(|e| panic!("cbindgen.toml: {e}"));
     let version = |part: &str| env::var(format!("CARGO_PKG_VERSION_{part}")).expect("crate version");

@@ -1,7 +1,12 @@
-# C examples of the smoothcontact C API, each one a ctest test.
+# C and C++ examples of the smoothcontact API, each one a ctest test. A downstream project of
+# the library: it uses the targets smoothcontact::smoothcontact (shared) and
+# smoothcontact::smoothcontact_static, from
+#   - the installed package (SMOOTHCONTACT_FROM=package, the default; find_package, so pass
+#     -DCMAKE_PREFIX_PATH=<install prefix>), or
+#   - the source tree (SMOOTHCONTACT_FROM=source: add_subdirectory(..), built through cargo).
 #
-#   cargo build --release
-#   cmake -S examples_c -B examples_c/build -DSMOOTHCONTACT_LIB_DIR=$PWD/target/release
+#   cmake -S . -B build && cmake --build build && cmake --install build --prefix /tmp/sc
+#   cmake -S examples_c -B examples_c/build -DCMAKE_PREFIX_PATH=/tmp/sc
 #   cmake --build examples_c/build && ctest --test-dir examples_c/build --output-on-failure
 #
 # tests/c_examples.rs does exactly this as part of `cargo test --release`.
@@ -13,40 +18,26 @@ set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
 
-set(SMOOTHCONTACT_LIB_DIR "" CACHE PATH
-    "Directory with libsmoothcontact.so as built by Cargo (target/release)")
-set(SMOOTHCONTACT_INCLUDE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../include" CACHE PATH
-    "Directory with smoothcontact.h")
-
-if(NOT SMOOTHCONTACT_LIB_DIR)
-  message(FATAL_ERROR "Set -DSMOOTHCONTACT_LIB_DIR to the directory of libsmoothcontact.so "
-                      "(e.g. target/release after `cargo build --release`)")
+set(SMOOTHCONTACT_FROM "package" CACHE STRING "Where the library comes from: package or source")
+set_property(CACHE SMOOTHCONTACT_FROM PROPERTY STRINGS package source)
+if(SMOOTHCONTACT_FROM STREQUAL "package")
+  find_package(smoothcontact REQUIRED)
+elseif(SMOOTHCONTACT_FROM STREQUAL "source")
+  add_subdirectory("${CMAKE_CURRENT_SOURCE_DIR}/.." smoothcontact)
+else()
+  message(FATAL_ERROR "SMOOTHCONTACT_FROM = '${SMOOTHCONTACT_FROM}': use package or source")
 endif()
-find_library(SMOOTHCONTACT_LIBRARY
-  NAMES ${CMAKE_SHARED_LIBRARY_PREFIX}smoothcontact${CMAKE_SHARED_LIBRARY_SUFFIX}
-  PATHS "${SMOOTHCONTACT_LIB_DIR}" NO_DEFAULT_PATH)
-if(NOT SMOOTHCONTACT_LIBRARY)
-  message(FATAL_ERROR "No shared smoothcontact library in ${SMOOTHCONTACT_LIB_DIR}")
+if(NOT SMOOTHCONTACT_SHARED_LIBRARY_FILE)
+  message(FATAL_ERROR "smoothcontact did not set SMOOTHCONTACT_SHARED_LIBRARY_FILE")
 endif()
-if(NOT EXISTS "${SMOOTHCONTACT_INCLUDE_DIR}/smoothcontact.h")
-  message(FATAL_ERROR "No smoothcontact.h in ${SMOOTHCONTACT_INCLUDE_DIR}")
-endif()
-message(STATUS "smoothcontact: ${SMOOTHCONTACT_LIBRARY}, header in ${SMOOTHCONTACT_INCLUDE_DIR}")
-
-# Cargo's cdylib has no SONAME: link it as -lsmoothcontact and find it through the rpath.
-add_library(smoothcontact SHARED IMPORTED)
-set_target_properties(smoothcontact PROPERTIES
-  IMPORTED_LOCATION "${SMOOTHCONTACT_LIBRARY}"
-  IMPORTED_NO_SONAME TRUE
-  INTERFACE_INCLUDE_DIRECTORIES "${SMOOTHCONTACT_INCLUDE_DIR}")
+message(STATUS "smoothcontact (${SMOOTHCONTACT_FROM}): ${SMOOTHCONTACT_SHARED_LIBRARY_FILE}")
 
 set(WARNINGS -Wall -Wextra -Wpedantic -Werror)
 
 function(sc_example name source)
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${WARNINGS})
-  target_link_libraries(${name} PRIVATE smoothcontact m)
-  set_target_properties(${name} PROPERTIES BUILD_RPATH "${SMOOTHCONTACT_LIB_DIR}")
+  target_link_libraries(${name} PRIVATE smoothcontact::smoothcontact m)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900)
 endfunction()
@@ -63,23 +54,18 @@ if(CMAKE_CXX_COMPILER)
   set(CMAKE_CXX_STANDARD_REQUIRED ON)
   set(CMAKE_CXX_EXTENSIONS OFF)
   sc_example(header_cpp header_cpp.cpp)
+  # The C++17 layer, smoothcontact.hpp.
+  sc_example(cpp_wrapper cpp_wrapper.cpp)
+  set_target_properties(cpp_wrapper PROPERTIES CXX_STANDARD 17)
 else()
   message(STATUS "No C++ compiler: header_cpp is not built")
 endif()
 
-# The static library links with the line the header documents (-lpthread -ldl -lm).
-find_library(SMOOTHCONTACT_STATIC_LIBRARY
-  NAMES ${CMAKE_STATIC_LIBRARY_PREFIX}smoothcontact${CMAKE_STATIC_LIBRARY_SUFFIX}
-  PATHS "${SMOOTHCONTACT_LIB_DIR}" NO_DEFAULT_PATH)
-if(SMOOTHCONTACT_STATIC_LIBRARY)
-  add_executable(header_c_static header_c.c)
-  target_compile_options(header_c_static PRIVATE ${WARNINGS})
-  target_include_directories(header_c_static PRIVATE "${SMOOTHCONTACT_INCLUDE_DIR}")
-  target_link_libraries(header_c_static PRIVATE "${SMOOTHCONTACT_STATIC_LIBRARY}" pthread dl m)
-  add_test(NAME header_c_static COMMAND header_c_static)
-else()
-  message(STATUS "No static smoothcontact library: header_c_static is not built")
-endif()
+# The static library, with the libraries its target names (Threads, libdl, libm).
+add_executable(header_c_static header_c.c)
+target_compile_options(header_c_static PRIVATE ${WARNINGS})
+target_link_libraries(header_c_static PRIVATE smoothcontact::smoothcontact_static)
+add_test(NAME header_c_static COMMAND header_c_static)
 
 # Every exported function with every kind of bad argument.
 sc_example(bad_input bad_input.c)
@@ -98,3 +84,19 @@ sc_example(implicit_sphere implicit_sphere.c)
 # Coulomb friction: a soft block sticks below the friction angle and slides with
 # g (sin - mu cos) above it, in any azimuth.
 sc_example(incline incline.c)
+
+# A plugin's lifecycle: dlopen, use, dlclose, three times; /proc/self/maps shows the library
+# gone after each dlclose, and sc_world_destroy leaves no thread behind. Not linked against
+# the library: it loads the file by path.
+find_package(Threads REQUIRED)
+add_executable(reload reload.c)
+target_compile_options(reload PRIVATE ${WARNINGS})
+target_compile_definitions(reload PRIVATE "SC_LIBRARY_PATH=\"${SMOOTHCONTACT_SHARED_LIBRARY_FILE}\"")
+target_include_directories(reload PRIVATE
+  $<TARGET_PROPERTY:smoothcontact::smoothcontact,INTERFACE_INCLUDE_DIRECTORIES>)
+target_link_libraries(reload PRIVATE Threads::Threads ${CMAKE_DL_LIBS} m)
+add_test(NAME reload COMMAND reload)
+set_tests_properties(reload PROPERTIES TIMEOUT 900)
+if(SMOOTHCONTACT_FROM STREQUAL "source")
+  add_dependencies(reload smoothcontact_cargo)
+endif()

@@ -7,7 +7,7 @@
 
 use std::any::Any;
 use std::cell::RefCell;
-use std::ffi::{c_char, CString};
+use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::error::{Error, ErrorKind};
@@ -74,16 +74,45 @@ impl From<Error> for Failure {
 
 pub(crate) type FfiResult<T = ()> = std::result::Result<T, Failure>;
 
+/// The room for the thread's last error message, in bytes with its terminating NUL. A longer
+/// message is cut at a character boundary and ends in "..." (messages name a function, an
+/// argument and a value: a few hundred bytes).
+const MESSAGE_CAPACITY: usize = 2048;
+
 thread_local! {
-    /// The message of the last fallible call on this thread; "" after a success.
-    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+    /// The message of the last fallible call on this thread, NUL-terminated; "" after a
+    /// success. A plain byte array with a `const` initialiser on purpose: a thread-local
+    /// with a destructor (a `CString`) registers a TLS destructor with glibc, which then
+    /// keeps the shared library mapped after `dlclose` until every thread that ever set a
+    /// message has exited, so a host could not unload or reload the library.
+    static LAST_ERROR: RefCell<[u8; MESSAGE_CAPACITY]> = const { RefCell::new([0; MESSAGE_CAPACITY]) };
+}
+
+/// `message` as it is stored: interior NULs shown as "\0", cut to fit `MESSAGE_CAPACITY`
+/// with its NUL (at a character boundary, marked by "...").
+fn stored_text(message: &str) -> std::borrow::Cow<'_, str> {
+    // An interior NUL would cut the C string short: show it instead.
+    let mut text: std::borrow::Cow<str> =
+        if message.contains('\0') { message.replace('\0', "\\0").into() } else { message.into() };
+    if text.len() >= MESSAGE_CAPACITY {
+        const MARK: &str = "...";
+        let mut end = MESSAGE_CAPACITY - 1 - MARK.len();
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        text = format!("{}{MARK}", &text[..end]).into();
+    }
+    text
 }
 
 fn set_last_error(message: &str) {
-    // An interior NUL would cut the C string short: show it instead.
-    let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+    let text = stored_text(message);
     // `try_with`: during thread teardown the slot may be gone; then there is nowhere to put it.
-    let _ = LAST_ERROR.try_with(|slot| *slot.borrow_mut() = text);
+    let _ = LAST_ERROR.try_with(|slot| {
+        let mut slot = slot.borrow_mut();
+        slot[..text.len()].copy_from_slice(text.as_bytes());
+        slot[text.len()] = 0;
+    });
 }
 
 /// Records a caught panic as the last error and returns `SC_ERROR_INTERNAL`.
@@ -159,7 +188,7 @@ pub extern "C" fn sc_status_string(status: ScStatus) -> *const c_char {
 #[no_mangle]
 pub extern "C" fn sc_last_error_message() -> *const c_char {
     guard_query("sc_last_error_message", c"".as_ptr(), || {
-        LAST_ERROR.try_with(|slot| slot.borrow().as_ptr()).unwrap_or(c"".as_ptr())
+        LAST_ERROR.try_with(|slot| slot.borrow().as_ptr().cast::<c_char>()).unwrap_or(c"".as_ptr())
     })
 }
 
@@ -240,5 +269,21 @@ mod tests {
     fn interior_nul_does_not_lose_the_message() {
         guard("f", || Err(Failure::invalid_argument("a\0b")));
         assert_eq!(last(), "f: a\\0b");
+    }
+
+    #[test]
+    fn a_long_message_is_cut_at_a_character_boundary() {
+        // 'é' is 2 bytes: an odd cut point falls inside one and must move back.
+        let long = "é".repeat(MESSAGE_CAPACITY);
+        guard("f", || Err(Failure::invalid_argument(long.clone())));
+        let m = last();
+        assert!(m.len() < MESSAGE_CAPACITY && m.len() > MESSAGE_CAPACITY - 8, "{}", m.len());
+        assert!(m.starts_with("f: éé") && m.ends_with("é..."), "{m}");
+        // A message that just fits is kept whole; the next shorter one leaves no tail behind.
+        let fits = "x".repeat(MESSAGE_CAPACITY - 1 - 3);
+        guard("f", || Err(Failure::invalid_argument(fits.clone())));
+        assert_eq!(last(), format!("f: {fits}"));
+        guard("f", || Err(Failure::invalid_argument("short")));
+        assert_eq!(last(), "f: short");
     }
 }
