@@ -1,11 +1,13 @@
 //! The demo scene (the README's main job): a soft cube is thrown onto a kinematic ground
 //! with friction (mu = 0.5): it lands, slides, tips a little and comes to rest. Writes
 //! each frame as OBJ (the cube's surface and the ground) and VTK (the cube's tets), plus
-//! per-step statistics (CSV), under `out/demo/` (or the folder given as the first argument).
+//! per-step statistics (CSV), under `out/demo/` (or the folder given with `--out DIR`).
 
+use std::ffi::OsString;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use smoothcontact::contact::ContactParams;
 use smoothcontact::math::Vec3;
@@ -13,9 +15,73 @@ use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::mesh::write::{write_obj, write_vtk_tets};
 use smoothcontact::{SolidParams, World, WorldSettings};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "out/demo".into()));
-    fs::create_dir_all(&out)?;
+const USAGE: &str = "\
+usage: demo [--out DIR] [--help]
+
+Throws a soft cube (0.1 m, 384 tets) onto a rough kinematic ground (mu = 0.5) for 2 s at
+30 frames/s and writes each frame as OBJ (cube_NNNN.obj, ground.obj) and VTK (cube_NNNN.vtk),
+with per-step statistics in stats.csv.
+
+  --out DIR   the folder to write into (created if missing; default out/demo)
+  -h, --help  print this and exit
+";
+
+/// What the command line asks for.
+#[derive(Debug, PartialEq)]
+enum Command {
+    Run { out: PathBuf },
+    Help,
+}
+
+/// Parses the arguments after the program name; an error is the message to print.
+fn parse(args: impl IntoIterator<Item = OsString>) -> Result<Command, String> {
+    let mut out = None;
+    let mut args = args.into_iter();
+    while let Some(arg) = args.next() {
+        let text = arg.to_string_lossy();
+        if text == "-h" || text == "--help" {
+            return Ok(Command::Help);
+        }
+        let value = if text == "--out" {
+            Some(args.next().ok_or("--out needs a folder: --out DIR")?)
+        } else {
+            text.strip_prefix("--out=").map(OsString::from)
+        };
+        match value {
+            Some(dir) if dir.is_empty() => return Err("--out needs a folder, got an empty one".into()),
+            Some(dir) if out.is_some() => {
+                return Err(format!("--out is given twice (again as '{}')", dir.to_string_lossy()))
+            }
+            Some(dir) => out = Some(PathBuf::from(dir)),
+            None if text.starts_with('-') => return Err(format!("unknown option '{text}'")),
+            None => return Err(format!("unexpected argument '{text}' (the output folder is given with --out DIR)")),
+        }
+    }
+    Ok(Command::Run { out: out.unwrap_or_else(|| "out/demo".into()) })
+}
+
+fn main() -> ExitCode {
+    match parse(std::env::args_os().skip(1)) {
+        Ok(Command::Help) => {
+            print!("{USAGE}");
+            ExitCode::SUCCESS
+        }
+        Ok(Command::Run { out }) => match run(out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("demo: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Err(message) => {
+            eprintln!("demo: {message}\n(demo --help lists the options)");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(out: PathBuf) -> Result<(), Box<dyn std::error::Error>> {
+    fs::create_dir_all(&out).map_err(|e| format!("cannot create the output folder {}: {e}", out.display()))?;
     let mut world = World::new(WorldSettings::default())?;
     let (gp, gt) = ground_grid(0.5, 0.0, 1.0, 0.0, 20);
     let ground = world.add_kinematic_mesh(gp.clone(), gt.clone())?;
