@@ -505,14 +505,21 @@ impl ImplicitSurface {
         }
     }
 
-    /// phi (and, if asked, its gradient) at many points, in parallel on the current rayon
-    /// pool. Each result is computed by the single-point function, so the output is bitwise
+    /// phi (and, if asked, its gradient) at many points, in parallel on the world's rayon
+    /// pool (sequentially off one: never on rayon's global pool). Each result is computed by the single-point function, so the output is bitwise
     /// the same for any number of threads. Panics when the slice lengths differ.
     pub fn potentials(&self, qs: &[Vec3], out_phi: &mut [f64], out_grad: Option<&mut [Vec3]>) {
         assert_eq!(qs.len(), out_phi.len(), "potentials: out_phi length");
         match out_grad {
             Some(out_grad) => {
                 assert_eq!(qs.len(), out_grad.len(), "potentials: out_grad length");
+                // Off a world's pool: here, sequentially (never on rayon's global pool).
+                if crate::parallel::inline() {
+                    for ((q, p), g) in qs.iter().zip(out_phi.iter_mut()).zip(out_grad.iter_mut()) {
+                        (*p, *g) = self.potential_gradient(q);
+                    }
+                    return;
+                }
                 qs.par_iter()
                     .zip(out_phi.par_iter_mut())
                     .zip(out_grad.par_iter_mut())
@@ -520,6 +527,12 @@ impl ImplicitSurface {
                     .for_each(|((q, p), g)| (*p, *g) = self.potential_gradient(q));
             }
             None => {
+                if crate::parallel::inline() {
+                    for (q, p) in qs.iter().zip(out_phi.iter_mut()) {
+                        *p = self.potential(q);
+                    }
+                    return;
+                }
                 qs.par_iter()
                     .zip(out_phi.par_iter_mut())
                     .with_min_len(BATCH_MIN_LEN)

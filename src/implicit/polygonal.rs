@@ -301,12 +301,19 @@ impl PolygonalSurface {
     }
 
     /// Signed distances (and, if asked, gradients) at many points, in parallel on the
-    /// current rayon pool; bitwise the same for any number of threads.
+    /// world's rayon pool (sequentially off one); bitwise the same for any number of threads.
     pub fn distances(&self, qs: &[Vec3], out_phi: &mut [f64], out_grad: Option<&mut [Vec3]>) {
         assert_eq!(qs.len(), out_phi.len(), "distances: out_phi length");
         match out_grad {
             Some(out_grad) => {
                 assert_eq!(qs.len(), out_grad.len(), "distances: out_grad length");
+                // Off a world's pool: here, sequentially (never on rayon's global pool).
+                if crate::parallel::inline() {
+                    for ((q, p), g) in qs.iter().zip(out_phi.iter_mut()).zip(out_grad.iter_mut()) {
+                        (*p, *g) = self.signed_distance_gradient(q);
+                    }
+                    return;
+                }
                 qs.par_iter()
                     .zip(out_phi.par_iter_mut())
                     .zip(out_grad.par_iter_mut())
@@ -314,6 +321,12 @@ impl PolygonalSurface {
                     .for_each(|((q, p), g)| (*p, *g) = self.signed_distance_gradient(q));
             }
             None => {
+                if crate::parallel::inline() {
+                    for (q, p) in qs.iter().zip(out_phi.iter_mut()) {
+                        *p = self.signed_distance(q);
+                    }
+                    return;
+                }
                 qs.par_iter()
                     .zip(out_phi.par_iter_mut())
                     .with_min_len(BATCH_MIN_LEN)
