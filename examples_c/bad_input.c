@@ -551,6 +551,25 @@ static void remove_body(void) {
   }
 }
 
+/* sc_body_is_valid: 1 for the live bodies of the world, 0 for every bad id and a NULL world;
+ * it never fails, so it keeps the last error message (here from a refused step). */
+static void body_is_valid(void) {
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_step(scene.world, -1.0));
+  char kept[512];
+  snprintf(kept, sizeof kept, "%s", sc_last_error_message());
+  CHECK(sc_body_is_valid(scene.world, scene.solid) == 1);
+  CHECK(sc_body_is_valid(scene.world, scene.ground) == 1);
+  CHECK(sc_body_is_valid(scene.world, scene.plate) == 1);
+  CHECK(sc_body_is_valid(twin.world, twin.solid) == 1);
+  for (int i = 0; i < 5; ++i) {
+    printf("   (is_valid: %s)\n", bad_id_names[i]);
+    CHECK(sc_body_is_valid(scene.world, bad_ids[i]) == 0);
+  }
+  CHECK(sc_body_is_valid(NULL, scene.solid) == 0);
+  CHECK(strcmp(sc_last_error_message(), kept) == 0);
+  expect_unchanged(__LINE__);
+}
+
 static void animated(void) {
   ScWorld *w = scene.world;
   ScBodyId solid = scene.solid;
@@ -1108,6 +1127,7 @@ int main(void) {
   add_solid();
   add_kinematic_mesh();
   remove_body();
+  body_is_valid();
   animated();
   getters();
   setters();

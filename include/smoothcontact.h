@@ -357,6 +357,15 @@ ScStatus sc_world_get_step_stats(const struct ScWorld *world, struct ScStepStats
 ScStatus sc_world_remove_body(struct ScWorld *world, struct ScBodyId body);
 
 /**
+ * 1 if `body` is a live body of `world` (made by it and not removed), else 0, also for a
+ * NULL world. Never fails; does not change the last error message.
+ *
+ * # Safety
+ * `world` is NULL or a live world.
+ */
+int sc_body_is_valid(const struct ScWorld *world, struct ScBodyId body);
+
+/**
  * Sets the animated (prescribed) vertices of a solid: `count` vertex indices. The list
  * replaces the previous one (count 0 clears it) and its order is kept. A duplicate or
  * out-of-range index is SC_ERROR_INVALID_ARGUMENT; a kinematic mesh refuses the call (all

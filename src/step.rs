@@ -723,7 +723,7 @@ fn friction_stage(
     let fsettings = crate::friction::FrictionSettings { cone, ..Default::default() };
     // refused only for non-finite data (well formed by construction otherwise): the
     // substep fails and is split or rolled back, rather than dropping friction silently
-    let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &fsettings).map_err(|e| e.message)?.impulses;
+    let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &fsettings).map_err(|e| e.message())?.impulses;
     Ok(FrictionOutcome { contacts: fc, r_old, r_new })
 }
 

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use crate::body::{Animated, Body, BodyId, BodyKind, Kinematic, Solid, SolidParams};
 use crate::contact::{ContactPair, ContactParams, ContactSurface};
-use crate::error::{check_finite_points, Error, Result};
+use crate::error::{check_finite_points, Error, ErrorKind, Params, Problem, Result, Subject};
 use crate::math::Vec3;
 use crate::mesh::{TetMesh, TriMesh};
 use crate::step::StepCache;
@@ -52,25 +52,31 @@ impl Default for WorldSettings {
 
 impl WorldSettings {
     pub fn validate(&self) -> Result<()> {
+        let field = |name| Subject::field(Params::World, name);
         for k in 0..3 {
             if !self.gravity[k].is_finite() {
-                return Err(Error::invalid_argument(format!("def->gravity[{k}] = {} is not finite", self.gravity[k])));
+                return Err(Error::bad_value(field("gravity").at(k), self.gravity[k], Problem::NotFinite));
             }
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(Error::invalid_argument(format!("def->tolerance = {} must be finite and > 0", self.tolerance)));
+            return Err(Error::bad_value(field("tolerance"), self.tolerance, Problem::Must("finite and > 0")));
         }
         if self.max_iterations < 1 {
-            return Err(Error::invalid_argument("def->max_iterations = 0 must be >= 1"));
+            return Err(Error::bad_value(field("max_iterations"), self.max_iterations, Problem::Must(">= 1")));
         }
         if self.friction_iterations < 1 {
-            return Err(Error::invalid_argument("def->friction_iterations = 0 must be >= 1"));
+            return Err(Error::bad_value(
+                field("friction_iterations"),
+                self.friction_iterations,
+                Problem::Must(">= 1"),
+            ));
         }
         if self.thread_count > MAX_THREADS {
-            return Err(Error::invalid_argument(format!(
-                "def->thread_count = {} is more than {MAX_THREADS} (0: the machine's available parallelism)",
-                self.thread_count
-            )));
+            return Err(Error::bad_value(
+                field("thread_count"),
+                self.thread_count,
+                Problem::Other(format!("is more than {MAX_THREADS} (0: the machine's available parallelism)")),
+            ));
         }
         Ok(())
     }
@@ -158,9 +164,9 @@ impl World {
     }
 
     pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
-        for (k, name) in ["gx", "gy", "gz"].iter().enumerate() {
+        for k in 0..3 {
             if !g[k].is_finite() {
-                return Err(Error::invalid_argument(format!("{name} = {} is not finite", g[k])));
+                return Err(Error::bad_value(Subject::argument("gravity").at(k), g[k], Problem::NotFinite));
             }
         }
         self.settings.gravity = g;
@@ -280,9 +286,13 @@ impl World {
     pub fn set_animated_vertices(&mut self, id: BodyId, indices: &[u32]) -> Result<()> {
         let body = self.body(id)?;
         if body.is_kinematic() {
-            return Err(Error::invalid_argument(format!(
-                "body = {id} is a kinematic mesh: all its vertices are animated, in mesh order; its list cannot be set"
-            )));
+            return Err(Error::bad_value(
+                Subject::argument("body"),
+                id,
+                Problem::Other(
+                    "is a kinematic mesh: all its vertices are animated, in mesh order; its list cannot be set".into(),
+                ),
+            ));
         }
         let animated = Animated::from_list(indices, &body.positions)?;
         self.body_mut(id)?.animated = animated;
@@ -294,11 +304,11 @@ impl World {
     pub fn set_animated_positions(&mut self, id: BodyId, positions: &[Vec3]) -> Result<()> {
         let body = self.body(id)?;
         if positions.len() != body.animated.len() {
-            return Err(Error::invalid_argument(format!(
-                "count = {}, but the body has {} animated vertices",
-                positions.len(),
-                body.animated.len()
-            )));
+            return Err(Error::input_without_value(
+                ErrorKind::InvalidArgument,
+                Subject::argument("positions"),
+                Problem::Length { len: positions.len(), expected: body.animated.len(), of: "animated vertices" },
+            ));
         }
         check_finite_points("positions", positions)?;
         self.body_mut(id)?.animated.targets.copy_from_slice(positions);
@@ -309,12 +319,13 @@ impl World {
         Ok(self.body(id)?.vertex_count())
     }
 
-    fn check_count(body: &Body, count: usize) -> Result<()> {
+    fn check_count(body: &Body, what: &'static str, count: usize) -> Result<()> {
         if count != body.vertex_count() {
-            return Err(Error::invalid_argument(format!(
-                "vertex_count = {count}, but the body has {} vertices",
-                body.vertex_count()
-            )));
+            return Err(Error::input_without_value(
+                ErrorKind::InvalidArgument,
+                Subject::argument(what),
+                Problem::Length { len: count, expected: body.vertex_count(), of: "vertices" },
+            ));
         }
         Ok(())
     }
@@ -328,7 +339,7 @@ impl World {
     }
 
     pub fn set_velocities(&mut self, id: BodyId, v: &[Vec3]) -> Result<()> {
-        Self::check_count(self.body(id)?, v.len())?;
+        Self::check_count(self.body(id)?, "velocities", v.len())?;
         check_finite_points("velocities", v)?;
         self.body_mut(id)?.velocities.copy_from_slice(v);
         Ok(())
@@ -337,7 +348,7 @@ impl World {
     /// Moves every vertex (the rest shape is unchanged). Animated targets become the new
     /// positions; carried friction impulses are cleared.
     pub fn set_positions(&mut self, id: BodyId, p: &[Vec3]) -> Result<()> {
-        Self::check_count(self.body(id)?, p.len())?;
+        Self::check_count(self.body(id)?, "positions", p.len())?;
         check_finite_points("positions", p)?;
         for c in self.contacts.iter_mut().filter(|c| c.surface_body == id || c.point_body == id) {
             c.carried.clear();
@@ -356,7 +367,7 @@ impl World {
     pub fn set_external_forces(&mut self, id: BodyId, f: Option<&[Vec3]>) -> Result<()> {
         let body = self.body(id)?;
         if let Some(f) = f {
-            Self::check_count(body, f.len())?;
+            Self::check_count(body, "forces", f.len())?;
             check_finite_points("forces", f)?;
         }
         self.body_mut(id)?.external_forces = f.map(|f| f.to_vec());

@@ -260,7 +260,7 @@ fn failed_step_leaves_the_world_unchanged() {
     let v = w.velocities(id).unwrap().to_vec();
     let stats = w.step_stats();
     let err = w.step(0.01).unwrap_err();
-    assert_eq!(err.kind, smoothcontact::ErrorKind::SolverFailed, "{}", err.message);
+    assert_eq!(err.kind, smoothcontact::ErrorKind::SolverFailed, "{}", err.message());
     assert!(w.positions(id).unwrap() == &x[..]);
     assert!(w.velocities(id).unwrap() == &v[..]);
     assert_eq!(w.step_stats(), stats);

@@ -146,7 +146,7 @@ fn run(w: &mut World, solids: &[BodyId], dt: f64, steps: usize, mut geo: impl Fn
         match w.step(dt) {
             Err(e) => {
                 let unchanged = state_bits(w, solids) == before;
-                r.failure = Some((i, e.kind, e.message.clone(), unchanged));
+                r.failure = Some((i, e.kind, e.message(), unchanged));
                 break;
             }
             Ok(()) => {

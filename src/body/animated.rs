@@ -1,7 +1,7 @@
 //! Animated (prescribed) vertices: the host sets a target per vertex; during the next
 //! step the vertex moves linearly to it, reaching it exactly at the end.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Problem, Result, Subject};
 use crate::math::Vec3;
 
 /// Marks a vertex that is not animated in [`Animated::slot`].
@@ -39,15 +39,18 @@ impl Animated {
         let mut a = Animated::none(n);
         for (k, &v) in indices.iter().enumerate() {
             if v as usize >= n {
-                return Err(Error::invalid_argument(format!(
-                    "vertex_indices[{k}] = {v} is out of range (the body has {n} vertices)"
-                )));
+                return Err(Error::bad_value(
+                    Subject::argument("vertex_indices").at(k),
+                    v,
+                    Problem::VertexOutOfRange { vertex_count: n },
+                ));
             }
             if a.slot[v as usize] != NOT_ANIMATED {
-                return Err(Error::invalid_argument(format!(
-                    "vertex_indices[{k}] = {v} repeats vertex_indices[{}]",
-                    a.slot[v as usize]
-                )));
+                return Err(Error::bad_value(
+                    Subject::argument("vertex_indices").at(k),
+                    v,
+                    Problem::Repeats { first: a.slot[v as usize] as usize },
+                ));
             }
             a.slot[v as usize] = k as u32;
         }

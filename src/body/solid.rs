@@ -1,7 +1,7 @@
 //! Tetrahedral elastic solids (FEM with linear tets and lumped mass).
 
 use crate::energy::{ElasticModel, Material, TetElement};
-use crate::error::{Error, Result};
+use crate::error::{Error, Params, Problem, Result, Subject};
 use crate::math::Vec3;
 use crate::mesh::TetMesh;
 
@@ -35,7 +35,7 @@ impl SolidParams {
     /// Checks every field; the message names the field and its value.
     pub fn validate(&self) -> Result<()> {
         let bad =
-            |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
+            |name, v: f64, want| Err(Error::bad_value(Subject::field(Params::Solid, name), v, Problem::Must(want)));
         if !(self.density.is_finite() && self.density > 0.0) {
             return bad("density", self.density, "finite and > 0");
         }
@@ -49,11 +49,15 @@ impl SolidParams {
             return bad("damping", self.damping, "finite and >= 0");
         }
         if self.model == ElasticModel::NeoHookean && self.poisson_ratio < 0.0 {
-            return bad(
-                "poisson_ratio",
+            return Err(Error::bad_value(
+                Subject::field(Params::Solid, "poisson_ratio"),
                 self.poisson_ratio,
-                ">= 0 for SC_ELASTIC_NEO_HOOKEAN (lambda < 0 makes it unbounded below)",
-            );
+                Problem::MustFor {
+                    want: ">= 0",
+                    model: ElasticModel::NeoHookean,
+                    why: "lambda < 0 makes it unbounded below",
+                },
+            ));
         }
         Ok(())
     }

@@ -9,7 +9,7 @@ pub use constraints::{ContactRow, ContactSet};
 pub use surface::ContactSurface;
 
 use crate::body::BodyId;
-use crate::error::{Error, Result};
+use crate::error::{Error, Params, Problem, Result, Subject};
 pub use crate::implicit::KernelKind;
 
 /// Which potential a pair's surface uses.
@@ -54,7 +54,7 @@ impl Default for ContactParams {
 impl ContactParams {
     pub fn validate(&self) -> Result<()> {
         let bad =
-            |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
+            |name, v: f64, want| Err(Error::bad_value(Subject::field(Params::Contact, name), v, Problem::Must(want)));
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return bad("friction", self.friction, "finite and >= 0");
         }

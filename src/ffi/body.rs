@@ -5,11 +5,14 @@
 //! function's `vertex_count` must equal the body's vertex count, checked before the buffer
 //! is touched), then values (by the Rust API).
 
+use std::ffi::c_int;
+
 use super::args::{
     check_vertex_count, clear, read_indices, read_points, require, require_buffer, write_elements, write_points,
 };
-use super::status::{guard, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
-use super::world::{world_mut, world_ref, ScWorld};
+use super::opaque;
+use super::status::{guard, guard_query, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
+use super::world::ScWorld;
 use crate::{BodyId, World};
 
 /// A body of a world, by value. Generation 0 is never valid; generations are unique in the
@@ -73,10 +76,23 @@ pub(crate) fn check_vertex_buffer<T>(
 #[no_mangle]
 pub unsafe extern "C" fn sc_world_remove_body(world: *mut ScWorld, body: ScBodyId) -> ScStatus {
     guard("sc_world_remove_body", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         let (id, _) = check_body(w, body, "body")?;
         w.remove_body(id)?;
         Ok(())
+    })
+}
+
+/// 1 if `body` is a live body of `world` (made by it and not removed), else 0, also for a
+/// NULL world. Never fails; does not change the last error message.
+///
+/// # Safety
+/// `world` is NULL or a live world.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_is_valid(world: *const ScWorld, body: ScBodyId) -> c_int {
+    guard_query("sc_body_is_valid", 0, || match opaque::get(world, "world") {
+        Ok(w) => c_int::from(w.contains(BodyId::from(body))),
+        Err(_) => 0,
     })
 }
 
@@ -95,7 +111,7 @@ pub unsafe extern "C" fn sc_body_set_animated_vertices(
     count: usize,
 ) -> ScStatus {
     guard("sc_body_set_animated_vertices", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         require_buffer(vertex_indices, count, "vertex_indices", "count")?;
         let (id, n) = check_body(w, body, "body")?;
         // bounded before reading: a list longer than the body must repeat or overflow
@@ -124,7 +140,7 @@ pub unsafe extern "C" fn sc_body_set_animated_positions(
     count: usize,
 ) -> ScStatus {
     guard("sc_body_set_animated_positions", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         require_buffer(positions, count, "positions", "count")?;
         let (id, _) = check_body(w, body, "body")?;
         // checked before reading: the caller's buffer is only as long as it says
@@ -151,7 +167,7 @@ pub unsafe extern "C" fn sc_body_get_vertex_count(
 ) -> ScStatus {
     clear(out_count, 0);
     guard("sc_body_get_vertex_count", || {
-        let w = world_ref(world, "world")?;
+        let w = opaque::get(world, "world")?;
         require(out_count, "out_count")?;
         let (_, n) = check_body(w, body, "body")?;
         out_count.write(n);
@@ -174,7 +190,7 @@ pub unsafe extern "C" fn sc_body_get_positions(
     vertex_count: usize,
 ) -> ScStatus {
     guard("sc_body_get_positions", || {
-        let w = world_ref(world, "world")?;
+        let w = opaque::get(world, "world")?;
         let id = check_vertex_buffer(w, body, out_positions, vertex_count, "out_positions")?;
         write_points(out_positions, w.positions(id)?);
         Ok(())
@@ -196,7 +212,7 @@ pub unsafe extern "C" fn sc_body_get_velocities(
     vertex_count: usize,
 ) -> ScStatus {
     guard("sc_body_get_velocities", || {
-        let w = world_ref(world, "world")?;
+        let w = opaque::get(world, "world")?;
         let id = check_vertex_buffer(w, body, out_velocities, vertex_count, "out_velocities")?;
         write_points(out_velocities, w.velocities(id)?);
         Ok(())
@@ -217,7 +233,7 @@ pub unsafe extern "C" fn sc_body_set_velocities(
     vertex_count: usize,
 ) -> ScStatus {
     guard("sc_body_set_velocities", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         let id = check_vertex_buffer(w, body, velocities, vertex_count, "velocities")?;
         w.set_velocities(id, &read_points(velocities, vertex_count))?;
         Ok(())
@@ -239,7 +255,7 @@ pub unsafe extern "C" fn sc_body_set_positions(
     vertex_count: usize,
 ) -> ScStatus {
     guard("sc_body_set_positions", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         let id = check_vertex_buffer(w, body, positions, vertex_count, "positions")?;
         w.set_positions(id, &read_points(positions, vertex_count))?;
         Ok(())
@@ -260,7 +276,7 @@ pub unsafe extern "C" fn sc_body_set_external_forces(
     vertex_count: usize,
 ) -> ScStatus {
     guard("sc_body_set_external_forces", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         let (id, n) = check_body(w, body, "body")?;
         if forces.is_null() {
             if vertex_count != 0 {
@@ -294,7 +310,7 @@ pub unsafe extern "C" fn sc_body_get_surface_triangles(
 ) -> ScStatus {
     clear(out_count, 0);
     guard("sc_body_get_surface_triangles", || {
-        let w = world_ref(world, "world")?;
+        let w = opaque::get(world, "world")?;
         require(out_count, "out_count")?;
         let (id, _) = check_body(w, body, "body")?;
         let triangles = w.surface_triangles(id)?;

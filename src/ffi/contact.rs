@@ -9,8 +9,10 @@
 use super::args::{require, write_points};
 use super::body::{check_body, check_vertex_buffer, ScBodyId};
 use super::defs::{check_def, Def};
-use super::status::{guard, guard_query, Failure, FfiResult, ScStatus};
-use super::world::{world_mut, world_ref, ScWorld};
+use super::enums::{c_enum, CEnum};
+use super::opaque;
+use super::status::{guard, guard_query, FfiResult, ScStatus};
+use super::world::ScWorld;
 use crate::contact::{ContactParams, SurfaceModel};
 
 /// Which potential a contact surface uses. Read as a 32-bit integer; unknown values are
@@ -53,23 +55,10 @@ impl Def for ScContactDef {
     }
 }
 
-fn surface_from_c(surface: ScSurfaceModel) -> FfiResult<SurfaceModel> {
-    match surface {
-        SC_SURFACE_SMOOTH => Ok(SurfaceModel::Smooth),
-        SC_SURFACE_POLYGONAL => Ok(SurfaceModel::Polygonal),
-        other => Err(Failure::invalid_argument(format!(
-            "def->surface = {other} is not an ScSurfaceModel (SC_SURFACE_SMOOTH = 0, \
-             SC_SURFACE_POLYGONAL = 1)"
-        ))),
-    }
-}
-
-fn surface_to_c(surface: SurfaceModel) -> ScSurfaceModel {
-    match surface {
-        SurfaceModel::Smooth => SC_SURFACE_SMOOTH,
-        SurfaceModel::Polygonal => SC_SURFACE_POLYGONAL,
-    }
-}
+c_enum!(SurfaceModel as ScSurfaceModel {
+    SC_SURFACE_SMOOTH => SurfaceModel::Smooth,
+    SC_SURFACE_POLYGONAL => SurfaceModel::Polygonal,
+});
 
 impl ScContactDef {
     /// The Rust parameters, checked field by field in declaration order (the first bad
@@ -84,7 +73,7 @@ impl ScContactDef {
             ..ContactParams::default()
         };
         params.validate()?;
-        params.surface = surface_from_c(self.surface)?;
+        params.surface = SurfaceModel::from_c(self.surface, "def->surface")?;
         Ok(params)
     }
 }
@@ -108,7 +97,7 @@ pub extern "C" fn sc_default_contact_def() -> ScContactDef {
             radius_multiplier: p.radius_multiplier,
             kernel_tolerance: p.kernel_tolerance,
             offset: p.offset,
-            surface: surface_to_c(p.surface),
+            surface: p.surface.to_c(),
             internal_cookie: ScContactDef::COOKIE,
         }
     })
@@ -132,7 +121,7 @@ pub unsafe extern "C" fn sc_world_add_contact(
     def: *const ScContactDef,
 ) -> ScStatus {
     guard("sc_world_add_contact", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         require(def, "def")?;
         let (surface_id, _) = check_body(w, surface_body, "surface_body")?;
         let (point_id, _) = check_body(w, point_body, "point_body")?;
@@ -157,7 +146,7 @@ pub unsafe extern "C" fn sc_world_remove_contact(
     point_body: ScBodyId,
 ) -> ScStatus {
     guard("sc_world_remove_contact", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         let (surface_id, _) = check_body(w, surface_body, "surface_body")?;
         let (point_id, _) = check_body(w, point_body, "point_body")?;
         w.remove_contact(surface_id, point_id)?;
@@ -183,7 +172,7 @@ pub unsafe extern "C" fn sc_body_get_contact_impulses(
     vertex_count: usize,
 ) -> ScStatus {
     guard("sc_body_get_contact_impulses", || {
-        let w = world_ref(world, "world")?;
+        let w = opaque::get(world, "world")?;
         let id = check_vertex_buffer(w, body, out_impulses, vertex_count, "out_impulses")?;
         write_points(out_impulses, w.contact_impulses(id)?);
         Ok(())

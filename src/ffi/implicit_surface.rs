@@ -14,6 +14,7 @@ use super::args::{
 };
 use super::contact::ScContactDef;
 use super::defs::check_def;
+use super::opaque::{self, Opaque};
 use super::status::{guard, guard_query, Failure, ScStatus};
 use crate::contact::ContactSurface;
 use crate::error::check_finite_points;
@@ -26,6 +27,19 @@ use crate::mesh::TriMesh;
 /// once on the same surface.
 pub struct ScImplicitSurface {
     surface: ContactSurface,
+}
+
+impl Opaque for ScImplicitSurface {
+    type Inner = ContactSurface;
+    fn wrap(surface: ContactSurface) -> ScImplicitSurface {
+        ScImplicitSurface { surface }
+    }
+    fn inner(&self) -> &ContactSurface {
+        &self.surface
+    }
+    fn inner_mut(&mut self) -> &mut ContactSurface {
+        &mut self.surface
+    }
 }
 
 /// The largest point_count of one query: the copies of the points and results (32 bytes a
@@ -79,7 +93,7 @@ pub unsafe extern "C" fn sc_implicit_surface_create(
         let params = def.to_params()?;
         let mesh = TriMesh::new(points, read_elements(triangles, triangle_count))?;
         let surface = ContactSurface::new(&mesh.positions, &mesh.triangles, &params)?;
-        out_surface.write(Box::into_raw(Box::new(ScImplicitSurface { surface })));
+        out_surface.write(opaque::into_raw(surface));
         Ok(())
     })
 }
@@ -91,10 +105,7 @@ pub unsafe extern "C" fn sc_implicit_surface_create(
 /// afterwards (and not in use by another thread).
 #[no_mangle]
 pub unsafe extern "C" fn sc_implicit_surface_destroy(surface: *mut ScImplicitSurface) {
-    if surface.is_null() {
-        return;
-    }
-    guard_query("sc_implicit_surface_destroy", (), || drop(Box::from_raw(surface)));
+    guard_query("sc_implicit_surface_destroy", (), || opaque::free(surface));
 }
 
 /// The potential phi (m) at each of `point_count` points (3 floats each) into
@@ -120,7 +131,7 @@ pub unsafe extern "C" fn sc_implicit_surface_potential(
     out_gradients: *mut f32,
 ) -> ScStatus {
     guard("sc_implicit_surface_potential", || {
-        require(surface, "surface")?;
+        let surface = opaque::get(surface, "surface")?;
         require_buffer(points, point_count, "points", "point_count")?;
         require_buffer(out_potentials, point_count, "out_potentials", "point_count")?;
         if point_count > MAX_QUERY_POINTS {
@@ -128,7 +139,6 @@ pub unsafe extern "C" fn sc_implicit_surface_potential(
                 "point_count = {point_count} is too large (at most {MAX_QUERY_POINTS})"
             )));
         }
-        let surface = &(*surface).surface;
         let queries = read_points(points, point_count);
         check_finite_points("points", &queries)?;
         // Everything is computed before anything is written: a failure (even a panic)

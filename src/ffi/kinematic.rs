@@ -2,8 +2,9 @@
 
 use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
 use super::body::ScBodyId;
+use super::opaque;
 use super::status::{guard, ScStatus};
-use super::world::{world_mut, ScWorld};
+use super::world::ScWorld;
 
 /// Adds a triangle mesh moved only by the host: all its vertices are animated, in mesh order
 /// (see sc_body_set_animated_positions). `positions` holds `vertex_count` points (m, 3 floats
@@ -26,7 +27,7 @@ pub unsafe extern "C" fn sc_world_add_kinematic_mesh(
 ) -> ScStatus {
     clear(out_body, ScBodyId::default());
     guard("sc_world_add_kinematic_mesh", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         require_buffer(positions, vertex_count, "positions", "vertex_count")?;
         require_buffer(triangles, triangle_count, "triangles", "triangle_count")?;
         require(out_body, "out_body")?;

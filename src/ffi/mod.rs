@@ -2,7 +2,9 @@
 //!
 //! Each exported function null-checks its pointers, checks handles, def cookies and enum
 //! values, converts the `float` buffers to `f64`, calls the Rust API ([`crate::world`]) and
-//! maps its [`crate::ErrorKind`] to an [`ScStatus`]. The checks run in the order of the
+//! maps its [`crate::ErrorKind`] to an [`ScStatus`]. The core's errors are values in Rust
+//! terms ([`crate::error::Detail`]); this layer alone words them in C terms ("def->tolerance",
+//! "vertex_count = 0", "SC_ELASTIC_NEO_HOOKEAN", see `status.rs`). The checks run in the order of the
 //! contract: NULL pointers, handles, def cookies, argument values, mesh contents; arguments
 //! left to right. A panic never crosses the boundary (see [`status`]).
 //!
@@ -18,6 +20,9 @@ pub mod status;
 // Def cookies and argument/buffer helpers (nothing exported).
 mod args;
 mod defs;
+// C enums <-> Rust enums, opaque pointers <-> Rust values (nothing exported).
+mod enums;
+mod opaque;
 // ScWorld, ScWorldDef, ScStepStats.
 pub mod world;
 // ScBodyId and what all bodies share.

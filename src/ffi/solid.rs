@@ -3,8 +3,10 @@
 use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
 use super::body::ScBodyId;
 use super::defs::{check_def, Def};
-use super::status::{guard, guard_query, Failure, FfiResult, ScStatus};
-use super::world::{world_mut, ScWorld};
+use super::enums::{c_enum, CEnum};
+use super::opaque;
+use super::status::{guard, guard_query, FfiResult, ScStatus};
+use super::world::ScWorld;
 use crate::world::ElasticModel;
 use crate::SolidParams;
 
@@ -45,23 +47,10 @@ impl Def for ScSolidDef {
     }
 }
 
-fn model_from_c(model: ScElasticModel) -> FfiResult<ElasticModel> {
-    match model {
-        SC_ELASTIC_STABLE_NEO_HOOKEAN => Ok(ElasticModel::StableNeoHookean),
-        SC_ELASTIC_NEO_HOOKEAN => Ok(ElasticModel::NeoHookean),
-        other => Err(Failure::invalid_argument(format!(
-            "def->model = {other} is not an ScElasticModel (SC_ELASTIC_STABLE_NEO_HOOKEAN = 0, \
-             SC_ELASTIC_NEO_HOOKEAN = 1)"
-        ))),
-    }
-}
-
-fn model_to_c(model: ElasticModel) -> ScElasticModel {
-    match model {
-        ElasticModel::StableNeoHookean => SC_ELASTIC_STABLE_NEO_HOOKEAN,
-        ElasticModel::NeoHookean => SC_ELASTIC_NEO_HOOKEAN,
-    }
-}
+c_enum!(ElasticModel as ScElasticModel {
+    SC_ELASTIC_STABLE_NEO_HOOKEAN => ElasticModel::StableNeoHookean,
+    SC_ELASTIC_NEO_HOOKEAN => ElasticModel::NeoHookean,
+});
 
 impl ScSolidDef {
     /// The Rust parameters, checked field by field in declaration order (the first bad field
@@ -76,7 +65,7 @@ impl ScSolidDef {
             model: ElasticModel::StableNeoHookean, // valid with any valid doubles
         };
         params.validate()?; // the doubles
-        params.model = model_from_c(self.model)?;
+        params.model = ElasticModel::from_c(self.model, "def->model")?;
         params.validate()?; // the combination
         Ok(params)
     }
@@ -100,7 +89,7 @@ pub extern "C" fn sc_default_solid_def() -> ScSolidDef {
             youngs_modulus: p.youngs_modulus,
             poisson_ratio: p.poisson_ratio,
             damping: p.damping,
-            model: model_to_c(p.model),
+            model: p.model.to_c(),
             internal_cookie: ScSolidDef::COOKIE,
         }
     })
@@ -129,7 +118,7 @@ pub unsafe extern "C" fn sc_world_add_solid(
 ) -> ScStatus {
     clear(out_body, ScBodyId::default());
     guard("sc_world_add_solid", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         require(def, "def")?;
         require_buffer(positions, vertex_count, "positions", "vertex_count")?;
         require_buffer(tets, tet_count, "tets", "tet_count")?;

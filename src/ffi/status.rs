@@ -10,7 +10,8 @@ use std::cell::RefCell;
 use std::ffi::{c_char, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use crate::error::{Error, ErrorKind};
+use super::enums::CEnum;
+use crate::error::{Detail, Error, ErrorKind, Input, Problem, Subject};
 
 /// The result of every fallible function: `SC_OK` (0) or one of the `SC_ERROR_*` codes.
 /// On any value other than `SC_OK` nothing was changed, out-parameters were set to
@@ -60,6 +61,7 @@ impl Failure {
 }
 
 impl From<Error> for Failure {
+    /// The status of the error's kind, and its message in C terms.
     fn from(e: Error) -> Failure {
         let status = match e.kind {
             ErrorKind::InvalidArgument => SC_ERROR_INVALID_ARGUMENT,
@@ -68,7 +70,49 @@ impl From<Error> for Failure {
             ErrorKind::SolverFailed => SC_ERROR_SOLVER_FAILED,
             ErrorKind::Internal => SC_ERROR_INTERNAL,
         };
-        Failure { status, message: e.message }
+        let message = match &e.detail {
+            Detail::Message(m) => m.clone(),
+            Detail::Input(input) => c_words(input),
+        };
+        Failure { status, message }
+    }
+}
+
+/// An input error in C terms: a settings field is a field of the `def` argument
+/// ("def->tolerance"), an empty slice or an out-of-range corner is told by its count
+/// argument ("vertex_count = 0"), an elastic model by its constant. (A slice's length is
+/// checked against its count argument here, before the buffer is read, so the Rust wording
+/// of [`Problem::Length`] is kept.)
+fn c_words(input: &Input) -> String {
+    let name = input.subject.name();
+    let mut subject = match input.subject {
+        Subject::Field { .. } => format!("def->{name}"),
+        Subject::Argument { .. } => name.to_string(),
+    };
+    if let Some(i) = input.subject.index() {
+        subject += &format!("[{i}]");
+    }
+    let value = input.value.as_ref().map(|v| format!(" = {v}")).unwrap_or_default();
+    match &input.problem {
+        Problem::Empty { need } => format!("{} = 0: {need}", count_argument(name)),
+        Problem::CornerOutOfRange { corner, vertex, vertex_count } => {
+            format!("{subject} corner {corner} is vertex {vertex}, but vertex_count = {vertex_count}")
+        }
+        Problem::MustFor { want, model, why } => {
+            format!("{subject}{value} must be {want} for {} ({why})", model.c_name())
+        }
+        problem => format!("{subject}{value} {}", problem.words(name)),
+    }
+}
+
+/// The count argument that goes with a buffer argument of the C API.
+fn count_argument(buffer: &str) -> String {
+    match buffer {
+        "positions" => "vertex_count".to_string(),
+        "tets" => "tet_count".to_string(),
+        "triangles" => "triangle_count".to_string(),
+        "points" => "point_count".to_string(),
+        other => format!("the count of {other}"),
     }
 }
 

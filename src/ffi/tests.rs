@@ -5,6 +5,7 @@ use std::ffi::CStr;
 use std::ptr::{null, null_mut};
 
 use super::*;
+use crate::math::Vec3;
 
 fn last() -> String {
     unsafe { CStr::from_ptr(sc_last_error_message()) }.to_string_lossy().into_owned()
@@ -209,11 +210,7 @@ fn surface_triangles_count_then_fill() {
         assert_eq!(faces, vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], "{t:?}");
         // ... each oriented outward: normal . (face centroid - tet centroid) > 0
         let p = |i: u32| {
-            crate::math::Vec3::new(
-                TET_X[3 * i as usize] as f64,
-                TET_X[3 * i as usize + 1] as f64,
-                TET_X[3 * i as usize + 2] as f64,
-            )
+            Vec3::new(TET_X[3 * i as usize] as f64, TET_X[3 * i as usize + 1] as f64, TET_X[3 * i as usize + 2] as f64)
         };
         let centre = (p(0) + p(1) + p(2) + p(3)) / 4.0;
         for c in t.chunks(3) {
@@ -222,5 +219,92 @@ fn surface_triangles_count_then_fill() {
             assert!(normal.dot(&((a + b + d) / 3.0 - centre)) > 0.0, "face {c:?} faces inward");
         }
         sc_world_destroy(w);
+    }
+}
+
+/// The core's errors are values in Rust terms; the C layer words the same values in C terms,
+/// exactly as the C contract's messages read (these strings are the messages of the library
+/// before the core's errors became values).
+#[test]
+fn core_errors_are_rust_shaped_and_worded_in_c_terms_here() {
+    use crate::error::{Detail, Params, Problem, Subject};
+    use crate::mesh::TetMesh;
+    use crate::world::ElasticModel;
+    use crate::{SolidParams, WorldSettings};
+    let c = |e: crate::Error| super::status::Failure::from(e).message;
+
+    let e = WorldSettings { tolerance: 0.0, ..WorldSettings::default() }.validate().unwrap_err();
+    let Detail::Input(input) = &e.detail else { panic!("{e}") };
+    assert_eq!(input.subject, Subject::Field { of: Params::World, name: "tolerance", index: None });
+    assert_eq!((input.value.as_deref(), &input.problem), (Some("0"), &Problem::Must("finite and > 0")));
+    assert_eq!(e.message(), "WorldSettings.tolerance = 0 must be finite and > 0");
+    assert_eq!(c(e), "def->tolerance = 0 must be finite and > 0");
+
+    let g = Vec3::new(0.0, 0.0, f64::INFINITY);
+    let e = WorldSettings { gravity: g, ..WorldSettings::default() }.validate().unwrap_err();
+    assert_eq!(e.message(), "WorldSettings.gravity[2] = inf is not finite");
+    assert_eq!(c(e), "def->gravity[2] = inf is not finite");
+
+    let nh = SolidParams { poisson_ratio: -0.25, model: ElasticModel::NeoHookean, ..SolidParams::default() };
+    let e = nh.validate().unwrap_err();
+    assert_eq!(
+        e.message(),
+        "SolidParams.poisson_ratio = -0.25 must be >= 0 for ElasticModel::NeoHookean (lambda < 0 makes it unbounded below)"
+    );
+    assert_eq!(
+        c(e),
+        "def->poisson_ratio = -0.25 must be >= 0 for SC_ELASTIC_NEO_HOOKEAN (lambda < 0 makes it unbounded below)"
+    );
+
+    let x: Vec<Vec3> = TET_X.chunks(3).map(|p| Vec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect();
+    let e = TetMesh::new(vec![], vec![[0, 1, 2, 3]]).unwrap_err();
+    assert_eq!(e.message(), "positions is empty: a solid needs vertices");
+    assert_eq!(c(e), "vertex_count = 0: a solid needs vertices");
+    let e = TetMesh::new(x.clone(), vec![]).unwrap_err();
+    assert_eq!(c(e), "tet_count = 0: a solid needs at least one tet");
+    let e = TetMesh::new(x.clone(), vec![[0, 1, 2, 7]]).unwrap_err();
+    assert_eq!(e.kind, crate::ErrorKind::InvalidMesh);
+    assert_eq!(e.message(), "tets[0] corner 3 is vertex 7, but there are 4 vertices");
+    assert_eq!(c(e), "tets[0] corner 3 is vertex 7, but vertex_count = 4");
+
+    let e = crate::body::Animated::from_list(&[3, 1, 3], &x).unwrap_err();
+    assert_eq!(e.input_detail().unwrap().subject, Subject::argument("vertex_indices").at(2));
+    assert_eq!(c(e), "vertex_indices[2] = 3 repeats vertex_indices[0]");
+
+    // The Rust API takes gravity as one vector; the C function has three arguments.
+    let w = world();
+    let e = unsafe { &mut *w }.world.set_gravity(Vec3::new(0.0, f64::NAN, 0.0)).unwrap_err();
+    assert_eq!(e.message(), "gravity[1] = NaN is not finite");
+    assert_eq!(unsafe { sc_world_set_gravity(w, 0.0, f64::NAN, 0.0) }, SC_ERROR_INVALID_ARGUMENT);
+    assert_eq!(last(), "sc_world_set_gravity: gy = NaN is not finite");
+    unsafe { sc_world_destroy(w) };
+}
+
+#[test]
+fn body_is_valid_answers_without_touching_the_last_error() {
+    let a = world();
+    let b = world();
+    let (st, body) = add_tet(a, &sc_default_solid_def());
+    assert_eq!(st, SC_OK, "{}", last());
+    let (st, other) = add_tet(b, &sc_default_solid_def());
+    assert_eq!(st, SC_OK, "{}", last());
+    // A failed call leaves a message that the queries below must keep.
+    assert_eq!(unsafe { sc_world_step(a, f64::NAN) }, SC_ERROR_INVALID_ARGUMENT);
+    let kept = last();
+    unsafe {
+        assert_eq!(sc_body_is_valid(a, body), 1);
+        assert_eq!(sc_body_is_valid(b, body), 0, "a body of another world");
+        assert_eq!(sc_body_is_valid(a, other), 0, "a body of another world");
+        assert_eq!(sc_body_is_valid(null(), body), 0, "NULL world");
+        assert_eq!(sc_body_is_valid(a, ScBodyId { index: body.index, generation: 0 }), 0, "generation 0");
+        assert_eq!(sc_body_is_valid(a, ScBodyId { index: 1000, generation: body.generation }), 0, "unknown index");
+        assert_eq!(sc_body_is_valid(a, ScBodyId::default()), 0, "{{0, 0}}");
+    }
+    assert_eq!(last(), kept);
+    assert_eq!(unsafe { sc_world_remove_body(a, body) }, SC_OK);
+    assert_eq!(unsafe { sc_body_is_valid(a, body) }, 0, "a removed body");
+    unsafe {
+        sc_world_destroy(a);
+        sc_world_destroy(b);
     }
 }

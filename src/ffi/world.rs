@@ -2,7 +2,9 @@
 
 use super::args::{clear, require};
 use super::defs::{check_def, Def};
-use super::status::{guard, guard_query, FfiResult, ScStatus};
+use super::opaque::{self, Opaque};
+use super::status::{guard, guard_query, ScStatus};
+use crate::error::{Detail, Input, Subject};
 use crate::math::Vec3;
 use crate::{StepStats, World, WorldSettings};
 
@@ -100,22 +102,17 @@ impl From<StepStats> for ScStepStats {
     }
 }
 
-/// The world behind a `const ScWorld*`.
-///
-/// # Safety
-/// `p` is NULL or a live world from `sc_world_create`, not mutated during `'a`.
-pub(crate) unsafe fn world_ref<'a>(p: *const ScWorld, name: &str) -> FfiResult<&'a World> {
-    require(p, name)?;
-    Ok(&(*p).world)
-}
-
-/// The world behind an `ScWorld*`.
-///
-/// # Safety
-/// `p` is NULL or a live world from `sc_world_create`, not used by anyone else during `'a`.
-pub(crate) unsafe fn world_mut<'a>(p: *mut ScWorld, name: &str) -> FfiResult<&'a mut World> {
-    require(p, name)?;
-    Ok(&mut (*p).world)
+impl Opaque for ScWorld {
+    type Inner = World;
+    fn wrap(world: World) -> ScWorld {
+        ScWorld { world }
+    }
+    fn inner(&self) -> &World {
+        &self.world
+    }
+    fn inner_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
 }
 
 /// The default world settings, with the cookie set. Does not change the last error message.
@@ -145,7 +142,7 @@ pub unsafe extern "C" fn sc_world_create(def: *const ScWorldDef, out_world: *mut
         let def = *def;
         check_def(&def, "def")?;
         let world = World::new(def.to_settings())?;
-        out_world.write(Box::into_raw(Box::new(ScWorld { world })));
+        out_world.write(opaque::into_raw(world));
         Ok(())
     })
 }
@@ -157,10 +154,7 @@ pub unsafe extern "C" fn sc_world_create(def: *const ScWorldDef, out_world: *mut
 /// `world` is NULL or a live world from `sc_world_create`, not used afterwards.
 #[no_mangle]
 pub unsafe extern "C" fn sc_world_destroy(world: *mut ScWorld) {
-    if world.is_null() {
-        return;
-    }
-    guard_query("sc_world_destroy", (), || drop(Box::from_raw(world)));
+    guard_query("sc_world_destroy", (), || opaque::free(world));
 }
 
 /// Advances the world by `dt` seconds (> 0 and finite). On failure (e.g.
@@ -171,7 +165,7 @@ pub unsafe extern "C" fn sc_world_destroy(world: *mut ScWorld) {
 #[no_mangle]
 pub unsafe extern "C" fn sc_world_step(world: *mut ScWorld, dt: f64) -> ScStatus {
     guard("sc_world_step", || {
-        let w = world_mut(world, "world")?;
+        let w = opaque::get_mut(world, "world")?;
         w.step(dt)?;
         Ok(())
     })
@@ -184,8 +178,16 @@ pub unsafe extern "C" fn sc_world_step(world: *mut ScWorld, dt: f64) -> ScStatus
 #[no_mangle]
 pub unsafe extern "C" fn sc_world_set_gravity(world: *mut ScWorld, gx: f64, gy: f64, gz: f64) -> ScStatus {
     guard("sc_world_set_gravity", || {
-        let w = world_mut(world, "world")?;
-        w.set_gravity(Vec3::new(gx, gy, gz))?;
+        let w = opaque::get_mut(world, "world")?;
+        // The Rust API takes one vector: its component k is the C argument gx, gy or gz.
+        w.set_gravity(Vec3::new(gx, gy, gz)).map_err(|mut e| {
+            if let Detail::Input(Input { subject, .. }) = &mut e.detail {
+                if let Subject::Argument { name: "gravity", index: Some(k) } = *subject {
+                    *subject = Subject::argument(["gx", "gy", "gz"][k]);
+                }
+            }
+            e
+        })?;
         Ok(())
     })
 }
@@ -199,7 +201,7 @@ pub unsafe extern "C" fn sc_world_set_gravity(world: *mut ScWorld, gx: f64, gy: 
 pub unsafe extern "C" fn sc_world_get_step_stats(world: *const ScWorld, out_stats: *mut ScStepStats) -> ScStatus {
     clear(out_stats, ScStepStats::default());
     guard("sc_world_get_step_stats", || {
-        let w = world_ref(world, "world")?;
+        let w = opaque::get(world, "world")?;
         require(out_stats, "out_stats")?;
         out_stats.write(w.step_stats().into());
         Ok(())

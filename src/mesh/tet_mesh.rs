@@ -2,8 +2,16 @@
 
 use std::collections::HashMap;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ErrorKind, Problem, Result, Subject};
 use crate::math::Vec3;
+
+fn positions_arg() -> Subject {
+    Subject::argument("positions")
+}
+
+fn tets_arg() -> Subject {
+    Subject::argument("tets")
+}
 
 /// A tetrahedral mesh. Every tet is positively oriented
 /// (`det[x1 - x0, x2 - x0, x3 - x0] > 0`), every vertex is used by some tet.
@@ -35,27 +43,38 @@ impl TetMesh {
     pub fn new(positions: Vec<Vec3>, tets: Vec<[u32; 4]>) -> Result<TetMesh> {
         let n = positions.len();
         if n == 0 {
-            return Err(Error::invalid_argument("vertex_count = 0: a solid needs vertices"));
+            let need = "a solid needs vertices";
+            return Err(Error::input_without_value(
+                ErrorKind::InvalidArgument,
+                positions_arg(),
+                Problem::Empty { need },
+            ));
         }
         // arguments left to right: the coordinates before the tet count
         crate::error::check_finite_points("positions", &positions)?;
         if tets.is_empty() {
-            return Err(Error::invalid_argument("tet_count = 0: a solid needs at least one tet"));
+            let need = "a solid needs at least one tet";
+            return Err(Error::input_without_value(ErrorKind::InvalidArgument, tets_arg(), Problem::Empty { need }));
         }
         let mut tets = tets;
         let mut used = vec![false; n];
         for (t, tet) in tets.iter_mut().enumerate() {
             for (k, &v) in tet.iter().enumerate() {
                 if v as usize >= n {
-                    return Err(Error::invalid_mesh(format!(
-                        "tets[{t}] corner {k} is vertex {v}, but vertex_count = {n}"
-                    )));
+                    let problem = Problem::CornerOutOfRange { corner: k, vertex: v, vertex_count: n };
+                    return Err(Error::input_without_value(ErrorKind::InvalidMesh, tets_arg().at(t), problem));
                 }
             }
             for a in 0..4 {
                 for b in a + 1..4 {
                     if tet[a] == tet[b] {
-                        return Err(Error::invalid_mesh(format!("tets[{t}] = {:?} repeats vertex {}", tet, tet[a])));
+                        let problem = Problem::Other(format!("repeats vertex {}", tet[a]));
+                        return Err(Error::input(
+                            ErrorKind::InvalidMesh,
+                            tets_arg().at(t),
+                            format!("{tet:?}"),
+                            problem,
+                        ));
                     }
                 }
             }
@@ -69,7 +88,8 @@ impl TetMesh {
             }
             // 6 V of a regular tet is about 0.12 L^3; 1e-12 L^3 is a flat element.
             if !(det.abs() > 1e-12 * longest.powi(3)) {
-                return Err(Error::invalid_mesh(format!("tets[{t}] = {:?} has zero volume (6V = {det:e})", tet)));
+                let problem = Problem::Other(format!("has zero volume (6V = {det:e})"));
+                return Err(Error::input(ErrorKind::InvalidMesh, tets_arg().at(t), format!("{tet:?}"), problem));
             }
             if det < 0.0 {
                 tet.swap(2, 3);
@@ -147,16 +167,16 @@ mod tests {
     #[test]
     fn bad_meshes_are_refused_with_the_index() {
         let e = TetMesh::new(unit_tet(), vec![[0, 1, 2, 7]]).unwrap_err();
-        assert!(e.message.contains("tets[0]") && e.message.contains('7'), "{}", e.message);
+        assert!(e.message().contains("tets[0]") && e.message().contains('7'), "{}", e.message());
         let e = TetMesh::new(unit_tet(), vec![[0, 1, 1, 3]]).unwrap_err();
-        assert!(e.message.contains("repeats"), "{}", e.message);
+        assert!(e.message().contains("repeats"), "{}", e.message());
         let flat = vec![Vec3::zeros(), Vec3::x(), Vec3::y(), Vec3::new(1.0, 1.0, 0.0)];
         let e = TetMesh::new(flat, vec![[0, 1, 2, 3]]).unwrap_err();
-        assert!(e.message.contains("zero volume"), "{}", e.message);
+        assert!(e.message().contains("zero volume"), "{}", e.message());
         let mut extra = unit_tet();
         extra.push(Vec3::new(5.0, 5.0, 5.0));
         let e = TetMesh::new(extra, vec![[0, 1, 2, 3]]).unwrap_err();
-        assert!(e.message.contains("vertex 4"), "{}", e.message);
+        assert!(e.message().contains("vertex 4"), "{}", e.message());
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! A validated triangle mesh (kinematic colliders, shells, rigid bodies).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ErrorKind, Problem, Result, Subject};
 use crate::math::Vec3;
 
 /// A triangle mesh, never reoriented: triangle (p0, p1, p2) faces the side of
@@ -17,19 +17,23 @@ impl TriMesh {
     pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<TriMesh> {
         let n = positions.len();
         if n == 0 {
-            return Err(Error::invalid_argument("vertex_count = 0: a mesh needs vertices"));
+            let need = "a mesh needs vertices";
+            let positions = Subject::argument("positions");
+            return Err(Error::input_without_value(ErrorKind::InvalidArgument, positions, Problem::Empty { need }));
         }
         crate::error::check_finite_points("positions", &positions)?;
         for (t, tri) in triangles.iter().enumerate() {
             for (k, &v) in tri.iter().enumerate() {
                 if v as usize >= n {
-                    return Err(Error::invalid_mesh(format!(
-                        "triangles[{t}] corner {k} is vertex {v}, but vertex_count = {n}"
-                    )));
+                    let problem = Problem::CornerOutOfRange { corner: k, vertex: v, vertex_count: n };
+                    let subject = Subject::argument("triangles").at(t);
+                    return Err(Error::input_without_value(ErrorKind::InvalidMesh, subject, problem));
                 }
             }
             if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-                return Err(Error::invalid_mesh(format!("triangles[{t}] = {tri:?} repeats a vertex")));
+                let subject = Subject::argument("triangles").at(t);
+                let problem = Problem::Other("repeats a vertex".into());
+                return Err(Error::input(ErrorKind::InvalidMesh, subject, format!("{tri:?}"), problem));
             }
         }
         Ok(TriMesh { positions, triangles })
