@@ -8,7 +8,7 @@
  *
  * Checks and their tolerances:
  *  (a) at rest the lowest vertex is within [-tol_len, 1e-3] of the ground, tol_len =
- *      tolerance x the bounding-box diagonal of the cube (API.md "Tolerance"; 1e-6 x 0.173 m).
+ *      tolerance x the bounding-box diagonal of the cube (docs/API.md "Tolerance"; 1e-6 x 0.173 m).
  *      Below: the solver keeps penetration within tol_len (see (b)). Above: the bottom face
  *      is held by active constraints at phi = 0, and over a flat grid with one normal the
  *      smooth potential is exactly the distance to the plane, so it sits at y = 0 up to about
@@ -19,7 +19,7 @@
  *      sqrt(2 g 0.05) ~ 1 m/s and backward Euler at 60 Hz damps the cube's vibration (first
  *      mode ~ 50 Hz) within a few steps, so after 1.5 s anything above 0.1% of the impact
  *      speed means it did not settle (measured: 1.4e-7 m/s).
- *  (b) in every step max_penetration <= tol_len (the allowed penetration, API.md), with the
+ *  (b) in every step max_penetration <= tol_len (the allowed penetration, docs/API.md), with the
  *      tolerance taken from the cube at the start of that step, as the library does; a
  *      relative slack of 1e-4 covers computing the diagonal from the float positions.
  *  (c) at rest the y-components of the cube's contact impulses sum to m g dt within 1%

@@ -1,7 +1,7 @@
 /*
  * smoothcontact: frictional contact on smooth elastic solids, C API.
  *
- * Conventions (the full contract is API.md):
+ * Conventions (the full contract is docs/API.md):
  * - Units are SI (m, kg, s, Pa, N, N s). Any up axis: gravity is a vector.
  * - Buffers are flat and packed: a point is 3 consecutive floats (x, y, z); a triangle is 3
  *   uint32_t vertex indices, a tet 4. Counts count points / elements, not floats. Input

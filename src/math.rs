@@ -40,6 +40,19 @@ pub fn bounding_box<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> Option<(V
     Some(it.fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))))
 }
 
+/// A unit vector perpendicular to the unit vector `n`: `n` crossed with the coordinate
+/// axis least aligned with it (well conditioned).
+pub fn perpendicular(n: &Vec3) -> Vec3 {
+    let e = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
+        Vec3::x()
+    } else if n.y.abs() <= n.z.abs() {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
+    n.cross(&e).normalize()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,17 +72,4 @@ mod tests {
         let b = Vec3::new(-0.7, 0.4, 1.1);
         assert!((skew(&a) * b - a.cross(&b)).norm() < 1e-15);
     }
-}
-
-/// A unit vector perpendicular to the unit vector `n`: `n` crossed with the coordinate
-/// axis least aligned with it (well conditioned).
-pub fn perpendicular(n: &Vec3) -> Vec3 {
-    let e = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
-        Vec3::x()
-    } else if n.y.abs() <= n.z.abs() {
-        Vec3::y()
-    } else {
-        Vec3::z()
-    };
-    n.cross(&e).normalize()
 }

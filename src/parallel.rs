@@ -1,5 +1,5 @@
 //! Where a world's parallel work runs: on the world's own rayon pool, or, for
-//! `thread_count = 1`, inline on the calling thread (API.md: "1: the calling thread only";
+//! `thread_count = 1`, inline on the calling thread (docs/API.md: "1: the calling thread only";
 //! never rayon's global pool).
 //!
 //! The parallel loops of a step ask [`inline`] and take their sequential form when it is

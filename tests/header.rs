@@ -57,7 +57,7 @@ fn header_has_the_version_macros_of_the_crate() {
 
 #[test]
 fn header_declares_the_contract() {
-    // Names from API.md (Conventions, Status codes, World, Bodies); the C examples check types.
+    // Names from docs/API.md (Conventions, Status codes, World, Bodies); the C examples check types.
     let names = [
         "SC_OK 0",
         "SC_ERROR_NULL_ARGUMENT 1",

@@ -198,7 +198,7 @@ fn inverted_and_squashed_solids_recover_their_rest_shape() {
         let mut w = world(Vec3::zeros());
         let id = cube(&mut w, 2, SolidParams { damping: 0.005, ..Default::default() });
         let rest = w.positions(id).unwrap().to_vec();
-        let start: Vec<Vec3> = rest.iter().map(|p| map(p)).collect();
+        let start: Vec<Vec3> = rest.iter().map(&map).collect();
         w.set_positions(id, &start).unwrap();
         let (_, tets) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
         let inverted = |x: &[Vec3]| {

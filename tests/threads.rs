@@ -1,4 +1,4 @@
-//! Where a world's work runs (API.md "Threads"): `thread_count = 1` is the calling thread
+//! Where a world's work runs (docs/API.md "Threads"): `thread_count = 1` is the calling thread
 //! only; more threads are the world's own pool; the results are bitwise the same for every
 //! thread count, contact and friction included.
 

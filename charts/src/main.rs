@@ -100,7 +100,8 @@ fn main() {
     std::fs::create_dir_all(&out).unwrap();
     let mut ctx = Ctx { out: out.clone(), quick, summary: String::new() };
     let start = Instant::now();
-    let charts: [(&str, fn(&mut Ctx)); 7] = [
+    type Chart = fn(&mut Ctx);
+    let charts: [(&str, Chart); 7] = [
         ("timestep", slide::chart_timestep),
         ("isotropy", slide::chart_isotropy),
         ("friction_iterations", slide::chart_friction_iterations),

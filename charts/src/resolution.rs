@@ -87,6 +87,9 @@ fn slide_over(mesh: (Vec<Vec3>, Vec<[u32; 3]>), surface: SurfaceModel) -> Run {
     }
 }
 
+/// A triangle mesh: positions (m) and triangles.
+type TriangleMesh = (Vec<Vec3>, Vec<[u32; 3]>);
+
 /// A curved surface at increasing resolutions: (name, element noun, resolutions as
 /// (label, element count, mesh builder argument), the reference's argument).
 struct Scene {
@@ -94,7 +97,7 @@ struct Scene {
     unit: &'static str,
     levels: Vec<usize>,
     reference: usize,
-    build: fn(usize) -> (Vec<Vec3>, Vec<[u32; 3]>),
+    build: fn(usize) -> TriangleMesh,
     /// Elements (triangles or segments) at a level.
     elements: fn(usize) -> usize,
 }

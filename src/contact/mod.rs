@@ -1,6 +1,7 @@
 //! Contact: declared pairs (surface body, point body), the contact surface of each pair,
 //! and the linearised constraints `phi_S(x_i) - offset >= 0` on the points of the point
-//! body (DESIGN 4.2), with the polygonal baseline through the same path (DESIGN 4.3).
+//! body (docs/DESIGN.md Sec. 4.2), with the polygonal baseline through the same path
+//! (docs/DESIGN.md Sec. 4.3).
 
 pub mod constraints;
 pub mod surface;

@@ -7,6 +7,9 @@ use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface};
 use crate::math::Vec3;
 
 /// A pair's surface potential.
+// One per contact pair, held in place and never in a hot array: boxing the larger variant
+// would only add an indirection to every query.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum ContactSurface {
     Smooth(ImplicitSurface),

@@ -28,7 +28,8 @@
 //! succeeds, which is the common case; otherwise a 3x3 symmetric eigen-decomposition).
 //!
 //! ## Stable neo-Hookean constants
-//! DESIGN Sec. 3: `Psi = mu'/2 (I_C - 3) + lambda'/2 (J - alpha)^2 - mu'/2 log(I_C + 1)` with
+//! docs/DESIGN.md Sec. 3:
+//! `Psi = mu'/2 (I_C - 3) + lambda'/2 (J - alpha)^2 - mu'/2 log(I_C + 1)` with
 //! `mu' = 4 mu / 3`, `lambda' = lambda + 5 mu / 6`, `alpha = 1 + 3 mu' / (4 lambda') = 1 + mu / lambda'`.
 //! Checked (and tested): P(I) = (3/4 mu' + lambda' (1 - alpha)) I = 0, and the Hessian at I is
 //! `(3/4) mu' (I_9 + T) + (lambda' - 5/8 mu') 1 1^T = mu (I_9 + T) + lambda 1 1^T`, exactly the
@@ -53,8 +54,8 @@ use super::svd::{svd3_rv, Svd3};
 /// Which hyperelastic energy density.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ElasticModel {
-    /// Smith, de Goes & Kim 2018, with the Lamé reparametrisation of DESIGN Sec. 3; finite and
-    /// smooth for inverted elements.
+    /// Smith, de Goes & Kim 2018, with the Lamé reparametrisation of docs/DESIGN.md Sec. 3;
+    /// finite and smooth for inverted elements.
     StableNeoHookean,
     /// `mu/2 (I_C - 3) - mu log J + lambda/2 (log J)^2`: infinite for J <= 0, needs nu >= 0.
     NeoHookean,

@@ -1,10 +1,10 @@
-//! Elastic energy of linear tetrahedra (DESIGN Sec. 3): material models (stable and classic
+//! Elastic energy of linear tetrahedra (docs/DESIGN.md Sec. 3): material models (stable and classic
 //! neo-Hookean) with their stress and stiffness, exact and projected to positive semi-definite
 //! (analytic eigensystem for both models; a generic eigensolver as the reference), and the
 //! per-tet energy, gradient and Hessian used by assembly.
 //!
 //! Units: SI. Energies are measured from the rest state: `Psi(I) = 0` for both models (the
-//! stable neo-Hookean formula of DESIGN carries a constant that is subtracted; see
+//! stable neo-Hookean formula of docs/DESIGN.md carries a constant that is subtracted; see
 //! [`material`]).
 
 pub mod lame;

@@ -1,4 +1,4 @@
-//! Coulomb friction solvers in contact space (DESIGN Sec. 5): the tangential projection
+//! Coulomb friction solvers in contact space (docs/DESIGN.md Sec. 5): the tangential projection
 //! with an exact circular cone in polar coordinates, the normal projection, staggered
 //! projections (Kaufman et al. 2008), and a k-sided pyramidal baseline.
 //!

@@ -130,6 +130,30 @@ pub fn icosphere(center: Vec3, r: f64, subdivisions: usize) -> (Vec<Vec3>, Vec<[
     (p.into_iter().map(|q| center + r * q).collect(), f)
 }
 
+/// A ball of radius `r` about `center`: the cube [-1, 1]^3 of `n^3` Kuhn cells (n even, so
+/// the centre is vertex `centre_index`) mapped onto the ball along rays,
+/// `p -> p |p|_inf / |p|_2`, which sends the cube's surface onto the sphere.
+/// Returns (positions, tets, centre vertex index).
+pub fn ball_tets(center: Vec3, r: f64, n: usize) -> (Vec<Vec3>, Vec<[u32; 4]>, u32) {
+    let n = n.max(2).div_ceil(2) * 2;
+    let (p, t) = box_tets(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0), [n, n, n]);
+    let mapped = p
+        .iter()
+        .map(|q| {
+            let l2 = q.norm();
+            let linf = q.amax();
+            if l2 == 0.0 {
+                center
+            } else {
+                center + q * (r * linf / l2)
+            }
+        })
+        .collect();
+    let h = n / 2;
+    let centre = (h + (n + 1) * (h + (n + 1) * h)) as u32;
+    (mapped, t, centre)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -153,28 +177,4 @@ mod tests {
             assert!((b - a).cross(&(c - a)).y > 0.0);
         }
     }
-}
-
-/// A ball of radius `r` about `center`: the cube [-1, 1]^3 of `n^3` Kuhn cells (n even, so
-/// the centre is vertex `centre_index`) mapped onto the ball along rays,
-/// `p -> p |p|_inf / |p|_2`, which sends the cube's surface onto the sphere.
-/// Returns (positions, tets, centre vertex index).
-pub fn ball_tets(center: Vec3, r: f64, n: usize) -> (Vec<Vec3>, Vec<[u32; 4]>, u32) {
-    let n = (n.max(2) + 1) / 2 * 2;
-    let (p, t) = box_tets(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0), [n, n, n]);
-    let mapped = p
-        .iter()
-        .map(|q| {
-            let l2 = q.norm();
-            let linf = q.amax();
-            if l2 == 0.0 {
-                center
-            } else {
-                center + q * (r * linf / l2)
-            }
-        })
-        .collect();
-    let h = n / 2;
-    let centre = (h + (n + 1) * (h + (n + 1) * h)) as u32;
-    (mapped, t, centre)
 }

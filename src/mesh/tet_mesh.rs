@@ -86,8 +86,9 @@ impl TetMesh {
                     longest = longest.max((x[a] - x[b]).norm());
                 }
             }
-            // 6 V of a regular tet is about 0.12 L^3; 1e-12 L^3 is a flat element.
-            if !(det.abs() > 1e-12 * longest.powi(3)) {
+            // 6 V of a regular tet is about 0.12 L^3; 1e-12 L^3 is a flat element (NaN too).
+            let has_volume = det.abs() > 1e-12 * longest.powi(3);
+            if !has_volume {
                 let problem = Problem::Other(format!("has zero volume (6V = {det:e})"));
                 return Err(Error::input(ErrorKind::InvalidMesh, tets_arg().at(t), format!("{tet:?}"), problem));
             }

@@ -1,5 +1,5 @@
 //! A primal-dual interior point method for `min E(x)` subject to linear inequality
-//! constraints `c(x) = b + J x >= 0` (the linearised contact constraints, DESIGN 4.2).
+//! constraints `c(x) = b + J x >= 0` (the linearised contact constraints, docs/DESIGN.md Sec. 4.2).
 //!
 //! Slacks `s = c(x)` carry the log barrier. Each iteration solves the reduced Newton system
 //! `(H + J^T diag(lambda / s) J) dx = -g + J^T (mu / s - diag(lambda / s) (c - s))` with the
@@ -152,6 +152,9 @@ pub struct InteriorPointWorkspace {
 
 /// Minimises `obj` over `x` subject to `cons`; `lambda` (one per row) is the warm start
 /// on entry (zeros or a previous step's multipliers) and the multipliers on return.
+// The stepper/workspace restructure (issue 10 items 1-2, another branch) owns this signature
+// and its caller in step.rs; it groups these arguments and removes this allow.
+#[allow(clippy::too_many_arguments)]
 pub fn minimize_constrained(
     obj: &mut impl Objective,
     cons: &LinearConstraints,
@@ -269,8 +272,8 @@ pub fn minimize_constrained(
         let mut alpha = alpha_s;
         let mut accepted = None;
         for _ in 0..=settings.max_halvings {
-            for i in 0..n {
-                ws.trial[i] = x[i] + alpha * ws.dx[i];
+            for ((t, xi), d) in ws.trial.iter_mut().zip(x.iter()).zip(&ws.dx) {
+                *t = xi + alpha * d;
             }
             for i in 0..m {
                 trial_s[i] = s[i] + alpha * ds[i];

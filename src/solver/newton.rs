@@ -209,8 +209,8 @@ pub fn minimize(
         let mut alpha = 1.0;
         let mut accepted = false;
         for _ in 0..=settings.max_halvings {
-            for i in 0..n {
-                ws.trial[i] = x[i] + alpha * ws.dx[i];
+            for ((t, xi), d) in ws.trial.iter_mut().zip(x.iter()).zip(&ws.dx) {
+                *t = xi + alpha * d;
             }
             let e = obj.energy(&ws.trial);
             if e.is_finite() && e <= report.energy + settings.armijo * alpha * slope {

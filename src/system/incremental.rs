@@ -201,8 +201,9 @@ impl IncrementalPotential<'_> {
         let t = self.terms;
         let mut e = 0.0;
         for n in 0..self.asm.node_count() {
-            for k in 3 * n..3 * n + 3 {
-                let d = x[k] - t.x_ref[k];
+            let dofs = 3 * n..3 * n + 3;
+            for (k, (xk, rk)) in dofs.clone().zip(x[dofs.clone()].iter().zip(&t.x_ref[dofs])) {
+                let d = xk - rk;
                 e += if t.inertia { 0.5 * self.asm.node_mass[n] / (t.h * t.h) * d * d } else { -t.force[k] * d };
             }
         }

@@ -1,6 +1,6 @@
 //! The step's objective: backward Euler in variational form over every free node,
 //! `E(x) = sum_i m_i / (2 h^2) |x_i - xhat_i|^2 + sum_e Psi_e(x) + damping`,
-//! with `xhat = x0 + h v0 + h^2 M^-1 f_ext` (DESIGN Sec. 3), assembled in parallel.
+//! with `xhat = x0 + h v0 + h^2 M^-1 f_ext` (docs/DESIGN.md Sec. 3), assembled in parallel.
 
 pub mod coloring;
 pub mod dofs;
