@@ -83,7 +83,7 @@ impl Subject {
 }
 
 impl fmt::Display for Subject {
-    /// "WorldSettings.gravity[1]", "vertex_indices[3]".
+    /// `WorldSettings.gravity[1]`, `vertex_indices[3]`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Subject::Field { of, .. } = self {
             write!(f, "{}.", of.type_name())?;

@@ -1,8 +1,8 @@
 //! Status codes, the thread's last error message, version queries and the panic boundary.
 //!
-//! Every fallible exported function runs its body through [`guard`]: the body returns
+//! Every fallible exported function runs its body through `guard`: the body returns
 //! `Result<(), Failure>`; `guard` turns that (or a panic) into an [`ScStatus`] and sets the
-//! thread's last error message ("" on success). Query functions use [`guard_query`], which
+//! thread's last error message ("" on success). Query functions use `guard_query`, which
 //! also catches panics but leaves the message alone unless something panicked.
 
 use std::any::Any;

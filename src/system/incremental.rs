@@ -22,8 +22,8 @@ pub struct ElementRef {
     pub tet: u32,
     /// Node of each corner, or [`NO_NODE`] for an animated corner.
     pub nodes: [u32; 4],
-    /// In-column offset of block (nodes[a], nodes[b]) at `4 a + b`, for pairs of free
-    /// corners with nodes[a] <= nodes[b].
+    /// In-column offset of block `(nodes[a], nodes[b])` at `4 a + b`, for pairs of free
+    /// corners with `nodes[a] <= nodes[b]`.
     pub offsets: [u32; 16],
 }
 
