@@ -1,7 +1,7 @@
 /*
  * smoothcontact: frictional contact on smooth elastic solids, C API.
  *
- * Conventions (the full contract is API.md):
+ * Conventions (the full contract is docs/API.md):
  * - Units are SI (m, kg, s, Pa, N, N s). Any up axis: gravity is a vector.
  * - Buffers are flat and packed: a point is 3 consecutive floats (x, y, z); a triangle is 3
  *   uint32_t vertex indices, a tet 4. Counts count points / elements, not floats. Input
@@ -355,6 +355,15 @@ ScStatus sc_world_get_step_stats(const struct ScWorld *world, struct ScStepStats
  * `world` is NULL or a live world.
  */
 ScStatus sc_world_remove_body(struct ScWorld *world, struct ScBodyId body);
+
+/**
+ * 1 if `body` is a live body of `world` (made by it and not removed), else 0, also for a
+ * NULL world. Never fails; does not change the last error message.
+ *
+ * # Safety
+ * `world` is NULL or a live world.
+ */
+int sc_body_is_valid(const struct ScWorld *world, struct ScBodyId body);
 
 /**
  * Sets the animated (prescribed) vertices of a solid: `count` vertex indices. The list

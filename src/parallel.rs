@@ -1,5 +1,5 @@
 //! Where a world's parallel work runs: on the world's own rayon pool, or, for
-//! `thread_count = 1`, inline on the calling thread (API.md: "1: the calling thread only").
+//! `thread_count = 1`, inline on the calling thread (docs/API.md: "1: the calling thread only").
 //!
 //! Nothing here ever uses rayon's global pool: its threads would never exit, and a host
 //! could then not unload the library. Outside a world's pool (a host thread calling a

@@ -1,6 +1,7 @@
 //! Contact: declared pairs (surface body, point body), the contact surface of each pair,
 //! and the linearised constraints `phi_S(x_i) - offset >= 0` on the points of the point
-//! body (DESIGN 4.2), with the polygonal baseline through the same path (DESIGN 4.3).
+//! body (docs/DESIGN.md Sec. 4.2), with the polygonal baseline through the same path
+//! (docs/DESIGN.md Sec. 4.3).
 
 pub mod constraints;
 pub mod surface;
@@ -11,7 +12,7 @@ pub use surface::ContactSurface;
 use std::collections::HashMap;
 
 use crate::body::BodyId;
-use crate::error::{Error, Result};
+use crate::error::{Error, Params, Problem, Result, Subject};
 pub use crate::implicit::KernelKind;
 use crate::math::Vec3;
 
@@ -57,7 +58,7 @@ impl Default for ContactParams {
 impl ContactParams {
     pub fn validate(&self) -> Result<()> {
         let bad =
-            |name: &str, v: f64, want: &str| Err(Error::invalid_argument(format!("def->{name} = {v} must be {want}")));
+            |name, v: f64, want| Err(Error::bad_value(Subject::field(Params::Contact, name), v, Problem::Must(want)));
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return bad("friction", self.friction, "finite and >= 0");
         }

@@ -5,7 +5,7 @@
 //! operator `J H^-1 J^T / h^2` and the corrector's position change).
 //!
 //! Each contact's velocity map
-//! (the paper's parallel-transport approximation, DESIGN Sec. 5): the velocity of the
+//! (the paper's parallel-transport approximation, docs/DESIGN.md Sec. 5): the velocity of the
 //! implicit surface at contact point x is
 //! `u(x) = sum_s wbar_s(x) Q_s(x) (1/3) sum_{p in tri(s)} v_p`, with wbar the normalised
 //! weights and Q_s the minimal rotation taking the sample normal onto the contact normal;

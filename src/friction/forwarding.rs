@@ -1,4 +1,4 @@
-//! Friction forwarding (DESIGN Sec. 5): a step's friction impulse enters the next step's
+//! Friction forwarding (docs/DESIGN.md Sec. 5): a step's friction impulse enters the next step's
 //! elasticity solve as an external force, transported to the contact's new frame by the
 //! minimal rotation from the old normal to the new one (not merely projected); the
 //! friction round then removes it again (`b = v - W r_fwd`) and the corrector applies the

@@ -1,4 +1,4 @@
-//! The friction rounds of a substep (DESIGN Sec. 5): on the contacts active after a solve,
+//! The friction rounds of a substep (docs/DESIGN.md Sec. 5): on the contacts active after a solve,
 //! the Delassus operator and the relative velocities, a tangential polar projection from
 //! the impulses already in the velocities (`b = v - W r_old`, so the forwarded friction
 //! is not counted twice), then either another round with the new friction as a force,
@@ -115,7 +115,7 @@ impl Substep<'_> {
         }
         let mu: Vec<f64> = fc.iter().map(|c| c.mu).collect();
         let settings = FrictionSettings { cone: self.frame.settings.friction_cone, ..Default::default() };
-        let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message)?.impulses;
+        let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message())?.impulses;
         Ok(FrictionOutcome { contacts: fc, r_old, r_new })
     }
 

@@ -1,4 +1,4 @@
-//! One time step, in stages (DESIGN Sec. 1). [`Stepper`] holds the step's scratch (the
+//! One time step, in stages (docs/DESIGN.md Sec. 1). [`Stepper`] holds the step's scratch (the
 //! assembly, the Hessian, the Cholesky factor and the solvers' buffers); the world's state
 //! (bodies, contact pairs) is borrowed for the step as a [`Scene`]. One substep runs these
 //! stages over one [`substep::Substep`] context:

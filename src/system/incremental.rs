@@ -22,8 +22,8 @@ pub struct ElementRef {
     pub tet: u32,
     /// Node of each corner, or [`NO_NODE`] for an animated corner.
     pub nodes: [u32; 4],
-    /// In-column offset of block (nodes[a], nodes[b]) at `4 a + b`, for pairs of free
-    /// corners with nodes[a] <= nodes[b].
+    /// In-column offset of block `(nodes[a], nodes[b])` at `4 a + b`, for pairs of free
+    /// corners with `nodes[a] <= nodes[b]`.
     pub offsets: [u32; 16],
 }
 
@@ -201,8 +201,9 @@ impl IncrementalPotential<'_> {
         let t = self.terms;
         let mut e = 0.0;
         for n in 0..self.asm.node_count() {
-            for k in 3 * n..3 * n + 3 {
-                let d = x[k] - t.x_ref[k];
+            let dofs = 3 * n..3 * n + 3;
+            for (k, (xk, rk)) in dofs.clone().zip(x[dofs.clone()].iter().zip(&t.x_ref[dofs])) {
+                let d = xk - rk;
                 e += if t.inertia { 0.5 * self.asm.node_mass[n] / (t.h * t.h) * d * d } else { -t.force[k] * d };
             }
         }
