@@ -33,48 +33,69 @@ impl PointGrid {
         g
     }
 
-    /// Rebuilds in place (keeps the allocations).
+    /// Rebuilds in place (keeps the allocations). Every size is computed in f64 and capped
+    /// before it becomes an index, so no extent overflows: a point set wider than
+    /// [`MAX_CELLS_PER_POINT`] cells per point gets larger cells, and one whose extent is not
+    /// finite (or whose cells would not be) gets a single cell that every query scans. A
+    /// point with a non-finite coordinate is left out (no query is within a finite radius
+    /// of it).
     pub(crate) fn rebuild(&mut self, points: &[Vec3], cell: f64) {
         self.order.clear();
         self.starts.clear();
-        let Some((lo, hi)) = crate::math::bounding_box(points.iter()) else {
+        let finite = |p: &Vec3| p.iter().all(|x| x.is_finite());
+        let Some((lo, hi)) = crate::math::bounding_box(points.iter().filter(|p| finite(p))) else {
             self.dims = [0; 3];
             self.cell = cell;
             self.inv_cell = 1.0 / cell;
             return;
         };
         let ext = hi - lo;
-        let cap = MAX_CELLS_PER_POINT * points.len() + MAX_CELLS_EXTRA;
-        let mut cell = cell;
-        let dims = loop {
-            let d = [0, 1, 2].map(|k| (ext[k] / cell).floor() as usize + 1);
-            let n = d[0] as f64 * d[1] as f64 * d[2] as f64;
-            if n <= cap as f64 {
-                break d;
+        let cap = (MAX_CELLS_PER_POINT * points.len() + MAX_CELLS_EXTRA) as f64;
+        let mut cell = if cell > 0.0 { cell } else { f64::INFINITY };
+        let dims;
+        loop {
+            if !(cell.is_finite() && ext.iter().all(|e| e.is_finite())) {
+                // one cell holding everything; inv_cell 0 maps every query onto it
+                cell = f64::INFINITY;
+                dims = [1; 3];
+                break;
             }
-            cell *= (n / cap as f64).cbrt() * 1.01;
-        };
+            let d = [0, 1, 2].map(|k| (ext[k] / cell).floor() + 1.0);
+            let n = d[0] * d[1] * d[2];
+            if n <= cap {
+                // each d[k] <= cap, so the casts are exact
+                dims = d.map(|x| x as usize);
+                break;
+            }
+            cell *= (n / cap).cbrt() * 1.01;
+        }
         self.origin = lo;
         self.cell = cell;
-        self.inv_cell = 1.0 / cell;
+        self.inv_cell = if cell.is_finite() { 1.0 / cell } else { 0.0 };
         self.dims = dims;
         let ncells = dims[0] * dims[1] * dims[2];
         self.starts.resize(ncells + 1, 0);
         let mut cells: Vec<u32> = Vec::with_capacity(points.len());
         for p in points {
-            let c = self.cell_of(p);
-            cells.push(c as u32);
-            self.starts[c + 1] += 1;
+            if finite(p) {
+                let c = self.cell_of(p);
+                cells.push(c as u32);
+                self.starts[c + 1] += 1;
+            } else {
+                cells.push(u32::MAX);
+            }
         }
         for c in 0..ncells {
             self.starts[c + 1] += self.starts[c];
         }
-        self.order.resize(points.len(), 0);
+        self.order.resize(self.starts[ncells] as usize, 0);
         let mut fill: Vec<u32> = self.starts[..ncells].to_vec();
         for (i, &c) in cells.iter().enumerate() {
-            let slot = &mut fill[c as usize];
-            self.order[*slot as usize] = i as u32;
-            *slot += 1;
+            if c != u32::MAX {
+                let slot = &mut fill[c as usize];
+                self.order[*slot as usize] = i as u32;
+                *slot += 1;
+            }
         }
     }
 
@@ -84,12 +105,13 @@ impl PointGrid {
         let mut idx = [0usize; 3];
         for k in 0..3 {
             let f = ((p[k] - self.origin[k]) * self.inv_cell).floor();
-            idx[k] = if f <= 0.0 { 0 } else { (f as usize).min(self.dims[k] - 1) };
+            // saturating cast; NaN (inf * 0) and negatives go to cell 0
+            idx[k] = if f > 0.0 { (f as usize).min(self.dims[k] - 1) } else { 0 };
         }
         idx[0] + self.dims[0] * (idx[1] + self.dims[1] * idx[2])
     }
 
-    /// The permutation: slot -> point index.
+    /// The permutation: slot -> point index (the points with finite coordinates only).
     #[inline]
     pub(crate) fn order(&self) -> &[u32] {
         &self.order
@@ -99,6 +121,13 @@ impl PointGrid {
     /// `radius` of q (and some farther ones: callers test the distance). Deterministic order.
     #[inline]
     pub(crate) fn for_each_range(&self, q: &Vec3, radius: f64, mut visit: impl FnMut(usize, usize)) {
+        if self.inv_cell == 0.0 {
+            // one cell of infinite size (a non-finite extent): every point is a candidate
+            if !self.order.is_empty() && q.iter().all(|x| !x.is_nan()) {
+                visit(0, self.order.len());
+            }
+            return;
+        }
         let mut lo = [0usize; 3];
         let mut hi = [0usize; 3];
         for k in 0..3 {
@@ -173,6 +202,42 @@ mod tests {
                 found.sort_unstable();
                 brute.sort_unstable();
                 assert_eq!(found, brute);
+            }
+        }
+    }
+
+    /// Issue 11 item 1: a point set wider than ~1e19 cells overflowed the cell count
+    /// (`usize` arithmetic on saturated casts) and indexed out of bounds. Now the cells grow
+    /// and every query still finds exactly the brute-force set; non-finite points are left
+    /// out and a non-finite extent degrades to one cell.
+    #[test]
+    fn huge_and_non_finite_extents_do_not_panic_and_queries_stay_exact() {
+        let cases: Vec<(Vec<Vec3>, f64)> = vec![
+            (vec![Vec3::zeros(), Vec3::new(1e20, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0)], 1.0),
+            (vec![Vec3::zeros(), Vec3::new(1e300, -1e300, 1e300), Vec3::new(1e-300, 0.0, 0.0)], 1e-300),
+            (vec![Vec3::new(-1.7e308, 0.0, 0.0), Vec3::new(1.7e308, 1.0, 0.0), Vec3::new(0.0, 1.0, 2.0)], 1e-3),
+            (vec![Vec3::new(f64::NAN, 0.0, 0.0), Vec3::new(1.0, 2.0, 3.0), Vec3::new(f64::INFINITY, 0.0, 0.0)], 0.1),
+            (vec![Vec3::new(f64::NAN, 0.0, 0.0)], 0.1),
+        ];
+        for (p, cell) in cases {
+            let g = PointGrid::build(&p, cell);
+            for q in [Vec3::zeros(), Vec3::new(1.0, 2.0, 3.0), Vec3::new(1e20, 0.0, 0.0), Vec3::new(1.7e308, 1.0, 0.0)] {
+                for radius in [0.75, 1e-300, 1e25] {
+                    let mut found = Vec::new();
+                    g.for_each_range(&q, radius, |a, b| {
+                        for slot in a..b {
+                            let i = g.order()[slot] as usize;
+                            if (p[i] - q).norm_squared() < radius * radius {
+                                found.push(i);
+                            }
+                        }
+                    });
+                    let mut brute: Vec<usize> =
+                        (0..p.len()).filter(|&i| (p[i] - q).norm_squared() < radius * radius).collect();
+                    found.sort_unstable();
+                    brute.sort_unstable();
+                    assert_eq!(found, brute, "points {p:?}, cell {cell}, q {q:?}, radius {radius}");
+                }
             }
         }
     }
