@@ -20,13 +20,29 @@ pub enum ContactSurface {
 }
 
 impl ContactSurface {
-    /// Built from the rest shape (`positions`), which fixes the radius for good. Refused: a
-    /// mesh without a triangle of positive area (no sample, no surface), and a
-    /// `radius_multiplier` whose kernel radius (or its square) is not finite.
+    /// Built from the rest shape (`positions`), which fixes the samples and their radii for
+    /// good (see [`ImplicitSurface::new`]). Refused: a mesh without a triangle of positive
+    /// area (no sample, no surface); a `radius_multiplier` whose kernel radius (or its
+    /// square) is not finite; and a triangle given twice with opposite orientations (the same
+    /// three vertices in the opposite cyclic order: which side is outside is ambiguous),
+    /// `Error::invalid_mesh` naming both triangle indices, for both surface models.
+    ///
+    /// Accepted: a triangle given twice with the same orientation (the repeat carries no
+    /// sample, so it does not count twice; the polygonal distance is unchanged by it), and
+    /// open edges and fins (edges shared by one or by more than two triangles): phi stays
+    /// well defined there (a weighted mean of the nearby samples' plane distances), but a
+    /// surface that does not enclose a volume has no inside to keep points out of.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> Result<ContactSurface> {
         let base = crate::implicit::base_radius(positions, triangles);
         if triangles.is_empty() {
             return Err(Error::invalid_argument("the surface has no triangles: nothing to contact"));
+        }
+        if let (_, Some((a, b))) = crate::implicit::duplicate_triangles(triangles) {
+            let [i, j, k] = triangles[a as usize];
+            return Err(Error::invalid_mesh(format!(
+                "triangles {a} and {b} have the same vertices ({i}, {j}, {k}) in opposite orders: which \
+                 side is outside is ambiguous (remove one of them)"
+            )));
         }
         if base == 0.0 {
             return Err(Error::invalid_mesh(format!(
@@ -73,7 +89,7 @@ impl ContactSurface {
         }
     }
 
-    /// The kernel radius R (m), or the polygonal range.
+    /// The largest sample radius max R_s (m), or the polygonal range.
     pub fn radius(&self) -> f64 {
         match self {
             ContactSurface::Smooth(s) => s.radius(),

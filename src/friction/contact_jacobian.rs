@@ -1,8 +1,8 @@
 //! The friction contacts of a step: each active contact's frame, and its velocity map
 //! (the paper's parallel-transport approximation, DESIGN Sec. 5): the velocity of the
 //! implicit surface at contact point x is
-//! `u(x) = sum_s wbar_s(x) Q_s(x) (1/3) sum_{p in tri(s)} v_p`, with wbar the normalised
-//! weights and Q_s the minimal rotation taking the sample normal onto the contact normal;
+//! `u(x) = sum_s wbar_s(x) Q_s(x) sum_{k in tri(s)} beta_sk v_k`, with wbar the normalised
+//! weights, beta_s the sample's barycentric coordinates in its parent triangle and Q_s the minimal rotation taking the sample normal onto the contact normal;
 //! the relative velocity is `v_rel = v_point - u(x)`. For the polygonal baseline,
 //! u is the barycentric interpolation on the closest triangle.
 
@@ -77,10 +77,12 @@ pub fn velocity_map(
             let n = g.try_normalize(1e-300)?;
             s.weights(&q, weights);
             let tris = s.triangles();
-            for &(t, w) in weights.iter() {
-                let qs = minimal_rotation(&s.sample_normal(t), &n) * (-w / 3.0);
-                for &v in &tris[t as usize] {
-                    terms.push((ss, v, qs));
+            for &(smp, w) in weights.iter() {
+                // the sample's surface point moves with sum_k beta_k v_k of its parent
+                let qs = minimal_rotation(&s.sample_normal(smp), &n) * -w;
+                let beta = s.sample_beta(smp);
+                for (k, &v) in tris[s.sample_triangle(smp) as usize].iter().enumerate() {
+                    terms.push((ss, v, qs * beta[k]));
                 }
             }
             n

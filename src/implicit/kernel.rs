@@ -56,7 +56,6 @@ impl Default for KernelParams {
 pub(crate) struct Kernel {
     kind: KernelKind,
     radius: f64,
-    r2: f64,
     inv_r: f64,
     inv_r2: f64,
     eps: f64,
@@ -84,7 +83,6 @@ impl Kernel {
         Kernel {
             kind: params.kind,
             radius,
-            r2: radius * radius,
             inv_r,
             inv_r2,
             eps,
@@ -93,16 +91,6 @@ impl Kernel {
             inv_b3: inv_b * inv_b * inv_b,
             inv_g0,
         }
-    }
-
-    #[inline]
-    pub(crate) fn radius(&self) -> f64 {
-        self.radius
-    }
-
-    #[inline]
-    pub(crate) fn radius2(&self) -> f64 {
-        self.r2
     }
 
     /// The weight at squared distance `x` (callers guarantee `x < R^2`).

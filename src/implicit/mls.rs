@@ -1,20 +1,27 @@
-//! The MLS implicit surface of a triangle mesh (DESIGN Sec. 4.1) and its analytic derivatives.
+//! The MLS implicit surface of a triangle mesh (DESIGN Sec. 4.1, 4.1b) and its analytic
+//! derivatives.
 //!
-//! With samples s (triangle centroids, unit normals n_s), `d_s = q - s`, `psi_s = n_s . d_s`,
-//! weights `w_s = w(|d_s|)` (see [`kernel`](super::kernel)) and `W = sum_s w_s`:
+//! Samples follow the surface, not the triangle list: each triangle of positive rest area is
+//! split by longest-edge bisection until every piece's longest edge is at most the local
+//! target spacing (see [`ImplicitSurface::new`]); each piece (leaf) is one sample s, at fixed
+//! barycentric coordinates `beta_s` of its parent triangle t(s) (so it follows the deforming
+//! triangle), with the parent's current unit normal n_s, its rest area A_s as weight and its
+//! own radius R_s (radius_multiplier x the leaf's largest centroid-to-vertex distance at
+//! rest). With `d_s = q - s`, `psi_s = n_s . d_s`, `u_s = |d_s|^2 / R_s^2`, the unit-radius
+//! kernel k (see [`kernel`](super::kernel)), `w_s = A_s k(u_s)` and `W = sum_s w_s`:
 //!
 //! ```text
 //! phi      = sum_s w_s psi_s / W
-//! grad phi = sum_s [ grad w_s (psi_s - phi) + w_s n_s ] / W
+//! grad phi = sum_s [ grad w_s (psi_s - phi) + w_s n_s ] / W,     grad w_s = A_s k'(u_s) 2 d_s / R_s^2
 //! hess phi = ( sum_s [ hess w_s (psi_s - phi) + grad w_s n_s^T + n_s grad w_s^T ]
 //!              - grad W grad phi^T - grad phi grad W^T ) / W
-//! dphi/ds    = -[ grad w_s (psi_s - phi) + w_s n_s ] / W        (s = (a + b + c) / 3)
-//! dphi/dn_s  = w_s d_s / W,   n_s = m / |m|,  m = (b - a) x (c - a)
-//! dphi/da    = dphi/ds / 3 + u x (c - b),   u = (I - n n^T) dphi/dn_s / |m|   (and cyclically)
+//! dphi/ds    = -[ grad w_s (psi_s - phi) + w_s n_s ] / W        (s = sum_k beta_sk x_k)
+//! dphi/dn_s  = w_s d_s / W,   n_s = m / |m|,  m = (b - a) x (c - a) of the parent
+//! dphi/da    = sum_{s in t} [ beta_sa dphi/ds + u_s x (c - b) ],   u_s = (I - n n^T) dphi/dn_s / |m|
 //! ```
 //!
-//! Sums are accumulated relative to the first neighbour's `psi` so that a flat neighbourhood
-//! gives the plane distance to round-off.
+//! (and cyclically for b, c). Sums are accumulated relative to the first neighbour's `psi`
+//! so that a flat neighbourhood gives the plane distance to round-off.
 
 use std::sync::OnceLock;
 
@@ -28,64 +35,98 @@ use crate::math::{Mat3, Vec3};
 /// Batch queries are split into parallel tasks of at least this many points.
 pub(crate) const BATCH_MIN_LEN: usize = 256;
 
+/// The target sample spacing is at most the bounding-box diagonal of the triangle's
+/// connected component (at rest) over this.
+pub const SPACING_DIVISOR: f64 = 32.0;
+
+/// At most this many samples beyond one per triangle (memory bound: about 150 bytes a
+/// sample); beyond it the spacing cap of every component is doubled until the samples fit.
+pub const SAMPLE_BUDGET_EXTRA: usize = 1 << 20;
+
 /// The smooth MLS potential of a triangle mesh: `phi < 0` inside, `> 0` outside (for a closed
 /// mesh whose triangles are counter-clockwise seen from outside), approximately the signed
 /// distance near the surface.
 ///
-/// A sample is the centroid of a triangle with positive area; sample indices are triangle
-/// indices (a zero-area triangle has none, and its [`sample_normal`](Self::sample_normal) is
-/// zero). The kernel radius R is fixed at construction.
+/// Samples are numbered `0..sample_count()`, grouped by parent triangle in triangle order.
+/// A triangle of zero rest area carries none; a triangle whose current area is zero (or
+/// round-off) contributes none of its samples until it has an area again. Radii and area
+/// weights are fixed at construction.
 ///
 /// Cheap to share between threads: every query takes `&self` and allocates nothing.
 #[derive(Clone)]
 pub struct ImplicitSurface {
     params: KernelParams,
+    /// The kernel at unit radius (evaluated at `u = r^2 / R_s^2`).
     kernel: Kernel,
-    base_radius: f64,
     cells_per_radius: u32,
     triangles: Vec<[u32; 3]>,
     positions: Vec<Vec3>,
-    /// Per triangle: centroid, unit normal (zero without sample), |area normal| (0 without).
-    centroids: Vec<Vec3>,
+    /// Per triangle (current): unit normal (zero when degenerate) and |area normal| (0 then).
     normals: Vec<Vec3>,
     area2: Vec<f64>,
-    /// Triangles that carry a sample, ascending.
-    samples: Vec<u32>,
-    grid: PointGrid,
-    /// Sample data in grid order (slot -> ...).
+    /// Per triangle: its samples are `first[t]..first[t + 1]`.
+    first: Vec<u32>,
+    /// Per sample, fixed: parent triangle, barycentric coordinates, radius R_s (m), area
+    /// weight (rest area over the largest rest leaf area), radius class.
+    parent: Vec<u32>,
+    beta: Vec<[f64; 3]>,
+    radius: Vec<f64>,
+    weight: Vec<f64>,
+    class: Vec<u8>,
+    /// Per sample (current): position.
+    spos: Vec<Vec3>,
+    /// Samples whose parent currently has a normal, ascending.
+    active: Vec<u32>,
+    /// One grid per radius class (radii within a factor 2), cell = the class's largest radius.
+    classes: Vec<Class>,
+    /// Sample data in grid order, classes one after the other (slot -> ...).
     srec: Vec<SampleRec>,
+    srad: Vec<f64>,
     sid: Vec<u32>,
     /// Built on the first query with an empty neighbourhood after construction or `update`.
     background: OnceLock<Bvh>,
+}
+
+/// The samples of one radius class.
+#[derive(Clone, Debug, Default)]
+struct Class {
+    /// Largest radius of the class (m).
+    rmax: f64,
+    grid: PointGrid,
+    /// First slot of the class in `srec`.
+    offset: usize,
 }
 
 impl std::fmt::Debug for ImplicitSurface {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ImplicitSurface")
             .field("params", &self.params)
-            .field("radius", &self.kernel.radius())
+            .field("largest radius", &self.radius())
             .field("triangles", &self.triangles.len())
-            .field("samples", &self.samples.len())
+            .field("samples", &self.parent.len())
+            .field("radius classes", &self.classes.len())
             .finish()
     }
 }
 
-/// The sample of a triangle: (centroid, area normal m, |m|, sample?).
+/// The area normal m of a triangle, |m|, and whether it has an area (beyond round-off).
 #[inline]
-fn triangle_sample(a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec3, Vec3, f64, bool) {
+fn area_normal(a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec3, f64, bool) {
     let m = (b - a).cross(&(c - a));
     let len = m.norm();
     let lmax2 = (b - a).norm_squared().max((c - b).norm_squared()).max((a - c).norm_squared());
     // Below this the normal is round-off: no sample.
     let ok = len > 1e-14 * lmax2 && len.is_finite();
-    ((a + b + c) / 3.0, m, len, ok)
+    (m, len, ok)
 }
 
-/// A sample in grid order: centroid and unit normal side by side (one cache line pair).
+/// A sample in grid order: position, unit normal, 1 / R_s^2 and area weight (one cache line).
 #[derive(Clone, Copy, Debug)]
 struct SampleRec {
     p: Vec3,
     n: Vec3,
+    inv_r2: f64,
+    a: f64,
 }
 
 /// A caller-side sum over the neighbourhood, shared by the potential and its gradient.
@@ -98,24 +139,135 @@ struct Sums {
     wn: Vec3,
 }
 
-/// The base kernel radius of a mesh (m): the largest centroid-to-vertex distance over the
-/// triangles that carry a sample (positive area); 0 if none does.
+/// The base radius of a mesh (m): the largest centroid-to-vertex distance over the
+/// triangles that carry a sample (positive area); 0 if none does. (The polygonal model's
+/// range is `radius_multiplier` times it.)
 pub fn base_radius(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
     let mut r: f64 = 0.0;
     for t in triangles {
         let [a, b, c] = t.map(|i| positions[i as usize]);
-        let (s, _, _, ok) = triangle_sample(&a, &b, &c);
-        if ok {
+        if area_normal(&a, &b, &c).2 {
+            let s = (a + b + c) / 3.0;
             r = r.max((a - s).norm()).max((b - s).norm()).max((c - s).norm());
         }
     }
     r
 }
 
+/// For each triangle: whether it repeats an earlier triangle with the same vertex set and
+/// the same cyclic order (`Some(earlier)`), and the first pair with the same vertex set and
+/// the opposite order, if any.
+pub fn duplicate_triangles(triangles: &[[u32; 3]]) -> (Vec<Option<u32>>, Option<(u32, u32)>) {
+    let mut seen = std::collections::HashMap::with_capacity(triangles.len());
+    let mut dup = vec![None; triangles.len()];
+    let mut opposite = None;
+    for (t, tri) in triangles.iter().enumerate() {
+        let mut key = *tri;
+        key.sort_unstable();
+        match seen.entry(key) {
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(t as u32);
+            }
+            std::collections::hash_map::Entry::Occupied(e) => {
+                let first = *e.get();
+                let f = triangles[first as usize];
+                let same = (0..3).any(|r| [f[r], f[(r + 1) % 3], f[(r + 2) % 3]] == *tri);
+                if same {
+                    dup[t] = Some(first);
+                } else if opposite.is_none() {
+                    opposite = Some((first, t as u32));
+                }
+            }
+        }
+    }
+    (dup, opposite)
+}
+
+/// Per triangle: the bounding-box diagonal (m) of its connected component (triangles sharing
+/// vertices), at `positions`.
+fn component_diagonals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut parent: Vec<u32> = (0..positions.len() as u32).collect();
+    fn find(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            let g = p[p[i as usize] as usize];
+            p[i as usize] = g;
+            i = g;
+        }
+        i
+    }
+    for t in triangles {
+        let r0 = find(&mut parent, t[0]);
+        for &v in &t[1..] {
+            let r = find(&mut parent, v);
+            if r != r0 {
+                parent[r as usize] = r0;
+            }
+        }
+    }
+    let mut lo = vec![Vec3::repeat(f64::INFINITY); positions.len()];
+    let mut hi = vec![Vec3::repeat(f64::NEG_INFINITY); positions.len()];
+    let roots: Vec<u32> = triangles.iter().map(|t| find(&mut parent, t[0])).collect();
+    for (t, &r) in triangles.iter().zip(&roots) {
+        for &v in t {
+            let p = positions[v as usize];
+            lo[r as usize] = lo[r as usize].inf(&p);
+            hi[r as usize] = hi[r as usize].sup(&p);
+        }
+    }
+    roots.iter().map(|&r| (hi[r as usize] - lo[r as usize]).norm()).collect()
+}
+
+/// One leaf of the bisection: barycentric coordinates (in the parent) of its vertices.
+type Leaf = [[f64; 3]; 3];
+
+/// Splits the triangle `bary` (rest positions `x`) by longest-edge bisection until every
+/// piece's longest edge is <= h, pushing the leaves. Returns false once `out` would exceed
+/// `limit` (then `out` is incomplete).
+fn bisect(x: [Vec3; 3], bary: Leaf, h: f64, depth: u32, limit: usize, out: &mut Vec<Leaf>) -> bool {
+    let e = [(x[1] - x[0]).norm_squared(), (x[2] - x[1]).norm_squared(), (x[0] - x[2]).norm_squared()];
+    let i = if e[0] >= e[1] && e[0] >= e[2] {
+        0
+    } else if e[1] >= e[2] {
+        1
+    } else {
+        2
+    };
+    // a small slack so that round-off does not split a triangle exactly at the target
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(e[i] > h * h * (1.0 + 1e-9)) || depth >= 48 {
+        if out.len() >= limit {
+            return false;
+        }
+        out.push(bary);
+        return true;
+    }
+    let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+    let xm = (x[i] + x[j]) * 0.5;
+    let bm = [0, 1, 2].map(|c| 0.5 * (bary[i][c] + bary[j][c]));
+    let mut c1 = (x, bary);
+    c1.0[j] = xm;
+    c1.1[j] = bm;
+    let mut c2 = (x, bary);
+    c2.0[i] = xm;
+    c2.1[i] = bm;
+    let _ = k;
+    bisect(c1.0, c1.1, h, depth + 1, limit, out) && bisect(c2.0, c2.1, h, depth + 1, limit, out)
+}
+
 impl ImplicitSurface {
     /// Builds the surface from the rest mesh. `triangles` must index `positions` (validated by
-    /// the caller, e.g. [`TriMesh`](crate::mesh::TriMesh)). R = `radius_multiplier` times the
-    /// largest centroid-to-vertex distance over the triangles that carry a sample.
+    /// the caller, e.g. [`TriMesh`](crate::mesh::TriMesh)).
+    ///
+    /// Samples: each triangle t of positive area is split by longest-edge bisection until
+    /// every piece's longest edge is <= `h_t = min(longest edge of t, D / 32)`, D the rest
+    /// bounding-box diagonal of t's connected component (a well-shaped mesh finer than D / 32
+    /// keeps one sample per triangle, at its centroid). Each piece is a sample with radius
+    /// `R_s = radius_multiplier x` its largest centroid-to-vertex distance and its rest area
+    /// as weight. At most [`SAMPLE_BUDGET_EXTRA`] samples beyond one per triangle: over it,
+    /// the cap D / 32 is doubled (for every component) until the samples fit. A triangle that
+    /// repeats an earlier one with the same orientation carries no sample (it would count
+    /// twice); [`ContactSurface::new`](crate::contact::ContactSurface::new) refuses a triangle
+    /// repeated with the opposite orientation.
     ///
     /// Panics when `radius_multiplier` or `tolerance` is not positive and finite.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: KernelParams) -> ImplicitSurface {
@@ -129,21 +281,88 @@ impl ImplicitSurface {
             "tolerance must be > 0, got {}",
             params.tolerance
         );
-        let base_radius = base_radius(positions, triangles);
-        let radius = params.radius_multiplier * base_radius;
+        let (dup, _) = duplicate_triangles(triangles);
+        let diag = component_diagonals(positions, triangles);
+        let nt = triangles.len();
+        let limit = nt.saturating_add(SAMPLE_BUDGET_EXTRA);
+        let mut factor = 1.0;
+        let mut leaves: Vec<Leaf> = Vec::new();
+        let mut first: Vec<u32> = Vec::with_capacity(nt + 1);
+        'retry: loop {
+            leaves.clear();
+            first.clear();
+            for (t, tri) in triangles.iter().enumerate() {
+                first.push(leaves.len() as u32);
+                let x = tri.map(|i| positions[i as usize]);
+                if dup[t].is_some() || !area_normal(&x[0], &x[1], &x[2]).2 {
+                    continue;
+                }
+                let lmax = (x[1] - x[0]).norm().max((x[2] - x[1]).norm()).max((x[0] - x[2]).norm());
+                let cap = factor * diag[t] / SPACING_DIVISOR;
+                let h = if cap.is_finite() && cap > 0.0 { lmax.min(cap) } else { lmax };
+                let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                if !bisect(x, id, h, 0, limit, &mut leaves) {
+                    factor *= 2.0;
+                    continue 'retry;
+                }
+            }
+            first.push(leaves.len() as u32);
+            break;
+        }
+        let ns = leaves.len();
+        let mut parent = Vec::with_capacity(ns);
+        let mut beta = Vec::with_capacity(ns);
+        let mut radius = Vec::with_capacity(ns);
+        let mut area = Vec::with_capacity(ns);
+        for t in 0..nt {
+            let x = triangles[t].map(|i| positions[i as usize]);
+            for leaf in &leaves[first[t] as usize..first[t + 1] as usize] {
+                let v = leaf.map(|b| x[0] * b[0] + x[1] * b[1] + x[2] * b[2]);
+                let b = [0, 1, 2].map(|c| (leaf[0][c] + leaf[1][c] + leaf[2][c]) / 3.0);
+                let s = x[0] * b[0] + x[1] * b[1] + x[2] * b[2];
+                let r = (v[0] - s).norm().max((v[1] - s).norm()).max((v[2] - s).norm());
+                parent.push(t as u32);
+                beta.push(b);
+                radius.push(params.radius_multiplier * r);
+                area.push(0.5 * (v[1] - v[0]).cross(&(v[2] - v[0])).norm());
+            }
+        }
+        let amax = area.iter().fold(0.0f64, |m, &a| m.max(a));
+        // relative weights: a leaf too small to weigh (area / amax below ~1e-300) keeps the
+        // smallest positive weight rather than none
+        let weight: Vec<f64> = area.iter().map(|&a| (a / amax).max(f64::MIN_POSITIVE)).collect();
+        let rmax = radius.iter().fold(0.0f64, |m, &r| m.max(r));
+        // class c: radii in (rmax / 2^(c+1), rmax / 2^c]
+        let class: Vec<u8> = radius
+            .iter()
+            .map(|&r| {
+                let c = (rmax / r).log2().floor();
+                if c.is_finite() && c > 0.0 {
+                    c.min(255.0) as u8
+                } else {
+                    0
+                }
+            })
+            .collect();
         let mut me = ImplicitSurface {
             params,
-            kernel: Kernel::new(&params, radius),
-            base_radius,
+            kernel: Kernel::new(&params, 1.0),
             cells_per_radius: 1,
             triangles: triangles.to_vec(),
             positions: Vec::new(),
-            centroids: Vec::new(),
             normals: Vec::new(),
             area2: Vec::new(),
-            samples: Vec::new(),
-            grid: PointGrid::default(),
+            first,
+            parent,
+            beta,
+            radius,
+            weight,
+            class,
+            spos: Vec::new(),
+            active: Vec::new(),
+            classes: Vec::new(),
             srec: Vec::new(),
+            srad: Vec::new(),
             sid: Vec::new(),
             background: OnceLock::new(),
         };
@@ -152,8 +371,8 @@ impl ImplicitSurface {
     }
 
     /// Moves the surface (same topology, same vertex count, finite positions): recomputes
-    /// samples and normals and rebuilds the neighbour grid. R is unchanged. A triangle gains or loses its sample
-    /// as its area becomes positive or zero.
+    /// sample positions and normals and rebuilds the neighbour grids. Radii and weights are
+    /// unchanged. A triangle's samples drop out while its area is zero.
     pub fn update(&mut self, positions: &[Vec3]) {
         if !self.positions.is_empty() {
             assert_eq!(positions.len(), self.positions.len(), "update: vertex count changed");
@@ -161,18 +380,22 @@ impl ImplicitSurface {
         self.positions.clear();
         self.positions.extend_from_slice(positions);
         let nt = self.triangles.len();
-        self.centroids.resize(nt, Vec3::zeros());
         self.normals.resize(nt, Vec3::zeros());
         self.area2.resize(nt, 0.0);
-        self.samples.clear();
+        self.spos.resize(self.parent.len(), Vec3::zeros());
+        self.active.clear();
         for (t, tri) in self.triangles.iter().enumerate() {
-            let [a, b, c] = tri.map(|i| positions[i as usize]);
-            let (s, m, len, ok) = triangle_sample(&a, &b, &c);
-            self.centroids[t] = s;
-            if ok {
+            let x = tri.map(|i| positions[i as usize]);
+            let (m, len, ok) = area_normal(&x[0], &x[1], &x[2]);
+            let range = self.first[t] as usize..self.first[t + 1] as usize;
+            for s in range.clone() {
+                let b = self.beta[s];
+                self.spos[s] = x[0] * b[0] + x[1] * b[1] + x[2] * b[2];
+            }
+            if ok && !range.is_empty() {
                 self.normals[t] = m / len;
                 self.area2[t] = len;
-                self.samples.push(t as u32);
+                self.active.extend(range.map(|s| s as u32));
             } else {
                 self.normals[t] = Vec3::zeros();
                 self.area2[t] = 0.0;
@@ -183,36 +406,65 @@ impl ImplicitSurface {
     }
 
     fn rebuild_grid(&mut self) {
-        let pts: Vec<Vec3> = self.samples.iter().map(|&t| self.centroids[t as usize]).collect();
-        let radius = self.kernel.radius();
-        let cell = if radius > 0.0 { radius / self.cells_per_radius as f64 } else { 1.0 };
-        self.grid.rebuild(&pts, cell);
-        self.srec.clear();
-        self.sid.clear();
-        for &i in self.grid.order() {
-            let t = self.samples[i as usize];
-            self.srec.push(SampleRec { p: pts[i as usize], n: self.normals[t as usize] });
-            self.sid.push(t);
+        let nclass = self.class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); nclass];
+        for &s in &self.active {
+            members[self.class[s as usize] as usize].push(s);
         }
+        let mut classes = std::mem::take(&mut self.classes);
+        classes.resize_with(nclass, Class::default);
+        self.srec.clear();
+        self.srad.clear();
+        self.sid.clear();
+        let mut pts = Vec::new();
+        for (class, list) in classes.iter_mut().zip(&members) {
+            class.rmax = list.iter().fold(0.0f64, |m, &s| m.max(self.radius[s as usize]));
+            class.offset = self.srec.len();
+            pts.clear();
+            pts.extend(list.iter().map(|&s| self.spos[s as usize]));
+            let cell = if class.rmax > 0.0 { class.rmax / self.cells_per_radius as f64 } else { 1.0 };
+            class.grid.rebuild(&pts, cell);
+            for &i in class.grid.order() {
+                let s = list[i as usize] as usize;
+                let r = self.radius[s];
+                self.srec.push(SampleRec {
+                    p: self.spos[s],
+                    n: self.normals[self.parent[s] as usize],
+                    inv_r2: 1.0 / (r * r),
+                    a: self.weight[s],
+                });
+                self.srad.push(r);
+                self.sid.push(s as u32);
+            }
+        }
+        // keep only the classes with samples (fewer grids to visit per query)
+        classes.retain(|c| c.rmax > 0.0);
+        self.classes = classes;
     }
 
-    /// Grid cells per kernel radius (default 1: a ball query scans 3 x 3 x 3 cells as 9 rows;
-    /// 2 scans 5 x 5 x 5 smaller cells). For benchmarking; results do not depend on it
-    /// beyond round-off in the summation order.
+    /// Grid cells per class radius (default 1: a ball query scans 3 x 3 x 3 cells as 9 rows
+    /// per class; 2 scans 5 x 5 x 5 smaller cells). For benchmarking; results do not depend
+    /// on it beyond round-off in the summation order.
     #[doc(hidden)]
     pub fn set_cells_per_radius(&mut self, k: u32) {
         self.cells_per_radius = k.max(1);
         self.rebuild_grid();
     }
 
-    /// The kernel radius R.
+    /// The largest sample radius max R_s (m); 0 without samples.
     pub fn radius(&self) -> f64 {
-        self.kernel.radius()
+        self.radius.iter().fold(0.0f64, |m, &r| m.max(r))
     }
 
-    /// The base radius (R / radius_multiplier), from the rest mesh.
+    /// The largest sample radius over radius_multiplier (m): the largest centroid-to-vertex
+    /// distance of a sample's leaf at rest.
     pub fn base_radius(&self) -> f64 {
-        self.base_radius
+        self.radius() / self.params.radius_multiplier
+    }
+
+    /// The number of radius classes (grids) the neighbour search visits.
+    pub fn radius_class_count(&self) -> usize {
+        self.classes.len()
     }
 
     pub fn params(&self) -> &KernelParams {
@@ -228,110 +480,185 @@ impl ImplicitSurface {
         &self.positions
     }
 
-    /// The number of samples (triangles with positive area).
+    /// The number of samples (fixed at construction; see [`new`](Self::new)).
     pub fn sample_count(&self) -> usize {
-        self.samples.len()
+        self.parent.len()
     }
 
-    /// The unit normal of sample (triangle) s; zero when the triangle has no sample.
+    /// The samples of triangle t: `samples_of(t)` is a range of sample indices (empty for a
+    /// zero-area or duplicated triangle).
+    pub fn samples_of(&self, t: u32) -> std::ops::Range<u32> {
+        self.first[t as usize]..self.first[t as usize + 1]
+    }
+
+    /// The unit normal of sample s (its parent triangle's, current); zero while the parent
+    /// has no area.
     pub fn sample_normal(&self, s: u32) -> Vec3 {
-        self.normals[s as usize]
+        self.normals[self.parent[s as usize] as usize]
     }
 
-    /// The position (centroid) of sample (triangle) s.
+    /// The current position of sample s: `sum_k beta_k x_k` over its parent's vertices.
     pub fn sample_position(&self, s: u32) -> Vec3 {
-        self.centroids[s as usize]
+        self.spos[s as usize]
     }
 
-    /// Whether triangle s carries a sample.
-    pub fn has_sample(&self, s: u32) -> bool {
-        self.area2[s as usize] > 0.0
+    /// The parent triangle of sample s.
+    pub fn sample_triangle(&self, s: u32) -> u32 {
+        self.parent[s as usize]
     }
 
-    /// The kernel weight and its radial factor at squared distance `r2 < R^2` from a sample:
+    /// The fixed barycentric coordinates of sample s in its parent triangle (summing to 1).
+    pub fn sample_beta(&self, s: u32) -> [f64; 3] {
+        self.beta[s as usize]
+    }
+
+    /// The radius R_s of sample s (m, fixed).
+    pub fn sample_radius(&self, s: u32) -> f64 {
+        self.radius[s as usize]
+    }
+
+    /// The area weight A_s of sample s (its rest area over the largest sample's rest area).
+    pub fn sample_area_weight(&self, s: u32) -> f64 {
+        self.weight[s as usize]
+    }
+
+    /// Whether sample s currently contributes (its parent has an area).
+    pub fn sample_active(&self, s: u32) -> bool {
+        self.area2[self.parent[s as usize] as usize] > 0.0
+    }
+
+    /// Whether triangle t currently carries samples.
+    pub fn has_sample(&self, t: u32) -> bool {
+        self.area2[t as usize] > 0.0
+    }
+
+    /// The weight of sample s at squared distance `r2 < R_s^2` and its radial factor:
     /// `(w, a)` with `grad_q w = a (q - s)`. Exposed for benchmarks and cross-checks.
     #[doc(hidden)]
     #[inline]
-    pub fn kernel_weight_grad(&self, r2: f64) -> (f64, f64) {
-        self.kernel.weight_grad(r2)
+    pub fn sample_weight_grad(&self, s: u32, r2: f64) -> (f64, f64) {
+        let s = s as usize;
+        let inv_r2 = 1.0 / (self.radius[s] * self.radius[s]);
+        let (w, a) = self.kernel.weight_grad(r2 * inv_r2);
+        (self.weight[s] * w, self.weight[s] * a * inv_r2)
     }
 
+    /// Calls `f(slot, rec, d, u)` for each sample within its own radius of q
+    /// (`d = q - s`, `u = |d|^2 / R_s^2 < 1`), classes in order, each in grid order.
     #[inline]
-    fn for_each_neighbour(&self, q: &Vec3, mut f: impl FnMut(usize, &Vec3, Vec3, f64)) {
-        let r2max = self.kernel.radius2();
+    fn for_each_neighbour(&self, q: &Vec3, mut f: impl FnMut(usize, &SampleRec, Vec3, f64)) {
         let srec = &self.srec[..];
-        self.grid.for_each_range(q, self.kernel.radius(), |lo, hi| {
-            for (k, rec) in srec[lo..hi].iter().enumerate() {
-                let d = q - rec.p;
-                let r2 = d.norm_squared();
-                if r2 < r2max {
-                    f(lo + k, &rec.n, d, r2);
+        for class in &self.classes {
+            let off = class.offset;
+            class.grid.for_each_range(q, class.rmax, |lo, hi| {
+                for (k, rec) in srec[off + lo..off + hi].iter().enumerate() {
+                    let d = q - rec.p;
+                    let u = d.norm_squared() * rec.inv_r2;
+                    if u < 1.0 {
+                        f(off + lo + k, rec, d, u);
+                    }
                 }
-            }
-        });
+            });
+        }
     }
 
-    /// Whether some sample lies within R of q: only such points are constrained.
+    /// Whether some sample lies within its radius R_s of q: only such points are constrained.
     pub fn has_neighbours(&self, q: &Vec3) -> bool {
-        self.has_neighbours_within(q, 0.0)
+        let srec = &self.srec[..];
+        let mut found = false;
+        for class in &self.classes {
+            let off = class.offset;
+            class.grid.for_each_range(q, class.rmax, |lo, hi| {
+                if !found {
+                    found = srec[off + lo..off + hi].iter().any(|rec| (q - rec.p).norm_squared() * rec.inv_r2 < 1.0);
+                }
+            });
+            if found {
+                return true;
+            }
+        }
+        false
     }
 
-    /// Whether some sample lies within R + `margin` of q (a caller inflating the search by
-    /// how far points and samples move in a step, `|v| h`).
-    pub fn has_neighbours_within(&self, q: &Vec3, margin: f64) -> bool {
-        let rho = self.kernel.radius() + margin.max(0.0);
-        let r2max = rho * rho;
-        let mut found = false;
-        self.grid.for_each_range(q, rho, |lo, hi| {
-            if !found {
-                found = self.srec[lo..hi].iter().any(|rec| (q - rec.p).norm_squared() < r2max);
+    /// Calls `f(slot)` for each sample within R_s + `margin` of q.
+    fn for_each_within(&self, q: &Vec3, margin: f64, mut f: impl FnMut(usize) -> bool) {
+        let margin = margin.max(0.0);
+        for class in &self.classes {
+            let off = class.offset;
+            let mut go = true;
+            class.grid.for_each_range(q, class.rmax + margin, |lo, hi| {
+                for slot in off + lo..off + hi {
+                    if go {
+                        let rho = self.srad[slot] + margin;
+                        if (q - self.srec[slot].p).norm_squared() < rho * rho {
+                            go = f(slot);
+                        }
+                    }
+                }
+            });
+            if !go {
+                return;
             }
+        }
+    }
+
+    /// Whether some sample s lies within R_s + `margin` of q (a caller inflating the search
+    /// by how far points and samples move in a step, `|v| h`).
+    pub fn has_neighbours_within(&self, q: &Vec3, margin: f64) -> bool {
+        if margin <= 0.0 {
+            return self.has_neighbours(q);
+        }
+        let mut found = false;
+        self.for_each_within(q, margin, |_| {
+            found = true;
+            false
         });
         found
     }
 
-    /// The samples (triangle indices) within R + `margin` of q, in a fixed order (`out` is
-    /// cleared first).
+    /// The samples s within R_s + `margin` of q, in a fixed order (`out` is cleared first).
     pub fn samples_within(&self, q: &Vec3, margin: f64, out: &mut Vec<u32>) {
         out.clear();
-        let rho = self.kernel.radius() + margin.max(0.0);
-        let r2max = rho * rho;
-        self.grid.for_each_range(q, rho, |lo, hi| {
-            for slot in lo..hi {
-                if (q - self.srec[slot].p).norm_squared() < r2max {
-                    out.push(self.sid[slot]);
-                }
-            }
+        self.for_each_within(q, margin, |slot| {
+            out.push(self.sid[slot]);
+            true
         });
     }
 
-    /// The closest sample to q: (triangle index, q - centroid). `None` without samples.
+    /// The closest active sample to q: (sample index, q - sample). `None` without samples.
     pub fn closest_sample(&self, q: &Vec3) -> Option<(u32, Vec3)> {
         let bvh = self.background.get_or_init(|| {
-            Bvh::build(self.samples.iter().map(|&t| {
-                let c = self.centroids[t as usize];
-                (t, c, c)
+            Bvh::build(self.active.iter().map(|&s| {
+                let c = self.spos[s as usize];
+                (s, c, c)
             }))
         });
-        bvh.nearest(q, f64::INFINITY, |t| (q - self.centroids[t as usize]).norm_squared())
-            .map(|(t, _)| (t, q - self.centroids[t as usize]))
+        bvh.nearest(q, f64::INFINITY, |s| (q - self.spos[s as usize]).norm_squared())
+            .map(|(s, _)| (s, q - self.spos[s as usize]))
     }
 
     /// phi where there is no closest sample: `+inf` without samples, else (a NaN or
     /// infinite query) NaN.
     fn no_background(&self) -> f64 {
-        if self.samples.is_empty() {
+        if self.active.is_empty() {
             f64::INFINITY
         } else {
             f64::NAN
         }
     }
 
-    /// Background potential: (triangle, sign, q - c, |q - c|).
+    /// Background potential: (sample, sign, q - s, |q - s|).
     fn background(&self, q: &Vec3) -> Option<(u32, f64, Vec3, f64)> {
-        let (t, d) = self.closest_sample(q)?;
-        let sign = if self.normals[t as usize].dot(&d) >= 0.0 { 1.0 } else { -1.0 };
-        Some((t, sign, d, d.norm()))
+        let (s, d) = self.closest_sample(q)?;
+        let sign = if self.sample_normal(s).dot(&d) >= 0.0 { 1.0 } else { -1.0 };
+        Some((s, sign, d, d.norm()))
+    }
+
+    /// Weight and gradient factor of a neighbour: `(w, a)` with `grad_q w = a d`.
+    #[inline(always)]
+    fn wg(&self, rec: &SampleRec, u: f64) -> (f64, f64) {
+        let (w, a) = self.kernel.weight_grad(u);
+        (rec.a * w, rec.a * a * rec.inv_r2)
     }
 
     #[inline]
@@ -339,15 +666,15 @@ impl ImplicitSurface {
         let mut s =
             Sums { psi_ref: f64::NAN, w: 0.0, wpsi: 0.0, gw: Vec3::zeros(), gpsi: Vec3::zeros(), wn: Vec3::zeros() };
         let mut first = true;
-        self.for_each_neighbour(q, |_, n, d, r2| {
-            let n = *n;
+        self.for_each_neighbour(q, |_, rec, d, u| {
+            let n = rec.n;
             let psi = n.dot(&d);
             if first {
                 s.psi_ref = psi;
                 first = false;
             }
             let dp = psi - s.psi_ref;
-            let (w, a) = self.kernel.weight_grad(r2);
+            let (w, a) = self.wg(rec, u);
             s.w += w;
             s.wpsi += w * dp;
             s.gw += a * d;
@@ -357,20 +684,21 @@ impl ImplicitSurface {
         (s.w > 0.0).then_some(s)
     }
 
-    /// The potential phi(q). Beyond the kernel support: the signed distance to the closest
-    /// sample. Without any sample: `+inf` (and zero derivatives). A non-finite q gives NaN.
+    /// The potential phi(q). Where no sample has q within its radius: the signed distance to
+    /// the closest sample. Without any sample: `+inf` (and zero derivatives). A non-finite q
+    /// gives NaN.
     pub fn potential(&self, q: &Vec3) -> f64 {
         let mut first = true;
         let mut psi_ref = 0.0;
         let mut sw = 0.0;
         let mut swp = 0.0;
-        self.for_each_neighbour(q, |_, n, d, r2| {
-            let psi = n.dot(&d);
+        self.for_each_neighbour(q, |_, rec, d, u| {
+            let psi = rec.n.dot(&d);
             if first {
                 psi_ref = psi;
                 first = false;
             }
-            let w = self.kernel.weight(r2);
+            let w = rec.a * self.kernel.weight(u);
             sw += w;
             swp += w * (psi - psi_ref);
         });
@@ -416,9 +744,12 @@ impl ImplicitSurface {
         let g = (s.gpsi - dphi * s.gw + s.wn) * inv;
         let mut diag = 0.0;
         let mut h = Mat3::zeros();
-        self.for_each_neighbour(q, |_, n, d, r2| {
-            let n = *n;
-            let (_, a, b) = self.kernel.weight_hess(r2);
+        self.for_each_neighbour(q, |_, rec, d, u| {
+            let n = rec.n;
+            let (_, a, b) = self.kernel.weight_hess(u);
+            // chain rule: one 1 / R_s^2 per derivative of u, times the area weight
+            let a = rec.a * a * rec.inv_r2;
+            let b = rec.a * b * rec.inv_r2 * rec.inv_r2;
             let e = n.dot(&d) - phi;
             diag += a * e;
             let gw = a * d;
@@ -438,10 +769,11 @@ impl ImplicitSurface {
     /// pairs sorted by vertex, each vertex once (`out` is cleared first). Vertex indices are
     /// indices into the positions given to [`new`](Self::new) / [`update`](Self::update).
     ///
-    /// With a non-empty neighbourhood: through the centroids (1/3 each) and the unit normals
-    /// of the neighbourhood's triangles. With an empty one: the background's dependence
-    /// through the closest sample's centroid, `-grad phi / 3` on each vertex of its triangle
-    /// (the normal enters the background only through its sign). Without samples: empty.
+    /// With a non-empty neighbourhood: through the sample positions (`beta_k` of the parent's
+    /// vertex k each) and the parents' unit normals. With an empty one: the background's
+    /// dependence through the closest sample's position, `-beta_k grad phi` on vertex k of its
+    /// parent (the normal enters the background only through its sign). Without samples:
+    /// empty.
     pub fn vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) {
         self.potential_gradient_vertex_jacobian(q, out);
     }
@@ -452,46 +784,51 @@ impl ImplicitSurface {
     pub fn potential_gradient_vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) -> (f64, Vec3) {
         out.clear();
         let Some(s) = self.sums_grad(q) else {
-            let Some((t, sign, d, r)) = self.background(q) else {
+            let Some((smp, sign, d, r)) = self.background(q) else {
                 return (self.no_background(), Vec3::zeros());
             };
             let g = d * (sign / r);
-            for &v in &self.triangles[t as usize] {
-                out.push((v, g * (-1.0 / 3.0)));
+            let beta = self.beta[smp as usize];
+            for (k, &v) in self.triangles[self.parent[smp as usize] as usize].iter().enumerate() {
+                out.push((v, g * -beta[k]));
             }
-            out.sort_unstable_by_key(|e| e.0);
+            merge_by_vertex(out);
             return (sign * r, g);
         };
         let inv = 1.0 / s.w;
         let dphi = s.wpsi * inv;
         let phi = s.psi_ref + dphi;
         let grad = (s.gpsi - dphi * s.gw + s.wn) * inv;
-        self.for_each_neighbour(q, |slot, n, d, r2| {
-            let n = *n;
-            let (w, a) = self.kernel.weight_grad(r2);
+        self.for_each_neighbour(q, |slot, rec, d, u| {
+            let n = rec.n;
+            let (w, a) = self.wg(rec, u);
             let e = n.dot(&d) - phi;
-            let gs = (a * e * d + w * n) * (-inv / 3.0);
-            let t = self.sid[slot] as usize;
+            let gs = (a * e * d + w * n) * -inv;
+            let smp = self.sid[slot] as usize;
+            let t = self.parent[smp] as usize;
+            let beta = self.beta[smp];
             let gn = d * (w * inv);
             let u = (gn - n * n.dot(&gn)) / self.area2[t];
             let [ia, ib, ic] = self.triangles[t];
             let (pa, pb, pc) = (self.positions[ia as usize], self.positions[ib as usize], self.positions[ic as usize]);
-            out.push((ia, gs + u.cross(&(pc - pb))));
-            out.push((ib, gs + u.cross(&(pa - pc))));
-            out.push((ic, gs + u.cross(&(pb - pa))));
+            out.push((ia, gs * beta[0] + u.cross(&(pc - pb))));
+            out.push((ib, gs * beta[1] + u.cross(&(pa - pc))));
+            out.push((ic, gs * beta[2] + u.cross(&(pb - pa))));
         });
         merge_by_vertex(out);
         (phi, grad)
     }
 
-    /// The neighbourhood of q: (sample = triangle index, normalised weight wbar_s) pairs in a
-    /// fixed order, the weights summing to 1 (`out` is cleared first). Empty neighbourhood:
-    /// empty (the background is not a weighted sum).
+    /// The neighbourhood of q: (sample index, normalised weight wbar_s) pairs in a fixed
+    /// order, the weights summing to 1 (`out` is cleared first). A sample's surface point
+    /// moves with `sum_k beta_k v_k` over its parent's vertices
+    /// ([`sample_triangle`](Self::sample_triangle), [`sample_beta`](Self::sample_beta)).
+    /// Empty neighbourhood: empty (the background is not a weighted sum).
     pub fn weights(&self, q: &Vec3, out: &mut Vec<(u32, f64)>) {
         out.clear();
         let mut sw = 0.0;
-        self.for_each_neighbour(q, |slot, _, _, r2| {
-            let w = self.kernel.weight(r2);
+        self.for_each_neighbour(q, |slot, rec, _, u| {
+            let w = rec.a * self.kernel.weight(u);
             sw += w;
             out.push((self.sid[slot], w));
         });

@@ -22,7 +22,7 @@ mod mls;
 pub mod polygonal;
 
 pub use kernel::{KernelKind, KernelParams};
-pub use mls::{base_radius, ImplicitSurface};
+pub use mls::{base_radius, duplicate_triangles, ImplicitSurface, SAMPLE_BUDGET_EXTRA, SPACING_DIVISOR};
 pub use polygonal::{closest_point_on_triangle, ClosestPoint, Feature, PolygonalSurface};
 
 #[cfg(test)]

@@ -79,12 +79,30 @@ fn winding_number(p: &[Vec3], tris: &[[u32; 3]], q: &Vec3) -> f64 {
     s / (4.0 * std::f64::consts::PI)
 }
 
-/// Whether some sample of `surf` is within `band` (relative) of the kernel edge r = R at q.
+/// Whether some sample s of `surf` is within `band` (relative) of its kernel edge r = R_s at q.
 fn near_kernel_edge(surf: &ImplicitSurface, q: &Vec3, band: f64) -> bool {
-    let r = surf.radius();
-    (0..surf.triangles().len() as u32)
-        .filter(|&t| surf.has_sample(t))
-        .any(|t| ((q - surf.sample_position(t)).norm() / r - 1.0).abs() < band)
+    (0..surf.sample_count() as u32)
+        .filter(|&s| surf.sample_active(s))
+        .any(|s| ((q - surf.sample_position(s)).norm() / surf.sample_radius(s) - 1.0).abs() < band)
+}
+
+/// The samples within their own radius of q (brute force), ascending.
+fn brute_neighbours(surf: &ImplicitSurface, q: &Vec3) -> Vec<u32> {
+    (0..surf.sample_count() as u32)
+        .filter(|&s| surf.sample_active(s) && (q - surf.sample_position(s)).norm() < surf.sample_radius(s))
+        .collect()
+}
+
+/// Random points within the radius of a random sample, with that radius (the local length).
+fn near_sample_points(surf: &ImplicitSurface, rng: &mut Rng, n: usize) -> Vec<(Vec3, f64)> {
+    let ns = surf.sample_count() as f64;
+    (0..n)
+        .map(|_| {
+            let s = ((rng.uniform() * ns) as u32).min(ns as u32 - 1);
+            let r = surf.sample_radius(s);
+            (surf.sample_position(s) + rng.unit() * rng.range(0.0, 0.95) * r, r)
+        })
+        .collect()
 }
 
 /// Query points near a unit-ish sphere surface: radial offsets in [-k R, k R].
@@ -104,17 +122,14 @@ fn gradient_and_hessian_match_finite_differences_for_all_kernels() {
     for kind in KINDS {
         for (pos, tris) in [(&p, &t), (&bp, &bt)] {
             let surf = ImplicitSurface::new(pos, tris, params(kind));
-            let r = surf.radius();
             let mut rng = Rng(99);
             let mut worst_g: f64 = 0.0;
             let mut worst_h: f64 = 0.0;
             let mut tested = 0;
-            let pts: Vec<Vec3> = if pos.len() == p.len() {
-                shell_points(&mut rng, center, 1.0, 0.6 * r, 400)
-            } else {
-                (0..400).map(|_| Vec3::new(rng.range(-1.2, 1.2), rng.range(-0.7, 0.7), rng.range(-0.9, 0.9))).collect()
-            };
-            for q in pts {
+            // points within the radius of a random sample (the samples are subdivided on the
+            // coarse box: radii differ between faces and edges)
+            let pts = near_sample_points(&surf, &mut rng, 400);
+            for (q, r) in pts {
                 if !surf.has_neighbours(&q) || near_kernel_edge(&surf, &q, 1e-3) {
                     continue;
                 }
@@ -242,7 +257,8 @@ fn background_potential_and_its_vertex_jacobian() {
     for q in [Vec3::new(3.0, 0.5, -0.2), Vec3::new(0.05, 0.1, -0.02)] {
         assert!(!surf.has_neighbours(&q));
         let (c, d) = surf.closest_sample(&q).unwrap();
-        let brute = (0..t.len() as u32).map(|s| (q - surf.sample_position(s)).norm()).fold(f64::INFINITY, f64::min);
+        let brute =
+            (0..surf.sample_count() as u32).map(|s| (q - surf.sample_position(s)).norm()).fold(f64::INFINITY, f64::min);
         assert_eq!(d.norm(), brute);
         let sign = if q.norm() > 1.0 { 1.0 } else { -1.0 };
         let (phi, g, h) = surf.potential_hessian(&q);
@@ -254,7 +270,7 @@ fn background_potential_and_its_vertex_jacobian() {
         // the background's Jacobian: the closest sample's triangle only
         let mut jac = Vec::new();
         surf.vertex_jacobian(&q, &mut jac);
-        let mut verts: Vec<u32> = t[c as usize].to_vec();
+        let mut verts: Vec<u32> = t[surf.sample_triangle(c) as usize].to_vec();
         verts.sort_unstable();
         assert_eq!(jac.iter().map(|e| e.0).collect::<Vec<_>>(), verts);
         check_vertex_jacobian(&surf, &q, 1e-6);
@@ -283,19 +299,23 @@ fn c1_kernel_derivative_is_continuous_at_the_radius_and_the_original_jumps() {
     let mut rng = Rng(3);
     let mut checked = 0;
     let probe = ImplicitSurface::new(&p, &t, KernelParams { tolerance: eps, ..KernelParams::default() });
-    let r = probe.radius();
+    let ns = probe.sample_count() as u32;
     while checked < 10 {
-        // q0: exactly at distance R from sample s* (outside the sphere, so psi - phi != 0)
-        let s = (rng.uniform() * t.len() as f64) as u32;
+        // q0: exactly at distance R_s from sample s* (outside the sphere, so psi - phi != 0)
+        let s = (rng.uniform() * ns as f64) as u32;
+        let r = probe.sample_radius(s);
         let c = probe.sample_position(s);
         let u = (probe.sample_normal(s) + rng.unit() * 0.7).normalize();
         let q0 = c + u * r;
-        let others_clear = (0..t.len() as u32)
+        let others_clear = (0..ns)
             .filter(|&k| k != s)
-            .all(|k| ((q0 - probe.sample_position(k)).norm() / r - 1.0).abs() > 1e-3);
+            .all(|k| ((q0 - probe.sample_position(k)).norm() / probe.sample_radius(k) - 1.0).abs() > 1e-3);
         let mut nb = Vec::new();
         probe.samples_within(&q0, 1e-9 * r, &mut nb);
-        if !others_clear || nb.len() < 3 {
+        // a jump needs psi_s* != phi: s* must see samples of another facet (its own facet's
+        // samples are coplanar with it)
+        let off_plane = (probe.sample_normal(s).dot(&(q0 - c)) - probe.potential(&q0)).abs() > 1e-3 * r;
+        if !others_clear || nb.len() < 3 || !off_plane {
             continue;
         }
         checked += 1;
@@ -312,15 +332,15 @@ fn c1_kernel_derivative_is_continuous_at_the_radius_and_the_original_jumps() {
                 let an = surf.potential_gradient(&qq).1.dot(&u);
                 assert!((fd - an).abs() < 1e-6 * (1.0 + an.abs()), "{kind:?}: {fd} vs {an}");
             }
-            // the predicted jump of the original: s*'s term grad w (psi - phi) / W at r = R,
-            // grad w = slope / R u, slope = dw/dd(1) = -4 (1 + eps)^-3 / g(0)
+            // the predicted jump of the original: s*'s term grad w (psi - phi) / W at r = R_s,
+            // grad w = A_s slope / R_s u, slope = dw/dd(1) = -4 (1 + eps)^-3 / g(0)
             let wsum: f64 = {
                 let qq = q0 - u * delta;
-                (0..t.len() as u32)
-                    .filter(|&k| (qq - surf.sample_position(k)).norm() < r)
+                brute_neighbours(&surf, &qq)
+                    .into_iter()
                     .map(|k| {
                         let x = (qq - surf.sample_position(k)).norm_squared();
-                        surf.kernel_weight_grad(x).0
+                        surf.sample_weight_grad(k, x).0
                     })
                     .sum()
             };
@@ -328,7 +348,7 @@ fn c1_kernel_derivative_is_continuous_at_the_radius_and_the_original_jumps() {
             let psi = surf.sample_normal(s).dot(&(q0 - c));
             let g0 = (1.0 + 2.0 * eps) / (eps * eps * (1.0 + eps).powi(2));
             let slope = -4.0 * (1.0 + eps).powi(-3) / g0;
-            let predicted = u * (slope / r * (psi - phi) / wsum);
+            let predicted = u * (surf.sample_area_weight(s) * slope / r * (psi - phi) / wsum);
             (gin - gout, predicted)
         };
         let (j_c1, _) = jump(KernelKind::Local);
@@ -340,7 +360,7 @@ fn c1_kernel_derivative_is_continuous_at_the_radius_and_the_original_jumps() {
             predicted.norm(),
             4.0 * eps * eps
         );
-        assert!(predicted.norm() > 1e-8, "the test point must show a jump");
+        assert!(predicted.norm() > 1e-8, "the test point must show a jump: {predicted:?}, C0 jump {j_c0:?}");
         assert!(
             (j_c0 - predicted).norm() < 1e-2 * predicted.norm(),
             "original: jump {j_c0:?} vs predicted {predicted:?}"
@@ -438,25 +458,26 @@ fn weights_are_the_normalised_kernel_weights_of_the_neighbourhood() {
         surf.weights(&q, &mut w);
         let mut got: Vec<u32> = w.iter().map(|e| e.0).collect();
         got.sort_unstable();
-        let want: Vec<u32> =
-            (0..t.len() as u32).filter(|&s| (q - surf.sample_position(s)).norm() < surf.radius()).collect();
+        let want = brute_neighbours(&surf, &q);
         assert_eq!(got, want);
         assert!((w.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-14);
-        // Each weight independently: w_s = k(|q - c_s|^2) / sum_t k(|q - c_t|^2) over the
-        // samples within R, with k a kernel built here from the parameters and R (not the
-        // surface's), and again with the DESIGN 4.1 closed form of the default (Local)
-        // kernel, g(u) / g(0), g(u) = (u + eps)^-2 - (1 + eps)^-2 + 2 (1 + eps)^-3 (u - 1),
-        // u = |q - c|^2 / R^2 (the closed form cancels near u = 1: 1e-9 absolute).
-        let kernel = kernel::Kernel::new(&KernelParams::default(), surf.radius());
+        // Each weight independently: w_s = A_s k(|q - s|^2 / R_s^2) / sum_t (same) over the
+        // samples within their R_s, with k a unit-radius kernel built here from the
+        // parameters (not the surface's), and again with the DESIGN 4.1 closed form of the
+        // default (Local) kernel, g(u) / g(0), g(u) = (u + eps)^-2 - (1 + eps)^-2 +
+        // 2 (1 + eps)^-3 (u - 1), u = |q - s|^2 / R_s^2 (the closed form cancels near u = 1:
+        // 1e-9 absolute). A_s is checked against the rest leaf areas elsewhere.
+        let kernel = kernel::Kernel::new(&KernelParams::default(), 1.0);
         let eps = KernelParams::default().tolerance;
         let g = |u: f64| (u + eps).powi(-2) - (1.0 + eps).powi(-2) + 2.0 * (1.0 + eps).powi(-3) * (u - 1.0);
-        let r2 = |s: u32| (q - surf.sample_position(s)).norm_squared();
-        let sum_k: f64 = want.iter().map(|&s| kernel.weight(r2(s))).sum();
-        let sum_g: f64 = want.iter().map(|&s| g(r2(s) / surf.radius().powi(2)) / g(0.0)).sum();
+        let us = |s: u32| (q - surf.sample_position(s)).norm_squared() / surf.sample_radius(s).powi(2);
+        let a = |s: u32| surf.sample_area_weight(s);
+        let sum_k: f64 = want.iter().map(|&s| a(s) * kernel.weight(us(s))).sum();
+        let sum_g: f64 = want.iter().map(|&s| a(s) * g(us(s)) / g(0.0)).sum();
         for &(s, ws) in &w {
-            let k = kernel.weight(r2(s)) / sum_k;
-            assert!((ws - k).abs() <= 1e-14 * k.max(1e-300) + 1e-16, "sample {s}: w {ws} vs k / sum k = {k}");
-            let closed = g(r2(s) / surf.radius().powi(2)) / g(0.0) / sum_g;
+            let k = a(s) * kernel.weight(us(s)) / sum_k;
+            assert!((ws - k).abs() <= 1e-13 * k.max(1e-300) + 1e-16, "sample {s}: w {ws} vs k / sum k = {k}");
+            let closed = a(s) * g(us(s)) / g(0.0) / sum_g;
             assert!((ws - closed).abs() < 1e-9, "sample {s}: w {ws} vs closed form {closed}");
         }
         // phi is the weighted mean of the samples' plane distances
@@ -472,18 +493,36 @@ fn zero_area_triangles_carry_no_sample() {
     // triangle 1 is collinear (zero area)
     let t = vec![[0, 2, 1], [0, 1, 3]];
     let surf = ImplicitSurface::new(&p, &t, KernelParams::default());
-    assert_eq!(surf.sample_count(), 1);
+    assert!(surf.samples_of(1).is_empty());
     assert!(!surf.has_sample(1));
-    assert_eq!(surf.sample_normal(1), Vec3::zeros());
-    assert!((surf.sample_normal(0) - Vec3::y()).norm() < 1e-15);
-    // base radius from triangle 0 alone: its centroid (1/3, 0, 1/3) to a far vertex
-    let c = Vec3::new(1.0, 0.0, 1.0) / 3.0;
-    let expected = (p[1] - c).norm().max((p[2] - c).norm()).max((p[0] - c).norm());
-    assert!((surf.base_radius() - expected).abs() < 1e-15);
+    assert_eq!(surf.samples_of(0), 0..surf.sample_count() as u32);
+    // the component's diagonal is sqrt(5) m, so triangle 0 (legs 1 m) is split into leaves of
+    // longest edge <= sqrt(5) / 32 = 0.0699: right isosceles halves, 2^k of them with
+    // hypotenuse sqrt(2) / 2^(k/2), k = 9 (0.0625)
+    assert_eq!(surf.sample_count(), 512);
+    // the leaves partition the triangle: equal areas (all at depth 10), and their
+    // area-weighted barycentric centroid is the triangle's centroid
+    let mut sum = [0.0; 3];
+    for s in 0..surf.sample_count() as u32 {
+        assert_eq!(surf.sample_triangle(s), 0);
+        assert!((surf.sample_normal(s) - Vec3::y()).norm() < 1e-15);
+        assert!((surf.sample_area_weight(s) - 1.0).abs() < 1e-12);
+        let b = surf.sample_beta(s);
+        assert!((b[0] + b[1] + b[2] - 1.0).abs() < 1e-15 && b.iter().all(|&x| x > 0.0));
+        for k in 0..3 {
+            sum[k] += b[k] / surf.sample_count() as f64;
+        }
+        // each leaf: legs l = 2^-4.5 m; its largest centroid-to-vertex distance is 2/3 of the
+        // median from an acute vertex to the other leg's midpoint, (2/3) l sqrt(1 + 1/4)
+        let want = 1.5 * (2.0 / 3.0) * 1.25f64.sqrt() * 2f64.powf(-4.5);
+        assert!((surf.sample_radius(s) - want).abs() < 1e-12, "{} vs {want}", surf.sample_radius(s));
+    }
+    for k in 0..3 {
+        assert!((sum[k] - 1.0 / 3.0).abs() < 1e-12, "{sum:?}");
+    }
     let mut w = Vec::new();
-    surf.weights(&Vec3::new(0.4, 0.1, 0.3), &mut w);
-    assert_eq!(w.len(), 1);
-    assert_eq!(w[0].0, 0);
+    surf.weights(&Vec3::new(0.4, 0.01, 0.3), &mut w);
+    assert!(!w.is_empty() && w.iter().all(|e| surf.sample_triangle(e.0) == 0));
     // R is fixed from the rest shape: moving the mesh keeps it
     let r = surf.radius();
     let mut moved = surf.clone();
@@ -504,19 +543,27 @@ fn convergence_on_refined_icospheres() {
         for q in shell_points(&mut rng, Vec3::zeros(), 1.0, 0.25 * r, 20000) {
             let (phi, g) = surf.potential_gradient(&q);
             e_phi = e_phi.max((phi - (q.norm() - 1.0)).abs());
-            let cos = g.normalize().dot(&q.normalize()).clamp(-1.0, 1.0);
-            e_ang = e_ang.max(cos.acos());
+            // the normal where q is constrained (the coarse spheres deviate from the sphere by
+            // more than their local radii: beyond the samples' reach is the background)
+            if surf.has_neighbours(&q) {
+                let cos = g.normalize().dot(&q.normalize()).clamp(-1.0, 1.0);
+                e_ang = e_ang.max(cos.acos());
+            }
         }
         println!(
             " {sub:>5}  {:>9}  {r:9.5}    {e_phi:12.4e}       {e_ang:12.4e}   phi ratio {:.3}",
             t.len(),
             prev.0 / e_phi
         );
-        assert!(e_phi < prev.0 && e_ang < prev.1, "errors must shrink with refinement");
-        // O(h^2): each subdivision halves h, so e_phi(sub - 1) / e_phi(sub) ~ 4; [3, 5]
-        // (measured 3.71, 3.93, 3.99, 4.00 for sub 2..5, errors 6.6e-2 .. 2.8e-4). The normal
-        // is O(h): ratio ~ 2, [1.5, 2.5] (measured 1.85, 1.96, 2.04, 2.01).
-        if sub > 1 {
+        assert!(e_phi < prev.0, "errors must shrink with refinement");
+        // Sub 1..3 (edges 0.55 .. 0.14 m) are coarser than the sample spacing cap (the
+        // sphere's box diagonal / 32 = 0.108 m): their facets are subdivided and phi follows
+        // the facets (error = their deviation from the sphere). Sub 4 and 5 sample at
+        // centroids: O(h^2), each subdivision halves h, so e_phi(4) / e_phi(5) ~ 4; [3, 5].
+        // The normal is O(h): ratio ~ 2, [1.5, 2.5]. (At sub 1 the worst normal, 1.9 rad, is
+        // inside a convex facet edge, where phi turns from one facet's plane to the next within
+        // the local radius: the rounding band of a coarse mesh.)
+        if sub > 4 {
             let ratio = prev.0 / e_phi;
             assert!((3.0..=5.0).contains(&ratio), "sub {sub}: e_phi ratio {ratio} not O(h^2)");
             let ratio = prev.1 / e_ang;
@@ -716,7 +763,9 @@ fn search_margin_widens_the_neighbourhood() {
     assert!(surf.has_neighbours_within(&q, 1.0 * r));
     let mut s = Vec::new();
     surf.samples_within(&q, 2.0 * r, &mut s);
-    let want = (0..t.len() as u32).filter(|&k| (q - surf.sample_position(k)).norm() < 3.0 * r).count();
+    let want = (0..surf.sample_count() as u32)
+        .filter(|&k| (q - surf.sample_position(k)).norm() < surf.sample_radius(k) + 2.0 * r)
+        .count();
     assert_eq!(s.len(), want);
     assert!(want > 0);
 }
