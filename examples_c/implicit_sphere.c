@@ -12,17 +12,25 @@
  *    4.5e-3: the mesh lies between the spheres of radius 1 - s and 1 (a triangle is no
  *    closer to the centre than its plane, and its corners are on the unit sphere).
  *
+ * Samples: the library splits each triangle (longest edge 0.17) by longest-edge bisection
+ * into leaves whose longest edge is at most h = the mesh's box diagonal / 32 (about 0.107);
+ * each leaf is a sample with radius R_s = 1.5 x its largest centroid-to-corner distance
+ * rho. A leaf's longest edge is more than h / 2 (its parent's was more than h), so rho > h / 4
+ * (0.027), and a point at height |d| < 1.1 rho above any point of a leaf is within R_s of
+ * its sample. R_s <= 1.5 r_t (a leaf is no larger than its triangle).
+ *
  * Checks, at the points (1 + d) u for 500 directions u (a Fibonacci lattice, so they fall
- * anywhere on the triangles) and d in {-0.05, 0, +0.05} (|d| = 0.35 R: inside the kernel
- * support, so it is the MLS potential that is measured):
+ * anywhere on the triangles) and d in {-0.025, 0, +0.025} (|d| < h / 4: inside the samples'
+ * support, so it is the MLS potential that is measured; with one global radius R = 0.143
+ * this used |d| = 0.05):
  *  - smooth: |phi - d| <= 2 s (9e-3). The samples (centroids) sit up to s inside the sphere,
  *    and the planes the MLS blends are the mesh's tangent planes, not the sphere's: each is
  *    off by up to s where it has weight, and the curvature of the blend adds the same order
- *    (measured: 4.5e-3 ~ s, as in our Rust test). 2 s is 18% of |d|: a wrong sign, offset,
+ *    (measured with the global radius: 4.5e-3 ~ s). 2 s is 36% of |d|: a wrong sign, offset,
  *    radius or a missed neighbourhood fails it by far.
  *  - smooth: the angle between grad phi and u <= R (0.14 rad). The leading term is the
  *    weighted mean of the facet normals in the kernel support; a facet normal points along
- *    its centroid, which is within R of the point, so each is within about R of u, and a
+ *    its centroid, which is within R_s <= R of the point, so each is within about R of u, and a
  *    weighted mean of unit vectors in a cone stays in it. The weight-gradient terms are
  *    small on a sphere (the planes' values at the point agree to O(s)). Measured: 0.082 rad
  *    (the Rust test: 0.088).
@@ -193,7 +201,7 @@ int main(void) {
        "sc_implicit_surface_create (polygonal)");
 
   /* The query points: (1 + d) u, three distances per direction. */
-  static const double distances[3] = {-0.05, 0.0, 0.05};
+  static const double distances[3] = {-0.025, 0.0, 0.025};
   enum { N = 3 * DIRECTIONS };
   static float q[3 * N], phi[N], grad[3 * N], phi_alone[N], poly[N], poly_grad[3 * N];
   static double dirs[3 * DIRECTIONS];

@@ -128,5 +128,146 @@ fn measurements_before_and_after() {
         let sag = 0.5 * (1.0 - (PI / n as f64).cos());
         let (side, caps) = cylinder_errors(&s, 0.5, 0.6, 0.1, 0.01);
         println!("fan cylinder {n:>3} facets: max |phi - d| (|d| <= 1 cm, 10 cm from rims): side {side:.4e} m, caps {caps:.4e} m; sagitta {sag:.3e} m");
+        // never worse than the facets: the sagitta plus eps x R_max (eps the kernel tolerance
+        // 1e-3: the approximately-interpolating kernel leaves each neighbour a relative
+        // weight ~ (eps / u)^2, which mixes in the planes of adjacent facets; measured excess
+        // over the sagitta: 2.1e-5 m at 256 facets, 0 below), and the planar caps exact
+        let rmax = s.radius();
+        // one local spacing from the rims; the cap polygon's edge is up to a sagitta inside r
+        let (side, caps) = cylinder_errors(&s, 0.5, 0.6, rmax + sag, 0.7 * min_radius(&s));
+        assert!(side <= sag + 1e-3 * rmax, "{n} facets: side {side} vs sagitta {sag} + {}", 1e-3 * rmax);
+        assert!(caps <= 1e-6, "{n} facets: caps {caps}");
     }
+}
+
+/// Points at height d in (-band, band) above the plane y = `y0`, over [x0, x1] x [z0, z1].
+fn plane_points(rng: &mut Rng, lo: (f64, f64), hi: (f64, f64), y0: f64, band: f64, n: usize) -> Vec<(Vec3, f64)> {
+    (0..n)
+        .map(|_| {
+            let d = rng.range(-band, band);
+            (Vec3::new(rng.range(lo.0, hi.0), y0 + d, rng.range(lo.1, hi.1)), d)
+        })
+        .collect()
+}
+
+fn min_radius(s: &ImplicitSurface) -> f64 {
+    (0..s.sample_count() as u32).map(|k| s.sample_radius(k)).fold(f64::INFINITY, f64::min)
+}
+
+/// Asserts |phi - d| <= 1e-6 x `size` and grad phi = +y at the points (those with neighbours;
+/// returns how many had).
+fn assert_planar(s: &ImplicitSurface, pts: &[(Vec3, f64)], size: f64, what: &str) -> usize {
+    let mut n = 0;
+    for (q, d) in pts {
+        if !s.has_neighbours(q) {
+            continue;
+        }
+        n += 1;
+        let (phi, g) = s.potential_gradient(q);
+        assert!((phi - d).abs() <= 1e-6 * size, "{what}: phi {phi} vs plane distance {d} at {q:?}");
+        assert!((g - Vec3::y()).norm() <= 1e-6, "{what}: grad {g:?} at {q:?}");
+    }
+    n
+}
+
+/// The 12-triangle unit box: exact (|phi - d| <= 1e-6 m) above its face interiors beyond one
+/// local spacing (the largest sample radius, 3.5 cm) from the edges, within the samples'
+/// guaranteed reach: every surface point is within rho = R_s / 1.5 of its leaf's sample, so
+/// points up to sqrt(R_s^2 - rho^2) = 0.745 R_s above it have neighbours (0.7 R_s used); 1 cm above the top face's middle reads 1 cm
+/// (it read -7.8 mm with one global radius).
+#[test]
+fn box_faces_are_exact_beyond_one_local_spacing() {
+    let (p, t) = box12(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0));
+    let s = surface(&p, &t);
+    let (rmax, rmin) = (s.radius(), min_radius(&s));
+    println!("box12: {} samples, radii {rmin:.4} .. {rmax:.4} m", s.sample_count());
+    assert!(rmax < 0.05, "the local spacing follows the box's size / 32: R {rmax}");
+    let (e, top) = box_errors(&s, rmax, 0.7 * rmin);
+    println!("box12: max |phi - d| = {e:.3e} m; phi 1 cm above the top middle = {top:.6e} m");
+    assert!(e <= 1e-6, "{e}");
+    assert!((top - 0.01).abs() <= 1e-6, "{top}");
+    // convex edges round within one local spacing: at the edge's bisector, outside, phi is
+    // between the distance to the edge line (the exact distance) and the plane distance
+    // (the facets), and exact again once the face is farther than R from the other face
+    for k in 1..20 {
+        let h = 0.002 * k as f64;
+        let q = Vec3::new(1.0 + h, 1.0 + h, 0.5);
+        let phi = s.potential(&q);
+        // beyond the samples' reach the background (distance to the closest sample) is
+        // still >= the true distance
+        assert!(phi >= h * 2f64.sqrt() - 1e-9 || (s.has_neighbours(&q) && phi >= h - 1e-9), "edge at {h}: {phi}");
+        if s.has_neighbours(&q) {
+            assert!(phi <= h * 2f64.sqrt() + 1e-9, "edge bisector at {h}: {phi}");
+        }
+    }
+}
+
+/// A plane of 20:1 slivers, a fine patch inside coarse triangles, a triangle-fan disc: all
+/// their samples are coplanar, so phi is the plane distance wherever it has neighbours.
+#[test]
+fn planar_regions_are_exact_however_triangulated() {
+    let mut rng = Rng(3);
+    // slivers: 20 strips 1 m x 5 cm, two triangles each, at y = 0.3
+    let mut p = Vec::new();
+    let mut t = Vec::new();
+    for i in 0..=20 {
+        p.push(Vec3::new(0.0, 0.3, 0.05 * i as f64));
+        p.push(Vec3::new(1.0, 0.3, 0.05 * i as f64));
+    }
+    for i in 0..20u32 {
+        let (a, b, c, d) = (2 * i, 2 * i + 1, 2 * i + 3, 2 * i + 2);
+        t.push([a, d, c]);
+        t.push([a, c, b]);
+    }
+    let s = surface(&p, &t);
+    // longest-edge bisection of a 1 m x 5 cm right triangle to the 1.41 m / 32 = 4.4 cm cap
+    // (the width is above the cap here, as in any plane made of 20:1 strips): measured 246
+    // leaves a triangle, ~11 L / h (leaves are thin), a memory bound rather than a target
+    println!("sliver plane: {} triangles, {} samples", t.len(), s.sample_count());
+    assert!(s.sample_count() <= 40 * 300, "{}", s.sample_count());
+    let pts = plane_points(&mut rng, (-0.1, -0.1), (1.1, 1.1), 0.3, 0.7 * min_radius(&s), 3000);
+    assert!(assert_planar(&s, &pts, 1.0, "slivers") > 1000);
+
+    // a 16 x 16 fine patch over [0.75, 1.25]^2 inside 8 coarse triangles over [0, 2]^2 (T-junctions)
+    let mut p = Vec::new();
+    let mut t = Vec::new();
+    let n = 16;
+    for j in 0..=n {
+        for i in 0..=n {
+            p.push(Vec3::new(0.75 + 0.5 * i as f64 / n as f64, 0.0, 0.75 + 0.5 * j as f64 / n as f64));
+        }
+    }
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            t.push([id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
+            t.push([id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
+        }
+    }
+    let ring = [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)];
+    let inner = [id(0, 0), id(n, 0), id(n, n), id(0, n)];
+    let base = p.len() as u32;
+    for (x, z) in ring {
+        p.push(Vec3::new(x, 0.0, z));
+    }
+    for k in 0..4u32 {
+        let (o0, o1, i0, i1) = (base + k, base + (k + 1) % 4, inner[k as usize], inner[(k as usize + 1) % 4]);
+        t.push([o0, i0, o1]);
+        t.push([o1, i0, i1]);
+    }
+    let s = surface(&p, &t);
+    let pts = plane_points(&mut rng, (-0.1, -0.1), (2.1, 2.1), 0.0, 0.7 * min_radius(&s), 3000);
+    println!("mixed plane: radii {:.4} .. {:.4} m", min_radius(&s), s.radius());
+    assert!(assert_planar(&s, &pts, 2.0, "fine patch in coarse triangles") > 1000);
+
+    // a disc of 64 rim vertices as a fan from rim vertex 0, at y = -0.2 facing +y
+    let m = 64;
+    let mut p: Vec<Vec3> =
+        (0..m).map(|i| 2.0 * PI * i as f64 / m as f64).map(|a| Vec3::new(0.5 * a.cos(), -0.2, -0.5 * a.sin())).collect();
+    p.push(Vec3::new(9.0, 9.0, 9.0)); // an unused vertex changes nothing
+    let t: Vec<[u32; 3]> = (1..m - 1).map(|i| [0, i, i + 1]).collect();
+    assert!((p[1] - p[0]).cross(&(p[2] - p[0])).y > 0.0);
+    let s = surface(&p, &t);
+    let pts = plane_points(&mut rng, (-0.5, -0.5), (0.5, 0.5), -0.2, 0.7 * min_radius(&s), 3000);
+    assert!(assert_planar(&s, &pts, 1.0, "fan disc") > 1000);
 }
