@@ -271,3 +271,33 @@ fn planar_regions_are_exact_however_triangulated() {
     let pts = plane_points(&mut rng, (-0.5, -0.5), (0.5, 0.5), -0.2, 0.7 * min_radius(&s), 3000);
     assert!(assert_planar(&s, &pts, 1.0, "fan disc") > 1000);
 }
+
+/// A triangle given twice with the same orientation carries no second sample (phi bitwise
+/// unchanged); with the opposite orientation the surface is refused for both models, the
+/// message naming both triangle indices.
+#[test]
+fn duplicated_triangles() {
+    use smoothcontact::contact::{ContactParams, ContactSurface, SurfaceModel};
+    use smoothcontact::ErrorKind;
+    let (p, t) = box12(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0));
+    let mut same = t.clone();
+    same.push([t[3][1], t[3][2], t[3][0]]); // triangle 3 again, rotated: same orientation
+    let a = surface(&p, &t);
+    let b = surface(&p, &same);
+    assert_eq!(a.sample_count(), b.sample_count());
+    assert!(b.samples_of(12).is_empty());
+    let mut rng = Rng(5);
+    for _ in 0..500 {
+        let q = Vec3::new(rng.range(-0.1, 1.1), rng.range(-0.1, 1.1), rng.range(-0.1, 1.1));
+        assert_eq!(a.potential(&q).to_bits(), b.potential(&q).to_bits());
+    }
+    let mut opposite = t.clone();
+    opposite.push([t[5][0], t[5][2], t[5][1]]);
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        let params = ContactParams { surface, ..ContactParams::default() };
+        assert!(ContactSurface::new(&p, &same, &params).is_ok());
+        let e = ContactSurface::new(&p, &opposite, &params).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidMesh);
+        assert!(e.message.contains("triangles 5 and 12"), "{}", e.message);
+    }
+}

@@ -30,9 +30,12 @@ pub const SC_SURFACE_POLYGONAL: ScSurfaceModel = 1;
 pub struct ScContactDef {
     /// Coulomb coefficient mu, >= 0 and finite; default 0.
     pub friction: f64,
-    /// Kernel radius / base radius, > 0 and finite; default 1.5. The base radius is the
-    /// largest centroid-to-vertex distance over the surface's triangles of positive area,
-    /// in the rest shape.
+    /// Scales the local sample spacing, > 0 and finite; default 1.5. The smooth surface
+    /// splits each triangle into samples no longer than the local spacing (at most the
+    /// surface's rest bounding-box diagonal / 32); each sample's kernel radius is
+    /// radius_multiplier x its largest centroid-to-corner distance at rest. The polygonal
+    /// model constrains points within radius_multiplier x the largest centroid-to-vertex
+    /// distance over the triangles.
     pub radius_multiplier: f64,
     /// eps of the local kernel, > 0 and finite; default 1e-3.
     pub kernel_tolerance: f64,

@@ -37,8 +37,10 @@ pub enum KernelKind {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelParams {
     pub kind: KernelKind,
-    /// Kernel radius R over the base radius (the largest centroid-to-vertex distance of the
-    /// rest mesh). Typical 1.0 to 2.0; must be > 0.
+    /// Each sample's kernel radius R_s over its local spacing (the largest centroid-to-vertex
+    /// distance of the sample's piece of triangle, at rest; see
+    /// [`ImplicitSurface::new`](super::ImplicitSurface::new)). Typical 1.25 to 2.0 (at 1 the
+    /// supports barely cover the surface); must be > 0.
     pub radius_multiplier: f64,
     /// eps of the local kernels (ignored by `Cubic`): how tightly phi hugs the mesh.
     /// Typical 1e-5 to 1e-3; must be > 0.

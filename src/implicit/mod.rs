@@ -2,15 +2,19 @@
 //! (DESIGN Sec. 4.1) with all analytic derivatives, and the polygonal signed-distance baseline
 //! (DESIGN Sec. 4.3).
 //!
-//! - [`ImplicitSurface`]: `phi(q) = sum_s w(|q - s|) n_s . (q - s) / sum_s w(|q - s|)` over
-//!   the triangle centroids s within the kernel radius R, and the signed distance to the
-//!   closest sample beyond it. Gradient and Hessian in q, Jacobian in the vertex positions,
-//!   the normalised weights (for the friction Jacobian), batch queries on rayon.
+//! - [`ImplicitSurface`]: `phi(q) = sum_s w_s n_s . (q - s) / sum_s w_s`,
+//!   `w_s = A_s k(|q - s|^2 / R_s^2)`, over samples that follow the surface (each triangle
+//!   split by longest-edge bisection to the local spacing, at most the component's box
+//!   diagonal / 32; a sample has fixed barycentric coordinates in its triangle, its rest
+//!   area A_s and its own radius R_s), and the signed distance to the closest sample where
+//!   no sample reaches. Gradient and Hessian in q, Jacobian in the vertex positions, the
+//!   normalised weights (for the friction Jacobian), batch queries on rayon.
 //! - [`PolygonalSurface`]: signed distance to the closest point of the mesh, signed by the
 //!   angle-weighted pseudo-normal of the closest face, edge or vertex.
 //!
-//! Neighbour search: a dense uniform grid (cell = R) over the samples, counting-sorted so
-//! that a ball query is 9 contiguous runs, rebuilt by `update`. Closest-sample (background)
+//! Neighbour search: one dense uniform grid per radius class (radii within a factor 2; cell =
+//! the class's largest radius), counting-sorted so that a ball query is 9 contiguous runs
+//! per class, each candidate tested against its own R_s; rebuilt by `update`. Closest-sample (background)
 //! and closest-triangle queries: a median-split BVH with branch-and-bound.
 //!
 //! Queries take `&self`, allocate nothing and may run on many threads at once.
