@@ -192,9 +192,12 @@ typedef struct ScContactDef {
    */
   double friction;
   /**
-   * Kernel radius / base radius, > 0 and finite; default 1.5. The base radius is the
-   * largest centroid-to-vertex distance over the surface's triangles of positive area,
-   * in the rest shape.
+   * Scales the local sample spacing, > 0 and finite; default 1.5. The smooth surface
+   * splits each triangle into samples no longer than the local spacing (at most the
+   * surface's rest bounding-box diagonal / 32); each sample's kernel radius is
+   * radius_multiplier x its largest centroid-to-corner distance at rest. The polygonal
+   * model constrains points within radius_multiplier x the largest centroid-to-vertex
+   * distance over the triangles.
    */
   double radius_multiplier;
   /**
