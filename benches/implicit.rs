@@ -151,11 +151,11 @@ fn queries(surf: &ImplicitSurface, n: usize) -> Vec<Vec3> {
 /// (generating sample, query) pairs.
 fn tagged_queries(surf: &ImplicitSurface, n: usize) -> Vec<(u32, Vec3)> {
     let mut rng = Lcg(42);
-    let tris = surf.triangles().len() as u32;
-    let r = surf.radius();
+    let tris = surf.sample_count() as u32;
     (0..n)
         .map(|_| {
             let s = (((rng.next() + 0.5) * tris as f64) as u32).min(tris - 1);
+            let r = surf.sample_radius(s);
             let c = surf.sample_position(s);
             let nrm = surf.sample_normal(s);
             let j = Vec3::new(rng.next(), rng.next(), rng.next()) * r;
@@ -175,6 +175,7 @@ fn coherent_queries(surf: &ImplicitSurface, n: usize) -> Vec<Vec3> {
 /// The same potential+gradient as `ImplicitSurface::potential_gradient`, with kiddo's search.
 struct KiddoSurface<'a> {
     surf: &'a ImplicitSurface,
+    ids: Vec<u32>,
     tree: ImmutableKdTree<f64, 3>,
     pos: Vec<Vec3>,
     nrm: Vec<Vec3>,
@@ -182,11 +183,11 @@ struct KiddoSurface<'a> {
 
 impl<'a> KiddoSurface<'a> {
     fn new(surf: &'a ImplicitSurface) -> Self {
-        let ids: Vec<u32> = (0..surf.triangles().len() as u32).filter(|&t| surf.has_sample(t)).collect();
+        let ids: Vec<u32> = (0..surf.sample_count() as u32).filter(|&s| surf.sample_active(s)).collect();
         let pos: Vec<Vec3> = ids.iter().map(|&t| surf.sample_position(t)).collect();
         let nrm: Vec<Vec3> = ids.iter().map(|&t| surf.sample_normal(t)).collect();
         let pts: Vec<[f64; 3]> = pos.iter().map(|p| [p.x, p.y, p.z]).collect();
-        KiddoSurface { surf, tree: ImmutableKdTree::new_from_slice(&pts).unwrap(), pos, nrm }
+        KiddoSurface { surf, ids, tree: ImmutableKdTree::new_from_slice(&pts).unwrap(), pos, nrm }
     }
 
     #[inline]
@@ -198,7 +199,12 @@ impl<'a> KiddoSurface<'a> {
             .within::<SquaredEuclidean<f64>>(r * r)
             .unsorted()
             .exclusive_boundaries()
-            .visit(|_| n += 1);
+            .visit(|item| {
+                let s = self.ids[item.item as usize];
+                if item.distance < self.surf.sample_radius(s).powi(2) {
+                    n += 1
+                }
+            });
         n
     }
 
@@ -214,6 +220,10 @@ impl<'a> KiddoSurface<'a> {
             .exclusive_boundaries()
             .visit(|item| {
                 let i = item.item as usize;
+                let s = self.ids[i];
+                if item.distance >= self.surf.sample_radius(s).powi(2) {
+                    return;
+                }
                 let d = q - self.pos[i];
                 let n = self.nrm[i];
                 let psi = n.dot(&d);
@@ -222,7 +232,7 @@ impl<'a> KiddoSurface<'a> {
                     first = false;
                 }
                 let dp = psi - psi_ref;
-                let (w, a) = self.surf.kernel_weight_grad(item.distance);
+                let (w, a) = self.surf.sample_weight_grad(s, item.distance);
                 w_sum += w;
                 wpsi += w * dp;
                 gw += a * d;

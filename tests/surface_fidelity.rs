@@ -262,8 +262,10 @@ fn planar_regions_are_exact_however_triangulated() {
 
     // a disc of 64 rim vertices as a fan from rim vertex 0, at y = -0.2 facing +y
     let m = 64;
-    let mut p: Vec<Vec3> =
-        (0..m).map(|i| 2.0 * PI * i as f64 / m as f64).map(|a| Vec3::new(0.5 * a.cos(), -0.2, -0.5 * a.sin())).collect();
+    let mut p: Vec<Vec3> = (0..m)
+        .map(|i| 2.0 * PI * i as f64 / m as f64)
+        .map(|a| Vec3::new(0.5 * a.cos(), -0.2, -0.5 * a.sin()))
+        .collect();
     p.push(Vec3::new(9.0, 9.0, 9.0)); // an unused vertex changes nothing
     let t: Vec<[u32; 3]> = (1..m - 1).map(|i| [0, i, i + 1]).collect();
     assert!((p[1] - p[0]).cross(&(p[2] - p[0])).y > 0.0);

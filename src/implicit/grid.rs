@@ -221,7 +221,8 @@ mod tests {
         ];
         for (p, cell) in cases {
             let g = PointGrid::build(&p, cell);
-            for q in [Vec3::zeros(), Vec3::new(1.0, 2.0, 3.0), Vec3::new(1e20, 0.0, 0.0), Vec3::new(1.7e308, 1.0, 0.0)] {
+            for q in [Vec3::zeros(), Vec3::new(1.0, 2.0, 3.0), Vec3::new(1e20, 0.0, 0.0), Vec3::new(1.7e308, 1.0, 0.0)]
+            {
                 for radius in [0.75, 1e-300, 1e25] {
                     let mut found = Vec::new();
                     g.for_each_range(&q, radius, |a, b| {

@@ -82,17 +82,7 @@ impl Kernel {
         };
         let (inv_r, inv_r2) = if radius > 0.0 { (1.0 / radius, 1.0 / (radius * radius)) } else { (0.0, 0.0) };
         let inv_b = 1.0 / b;
-        Kernel {
-            kind: params.kind,
-            radius,
-            inv_r,
-            inv_r2,
-            eps,
-            b,
-            inv_b,
-            inv_b3: inv_b * inv_b * inv_b,
-            inv_g0,
-        }
+        Kernel { kind: params.kind, radius, inv_r, inv_r2, eps, b, inv_b, inv_b3: inv_b * inv_b * inv_b, inv_g0 }
     }
 
     /// The weight at squared distance `x` (callers guarantee `x < R^2`).
