@@ -303,3 +303,192 @@ fn duplicated_triangles() {
         assert!(e.message.contains("triangles 5 and 12"), "{}", e.message);
     }
 }
+
+/// A UV sphere (radius r, `rings` latitude bands, `segs` longitude segments) with pole fans.
+fn uv_sphere(r: f64, rings: u32, segs: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut p = vec![Vec3::new(0.0, r, 0.0)];
+    for i in 1..rings {
+        let th = PI * i as f64 / rings as f64;
+        for j in 0..segs {
+            let ph = 2.0 * PI * j as f64 / segs as f64;
+            p.push(Vec3::new(r * th.sin() * ph.cos(), r * th.cos(), -r * th.sin() * ph.sin()));
+        }
+    }
+    p.push(Vec3::new(0.0, -r, 0.0));
+    let south = p.len() as u32 - 1;
+    let v = |i: u32, j: u32| 1 + (i - 1) * segs + j % segs;
+    let mut t = Vec::new();
+    for j in 0..segs {
+        t.push([0, v(1, j), v(1, j + 1)]);
+        t.push([south, v(rings - 1, j + 1), v(rings - 1, j)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segs {
+            t.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+            t.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+        }
+    }
+    (p, t)
+}
+
+/// A UV sphere with pole fans is never worse than its facets: within the samples' reach,
+/// |phi - (|q| - r)| <= the facets' deviation from the sphere (r - the smallest distance from
+/// the centre to a triangle's plane: the vertices are on the sphere) + eps x R_max, as for
+/// the cylinder.
+#[test]
+fn uv_sphere_with_pole_fans_is_never_worse_than_its_facets() {
+    let r = 0.5;
+    for (rings, segs) in [(8, 16), (16, 32), (32, 64), (64, 128)] {
+        let (p, t) = uv_sphere(r, rings, segs);
+        for tri in &t {
+            let [a, b, c] = tri.map(|i| p[i as usize]);
+            assert!((b - a).cross(&(c - a)).dot(&(a + b + c)) > 0.0, "outward");
+        }
+        let sag = t
+            .iter()
+            .map(|tri| {
+                let [a, b, c] = tri.map(|i| p[i as usize]);
+                r - (b - a).cross(&(c - a)).normalize().dot(&a)
+            })
+            .fold(0.0f64, f64::max);
+        let s = surface(&p, &t);
+        let band = 0.7 * min_radius(&s);
+        let mut rng = Rng(17);
+        let mut worst: f64 = 0.0;
+        for _ in 0..20000 {
+            let u = loop {
+                let v = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+                if v.norm() > 0.1 && v.norm() <= 1.0 {
+                    break v.normalize();
+                }
+            };
+            // the band is measured from the facets, which lie up to sag inside the sphere
+            let d = rng.range(-band, band) - sag * rng.uniform();
+            let q = u * (r + d);
+            // the contact band: points some sample reaches (the others are not constrained)
+            if !s.has_neighbours(&q) {
+                continue;
+            }
+            worst = worst.max((s.potential(&q) - d).abs());
+        }
+        let allowance = 1e-3 * s.radius();
+        println!(
+            "uv sphere {rings}x{segs}: {} triangles, {} samples, max |phi - d| {worst:.3e} m, sagitta {sag:.3e} m",
+            t.len(),
+            s.sample_count()
+        );
+        assert!(worst <= sag + allowance, "{rings}x{segs}: {worst} vs sagitta {sag} + {allowance}");
+    }
+}
+
+/// Central differences of phi in q and in every vertex, on a bumpy mixed-size mesh (a fine
+/// patch inside coarse triangles, so radii differ by 2x and more) and on the 12-triangle box,
+/// at points well inside the supports and within 1% of a sample's radius.
+#[test]
+fn derivatives_match_finite_differences_on_subdivided_and_mixed_meshes() {
+    let mut rng = Rng(23);
+    // mixed: 8 x 8 fine patch over [0.75, 1.25]^2 inside 8 coarse triangles, bumped in y
+    let mut p = Vec::new();
+    let mut t = Vec::new();
+    let n = 8;
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (0.75 + 0.5 * i as f64 / n as f64, 0.75 + 0.5 * j as f64 / n as f64);
+            p.push(Vec3::new(x, 0.02 * (7.0 * x).sin() * (5.0 * z).cos(), z));
+        }
+    }
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            t.push([id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
+            t.push([id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
+        }
+    }
+    let inner = [id(0, 0), id(n, 0), id(n, n), id(0, n)];
+    let base = p.len() as u32;
+    for (x, z) in [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)] {
+        p.push(Vec3::new(x, 0.05, z));
+    }
+    for k in 0..4u32 {
+        let (o0, o1, i0, i1) = (base + k, base + (k + 1) % 4, inner[k as usize], inner[(k as usize + 1) % 4]);
+        t.push([o0, i0, o1]);
+        t.push([o1, i0, i1]);
+    }
+    let (bp, bt) = box12(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0));
+    for (name, pos, tris) in [("mixed", &p, &t), ("box12", &bp, &bt)] {
+        let surf = surface(pos, tris);
+        println!("{name}: {} samples, radii {:.4} .. {:.4}", surf.sample_count(), min_radius(&surf), surf.radius());
+        let ns = surf.sample_count() as u32;
+        let (mut tested, mut worst_g, mut worst_h, mut worst_j) = (0, 0.0f64, 0.0f64, 0.0f64);
+        let mut tries = 0;
+        while tested < 24 && tries < 10000 {
+            tries += 1;
+            let s0 = ((rng.uniform() * ns as f64) as u32).min(ns - 1);
+            let r0 = surf.sample_radius(s0);
+            let u = loop {
+                let v = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+                if v.norm() > 0.1 && v.norm() <= 1.0 {
+                    break v.normalize();
+                }
+            };
+            // every third point within 1% of s0's radius, inside or outside
+            let rho = if tested % 3 == 0 { r0 * (1.0 + rng.range(-0.01, 0.01)) } else { r0 * rng.range(0.05, 0.9) };
+            let q = surf.sample_position(s0) + u * rho;
+            // the FD steps must not cross a sample's radius (the kernel is only C1 there)
+            let h = 1e-6 * r0;
+            let near_edge = (0..ns).any(|k| {
+                let e = (q - surf.sample_position(k)).norm() - surf.sample_radius(k);
+                e.abs() < 20.0 * h
+            });
+            if !surf.has_neighbours(&q) || near_edge {
+                continue;
+            }
+            tested += 1;
+            let (phi, g, hess) = surf.potential_hessian(&q);
+            let mut gfd = Vec3::zeros();
+            let mut hfd = smoothcontact::math::Mat3::zeros();
+            for k in 0..3 {
+                let mut e = Vec3::zeros();
+                e[k] = h;
+                let (fp, gp) = surf.potential_gradient(&(q + e));
+                let (fm, gm) = surf.potential_gradient(&(q - e));
+                gfd[k] = (fp - fm) / (2.0 * h);
+                hfd.set_column(k, &((gp - gm) / (2.0 * h)));
+            }
+            // relative to the local scale: |grad| ~ 1, |hess| ~ 1 / R
+            let eg = (gfd - g).norm() / g.norm().max(1.0);
+            let eh = (hfd - hess).abs().max() / hess.abs().max().max(1.0 / r0);
+            // vertex Jacobian: bitwise the same phi and gradient, and central differences
+            let mut jac = Vec::new();
+            let (phi2, g2) = surf.potential_gradient_vertex_jacobian(&q, &mut jac);
+            assert_eq!((phi.to_bits(), g), (phi2.to_bits(), g2));
+            let mut moved = surf.clone();
+            let mut dense = vec![Vec3::zeros(); pos.len()];
+            for &(v, gv) in &jac {
+                dense[v as usize] = gv;
+            }
+            let scale = jac.iter().map(|e| e.1.norm()).fold(1e-3, f64::max);
+            for v in 0..pos.len() {
+                let mut fd = Vec3::zeros();
+                for k in 0..3 {
+                    let mut x = pos.clone();
+                    x[v][k] += h;
+                    moved.update(&x);
+                    let fp = moved.potential(&q);
+                    x[v][k] -= 2.0 * h;
+                    moved.update(&x);
+                    fd[k] = (fp - moved.potential(&q)) / (2.0 * h);
+                }
+                worst_j = worst_j.max((fd - dense[v]).norm() / scale);
+            }
+            worst_g = worst_g.max(eg);
+            worst_h = worst_h.max(eh);
+        }
+        println!("{name}: {tested} points, worst relative error: gradient {worst_g:.1e}, hessian {worst_h:.1e}, vertex jacobian {worst_j:.1e}");
+        assert!(tested >= 24, "{name}: only {tested} points");
+        // central differences at h = 1e-6 R: truncation ~ (h / R)^2 |phi'''| R ~ 1e-12 and
+        // round-off ~ 1e-16 / 1e-6 = 1e-10 relative (1e-16 R / (1e-6 R) on the Hessian's
+        // columns): 1e-6 leaves room for both
+        assert!(worst_g < 1e-6 && worst_h < 1e-5 && worst_j < 1e-6, "{name}");
+    }
+}

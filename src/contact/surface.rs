@@ -37,7 +37,7 @@ impl ContactSurface {
         if triangles.is_empty() {
             return Err(Error::invalid_argument("the surface has no triangles: nothing to contact"));
         }
-        if let (_, Some((a, b))) = crate::implicit::duplicate_triangles(triangles) {
+        if let (_, Some((a, b))) = crate::implicit::duplicate_triangles(positions, triangles) {
             let [i, j, k] = triangles[a as usize];
             return Err(Error::invalid_mesh(format!(
                 "triangles {a} and {b} have the same vertices ({i}, {j}, {k}) in opposite orders: which \

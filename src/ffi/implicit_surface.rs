@@ -42,7 +42,9 @@ const MAX_QUERY_POINTS: usize = isize::MAX as usize / size_of::<(f64, Vec3)>();
 /// vertex_count 0, triangle_count 0 or a non-finite coordinate is SC_ERROR_INVALID_ARGUMENT.
 /// An index >= vertex_count or a repeated index in a triangle is SC_ERROR_INVALID_MESH.
 /// Zero-area triangles are accepted and carry no sample, but a mesh with no triangle of
-/// positive area has no surface at all: SC_ERROR_INVALID_MESH. On failure `*out_surface` is
+/// positive area has no surface at all: SC_ERROR_INVALID_MESH, as is a triangle of positive
+/// area given twice with opposite orientations (the message names both indices); given twice
+/// with the same orientation, the repeat is accepted and ignored. On failure `*out_surface` is
 /// set to NULL.
 ///
 /// # Safety

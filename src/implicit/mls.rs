@@ -154,14 +154,19 @@ pub fn base_radius(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
     r
 }
 
-/// For each triangle: whether it repeats an earlier triangle with the same vertex set and
-/// the same cyclic order (`Some(earlier)`), and the first pair with the same vertex set and
-/// the opposite order, if any.
-pub fn duplicate_triangles(triangles: &[[u32; 3]]) -> (Vec<Option<u32>>, Option<(u32, u32)>) {
+/// For each triangle of positive area: whether it repeats an earlier one with the same
+/// vertex set and the same cyclic order (`Some(earlier)`); and the first pair of triangles of
+/// positive area with the same vertex set in opposite orders, if any. (A zero-area triangle
+/// has no orientation and carries no sample: it is never a duplicate.)
+pub fn duplicate_triangles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<Option<u32>>, Option<(u32, u32)>) {
     let mut seen = std::collections::HashMap::with_capacity(triangles.len());
     let mut dup = vec![None; triangles.len()];
     let mut opposite = None;
     for (t, tri) in triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        if !area_normal(&a, &b, &c).2 {
+            continue;
+        }
         let mut key = *tri;
         key.sort_unstable();
         match seen.entry(key) {
@@ -281,7 +286,7 @@ impl ImplicitSurface {
             "tolerance must be > 0, got {}",
             params.tolerance
         );
-        let (dup, _) = duplicate_triangles(triangles);
+        let (dup, _) = duplicate_triangles(positions, triangles);
         let diag = component_diagonals(positions, triangles);
         let nt = triangles.len();
         let limit = nt.saturating_add(SAMPLE_BUDGET_EXTRA);
