@@ -114,6 +114,13 @@ fn cylinder_errors(surf: &ImplicitSurface, r: f64, len: f64, margin: f64, band: 
     (side, caps)
 }
 
+/// The issue 9 numbers (printed; run with --nocapture). With one global radius (commit
+/// 704a99b, before samples followed the surface): box 0.154 m (|d| <= 5 cm) and 0.146 m
+/// (|d| <= 1 cm), -7.83e-3 m at 1 cm above the top middle; fan cylinder side / caps
+/// 6.7e-2 / 9.6e-2 (16 facets), 6.3e-2 / 9.4e-2 (32), 6.4e-2 / 9.2e-2 (64), 6.5e-2 / 9.1e-2
+/// (128), 6.6e-2 / 9.1e-2 m (256). Now: the box is exact within the samples' reach (the
+/// |d| <= 5 cm figure is the background beyond it), and the cylinder's side error is its
+/// sagitta (+2e-5 m at 256 facets), its caps exact.
 #[test]
 fn measurements_before_and_after() {
     let (p, t) = box12(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0));
