@@ -192,9 +192,12 @@ typedef struct ScContactDef {
    */
   double friction;
   /**
-   * Kernel radius / base radius, > 0 and finite; default 1.5. The base radius is the
-   * largest centroid-to-vertex distance over the surface's triangles of positive area,
-   * in the rest shape.
+   * Scales the local sample spacing, > 0 and finite; default 1.5. The smooth surface
+   * splits each triangle into samples no longer than the local spacing (at most the
+   * surface's rest bounding-box diagonal / 32); each sample's kernel radius is
+   * radius_multiplier x its largest centroid-to-corner distance at rest. The polygonal
+   * model constrains points within radius_multiplier x the largest centroid-to-vertex
+   * distance over the triangles.
    */
   double radius_multiplier;
   /**
@@ -596,7 +599,9 @@ ScStatus sc_body_get_contact_impulses(const struct ScWorld *world,
  * vertex_count 0, triangle_count 0 or a non-finite coordinate is SC_ERROR_INVALID_ARGUMENT.
  * An index >= vertex_count or a repeated index in a triangle is SC_ERROR_INVALID_MESH.
  * Zero-area triangles are accepted and carry no sample, but a mesh with no triangle of
- * positive area has no surface at all: SC_ERROR_INVALID_MESH. On failure `*out_surface` is
+ * positive area has no surface at all: SC_ERROR_INVALID_MESH, as is a triangle of positive
+ * area given twice with opposite orientations (the message names both indices); given twice
+ * with the same orientation, the repeat is accepted and ignored. On failure `*out_surface` is
  * set to NULL.
  *
  * # Safety

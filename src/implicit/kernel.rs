@@ -37,8 +37,10 @@ pub enum KernelKind {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelParams {
     pub kind: KernelKind,
-    /// Kernel radius R over the base radius (the largest centroid-to-vertex distance of the
-    /// rest mesh). Typical 1.0 to 2.0; must be > 0.
+    /// Each sample's kernel radius R_s over its local spacing (the largest centroid-to-vertex
+    /// distance of the sample's piece of triangle, at rest; see
+    /// [`ImplicitSurface::new`](super::ImplicitSurface::new)). Typical 1.25 to 2.0 (at 1 the
+    /// supports barely cover the surface); must be > 0.
     pub radius_multiplier: f64,
     /// eps of the local kernels (ignored by `Cubic`): how tightly phi hugs the mesh.
     /// Typical 1e-5 to 1e-3; must be > 0.
@@ -56,7 +58,6 @@ impl Default for KernelParams {
 pub(crate) struct Kernel {
     kind: KernelKind,
     radius: f64,
-    r2: f64,
     inv_r: f64,
     inv_r2: f64,
     eps: f64,
@@ -81,28 +82,7 @@ impl Kernel {
         };
         let (inv_r, inv_r2) = if radius > 0.0 { (1.0 / radius, 1.0 / (radius * radius)) } else { (0.0, 0.0) };
         let inv_b = 1.0 / b;
-        Kernel {
-            kind: params.kind,
-            radius,
-            r2: radius * radius,
-            inv_r,
-            inv_r2,
-            eps,
-            b,
-            inv_b,
-            inv_b3: inv_b * inv_b * inv_b,
-            inv_g0,
-        }
-    }
-
-    #[inline]
-    pub(crate) fn radius(&self) -> f64 {
-        self.radius
-    }
-
-    #[inline]
-    pub(crate) fn radius2(&self) -> f64 {
-        self.r2
+        Kernel { kind: params.kind, radius, inv_r, inv_r2, eps, b, inv_b, inv_b3: inv_b * inv_b * inv_b, inv_g0 }
     }
 
     /// The weight at squared distance `x` (callers guarantee `x < R^2`).
