@@ -1,4 +1,4 @@
-//! Compactly supported MLS weight kernels (DESIGN Sec. 4.1).
+//! Compactly supported MLS weight kernels (docs/DESIGN.md Sec. 4.1).
 //!
 //! Every kernel is a function of the squared distance `x = r^2` between a query point q and a
 //! sample s, zero for `r >= R`. Besides the weight `w` we return the two scalars that give its

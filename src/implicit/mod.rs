@@ -1,6 +1,6 @@
 //! The contact surface of a body: the smooth MLS implicit surface of its triangle mesh
-//! (DESIGN Sec. 4.1) with all analytic derivatives, and the polygonal signed-distance baseline
-//! (DESIGN Sec. 4.3).
+//! (docs/DESIGN.md Sec. 4.1) with all analytic derivatives, and the polygonal signed-distance baseline
+//! (docs/DESIGN.md Sec. 4.3).
 //!
 //! - [`ImplicitSurface`]: `phi(q) = sum_s w_s n_s . (q - s) / sum_s w_s`,
 //!   `w_s = A_s k(|q - s|^2 / R_s^2)`, over samples that follow the surface (each triangle

@@ -1,4 +1,4 @@
-//! The polygonal baseline (DESIGN Sec. 4.3): signed distance to the closest point of a
+//! The polygonal baseline (docs/DESIGN.md Sec. 4.3): signed distance to the closest point of a
 //! triangle mesh, the sign from the angle-weighted pseudo-normal of the closest feature
 //! (Baerentzen & Aanaes 2005): face normal, sum of the adjacent face normals for an edge,
 //! angle-weighted sum of the incident face normals for a vertex.
