@@ -1,4 +1,4 @@
-//! The MLS implicit surface of a triangle mesh (DESIGN Sec. 4.1, 4.1b) and its analytic
+//! The MLS implicit surface of a triangle mesh (docs/DESIGN.md Sec. 4.1, 4.1b) and its analytic
 //! derivatives.
 //!
 //! Samples follow the surface, not the triangle list: each triangle of positive rest area is
