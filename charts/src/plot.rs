@@ -62,14 +62,19 @@ pub fn bounds(series: &[Series], log: bool, axis: usize) -> (f64, f64) {
     }
 }
 
+/// A chart's title and axis labels.
+#[derive(Clone, Copy)]
+pub struct Labels<'a> {
+    pub title: &'a str,
+    pub x: &'a str,
+    pub y: &'a str,
+}
+
 /// Writes the chart twice: `path` (SVG) and the same name with `.png`.
-#[allow(clippy::too_many_arguments)]
 pub fn draw<X, Y>(
     path: &Path,
     size: (u32, u32),
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
+    labels: Labels,
     xr: X,
     yr: Y,
     series: &[Series],
@@ -81,17 +86,14 @@ pub fn draw<X, Y>(
     Y::CoordDescType: ValueFormatter<f64> + Ranged<ValueType = f64>,
 {
     let svg = SVGBackend::new(path, size).into_drawing_area();
-    draw_on(svg, title, xlabel, ylabel, xr.clone(), yr.clone(), series, legend.clone());
+    draw_on(svg, labels, xr.clone(), yr.clone(), series, legend.clone());
     let png = path.with_extension("png");
-    draw_on(BitMapBackend::new(&png, size).into_drawing_area(), title, xlabel, ylabel, xr, yr, series, legend);
+    draw_on(BitMapBackend::new(&png, size).into_drawing_area(), labels, xr, yr, series, legend);
 }
 
-#[allow(clippy::too_many_arguments)]
 fn draw_on<DB, X, Y>(
     root: DrawingArea<DB, Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
+    labels: Labels,
     xr: X,
     yr: Y,
     series: &[Series],
@@ -105,7 +107,7 @@ fn draw_on<DB, X, Y>(
 {
     root.fill(&WHITE).unwrap();
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
+        .caption(labels.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -113,8 +115,8 @@ fn draw_on<DB, X, Y>(
         .unwrap();
     chart
         .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
+        .x_desc(labels.x)
+        .y_desc(labels.y)
         .x_label_formatter(&tick)
         .y_label_formatter(&tick)
         .label_style(("sans-serif", 12))
@@ -163,21 +165,29 @@ pub fn loglog(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Se
     let (x0, x1) = bounds(series, true, 0);
     let (y0, y1) = bounds(series, true, 1);
     let legend = legend_corner(series, (x0, x1, true), (y0, y1, true));
-    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), (y0..y1).log_scale(), series, legend);
+    draw(
+        path,
+        (760, 520),
+        Labels { title, x: xlabel, y: ylabel },
+        (x0..x1).log_scale(),
+        (y0..y1).log_scale(),
+        series,
+        legend,
+    );
 }
 
 pub fn linear(path: &Path, size: (u32, u32), title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
     let (x0, x1) = bounds(series, false, 0);
     let (y0, y1) = bounds(series, false, 1);
     let legend = legend_corner(series, (x0, x1, false), (y0, y1, false));
-    draw(path, size, title, xlabel, ylabel, x0..x1, y0..y1, series, legend);
+    draw(path, size, Labels { title, x: xlabel, y: ylabel }, x0..x1, y0..y1, series, legend);
 }
 
 pub fn logx(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
     let (x0, x1) = bounds(series, true, 0);
     let (y0, y1) = bounds(series, false, 1);
     let legend = legend_corner(series, (x0, x1, true), (y0, y1, false));
-    draw(path, (760, 520), title, xlabel, ylabel, (x0..x1).log_scale(), y0..y1, series, legend);
+    draw(path, (760, 520), Labels { title, x: xlabel, y: ylabel }, (x0..x1).log_scale(), y0..y1, series, legend);
 }
 
 /// The corner of the plot with the fewest data points near it (axes as (lo, hi, log)),

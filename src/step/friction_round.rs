@@ -115,7 +115,8 @@ impl Substep<'_> {
         }
         let mu: Vec<f64> = fc.iter().map(|c| c.mu).collect();
         let settings = FrictionSettings { cone: self.frame.settings.friction_cone, ..Default::default() };
-        let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message())?.impulses;
+        let r_new =
+            crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message())?.impulses;
         Ok(FrictionOutcome { contacts: fc, r_old, r_new })
     }
 
