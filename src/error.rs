@@ -15,6 +15,8 @@ pub enum ErrorKind {
     SolverFailed,
     /// A bug.
     Internal,
+    /// The host's interrupt callback stopped the step; the world is unchanged.
+    Interrupted,
 }
 
 /// An error with a message that names the argument, index and value at fault.
@@ -42,6 +44,9 @@ impl Error {
     }
     pub fn internal(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Internal, message)
+    }
+    pub fn interrupted(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Interrupted, message)
     }
 }
 

@@ -115,6 +115,8 @@ pub struct World {
     pub(crate) stepper: Stepper,
     /// Declared contact pairs, in declaration order.
     pub(crate) contacts: Vec<ContactPair>,
+    /// The host's interrupt poll (none by default).
+    pub(crate) interrupt: crate::interrupt::Interrupt,
 }
 
 /// The most threads a world's pool may have (a larger `thread_count` is refused rather
@@ -141,6 +143,7 @@ impl World {
             stats: StepStats::default(),
             stepper: Stepper::new(),
             contacts: Vec::new(),
+            interrupt: crate::interrupt::Interrupt::none(),
         })
     }
 
@@ -206,12 +209,68 @@ impl World {
         self.stepper.factor_bytes()
     }
 
-    /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged.
+    /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged;
+    /// [`ErrorKind::Interrupted`](crate::ErrorKind::Interrupted) when the interrupt poll
+    /// stopped it. Messages (substep splits, a refused or failed step) go to the process's
+    /// log sink ([`crate::log`]) on this thread before it returns.
     pub fn step(&mut self, dt: f64) -> Result<()> {
         let settings = self.settings.step_settings();
         let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };
-        self.stats = self.stepper.step(scene, &settings, self.topology_version, &self.pool, dt)?;
-        Ok(())
+        self.stepper.set_interrupt(&self.interrupt);
+        let result = self.stepper.step(scene, &settings, self.topology_version, &self.pool, dt);
+        self.stepper.log.flush();
+        match result {
+            Ok(stats) => {
+                self.stats = stats;
+                if crate::log::enabled() {
+                    crate::log::emit(
+                        crate::log::Level::Debug,
+                        &format!(
+                            "step of {dt} s: {} substeps, {} Newton iterations, {} active contacts, max penetration {:e} m",
+                            stats.substeps, stats.newton_iterations, stats.active_contacts, stats.max_penetration
+                        ),
+                    );
+                }
+                Ok(())
+            }
+            Err(e) => {
+                Self::log_refusal("step", &e);
+                Err(e)
+            }
+        }
+    }
+
+    /// A failed or refused call, to the log sink: interruptions as info, the rest as errors.
+    fn log_refusal(what: &str, e: &Error) {
+        if crate::log::enabled() {
+            let level = if e.kind == crate::ErrorKind::Interrupted {
+                crate::log::Level::Info
+            } else {
+                crate::log::Level::Error
+            };
+            crate::log::emit(level, &format!("{what} refused ({:?}), the world is unchanged: {}", e.kind, e.message));
+        }
+    }
+
+    /// Installs the interrupt poll (`None` removes it): called at the start of every
+    /// Newton iteration of later steps and quasi-static solves, on the thread that runs
+    /// them (this one for `thread_count` 1, else one of the world's pool); `true` stops
+    /// the step with `ErrorKind::Interrupted` and the world unchanged.
+    pub fn set_interrupt(&mut self, poll: Option<std::sync::Arc<crate::interrupt::InterruptFn>>) {
+        self.interrupt = poll.map_or_else(crate::interrupt::Interrupt::none, crate::interrupt::Interrupt::new);
+    }
+
+    /// The state that steps and setters change (see [`crate::state`]), as bytes.
+    pub fn save_state(&self) -> Vec<u8> {
+        crate::state::save(self)
+    }
+
+    /// Restores a state from [`World::save_state`] of this world or of one built by the
+    /// same calls in the same order. A buffer of another layout or library version, or
+    /// truncated or corrupted, is refused (`InvalidArgument`, the message says which) and
+    /// the world is unchanged.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        crate::state::restore(self, bytes).inspect_err(|e| Self::log_refusal("restore_state", e))
     }
 
     /// A rest pose: minimises elastic energy minus the work of gravity and the external
@@ -222,7 +281,10 @@ impl World {
     pub fn solve_quasi_static(&mut self) -> Result<crate::solver::newton::NewtonReport> {
         let settings = self.settings.step_settings();
         let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };
-        self.stepper.solve_quasi_static(scene, &settings, self.topology_version, &self.pool)
+        self.stepper.set_interrupt(&self.interrupt);
+        self.stepper
+            .solve_quasi_static(scene, &settings, self.topology_version, &self.pool)
+            .inspect_err(|e| Self::log_refusal("solve_quasi_static", e))
     }
 
     /// Runs `f` on the world's own thread pool (one thread: inline on this thread).

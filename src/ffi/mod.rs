@@ -30,12 +30,18 @@ pub mod kinematic;
 pub mod contact;
 // ScImplicitSurface: the potential of a triangle mesh on its own.
 pub mod implicit_surface;
+// sc_world_save_state, sc_world_restore_state.
+pub mod state;
+// sc_set_log_callback, sc_world_set_interrupt_callback.
+pub mod callbacks;
 
 pub use body::*;
+pub use callbacks::*;
 pub use contact::*;
 pub use implicit_surface::*;
 pub use kinematic::*;
 pub use solid::*;
+pub use state::*;
 pub use status::*;
 pub use world::*;
 

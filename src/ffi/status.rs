@@ -39,6 +39,8 @@ pub const SC_ERROR_UNINITIALIZED_DEF: ScStatus = 5;
 pub const SC_ERROR_SOLVER_FAILED: ScStatus = 6;
 /// A bug in the library; the message says where.
 pub const SC_ERROR_INTERNAL: ScStatus = 7;
+/// The host's interrupt callback stopped the step; the world is unchanged.
+pub const SC_INTERRUPTED: ScStatus = 9;
 
 /// Why an exported function failed: the status it returns and the message it leaves.
 #[derive(Debug)]
@@ -67,6 +69,7 @@ impl From<Error> for Failure {
             ErrorKind::InvalidHandle => SC_ERROR_INVALID_HANDLE,
             ErrorKind::SolverFailed => SC_ERROR_SOLVER_FAILED,
             ErrorKind::Internal => SC_ERROR_INTERNAL,
+            ErrorKind::Interrupted => SC_INTERRUPTED,
         };
         Failure { status, message: e.message }
     }
@@ -171,6 +174,7 @@ fn status_cstr(status: ScStatus) -> &'static std::ffi::CStr {
         SC_ERROR_UNINITIALIZED_DEF => c"def not made by its sc_default_*_def function",
         SC_ERROR_SOLVER_FAILED => c"the step did not converge; the world is unchanged",
         SC_ERROR_INTERNAL => c"internal error",
+        SC_INTERRUPTED => c"the interrupt callback stopped the step; the world is unchanged",
         _ => c"unknown status",
     }
 }
@@ -236,6 +240,7 @@ mod tests {
             (ErrorKind::InvalidHandle, SC_ERROR_INVALID_HANDLE),
             (ErrorKind::SolverFailed, SC_ERROR_SOLVER_FAILED),
             (ErrorKind::Internal, SC_ERROR_INTERNAL),
+            (ErrorKind::Interrupted, SC_INTERRUPTED),
         ];
         for (kind, status) in kinds {
             assert_eq!(guard("g", || Err(Error::new(kind, "m").into())), status);
@@ -253,7 +258,7 @@ mod tests {
 
     #[test]
     fn status_strings_cover_every_code_and_any_integer() {
-        for s in 0..=7 {
+        for s in (0..=7).chain([SC_INTERRUPTED]) {
             let text = unsafe { CStr::from_ptr(sc_status_string(s)) }.to_str().unwrap();
             assert!(!text.is_empty() && text != "unknown status");
         }

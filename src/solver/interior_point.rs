@@ -140,6 +140,8 @@ pub struct InteriorPointReport {
 /// Reusable buffers.
 #[derive(Default)]
 pub struct InteriorPointWorkspace {
+    /// The host's interrupt poll, polled at the start of every iteration.
+    pub interrupt: crate::interrupt::Interrupt,
     g: Vec<f64>,
     dx: Vec<f64>,
     trial: Vec<f64>,
@@ -207,6 +209,9 @@ pub fn minimize_constrained(
     let mut dl_aff = vec![0.0; m];
     let mut exact_failed = false;
     while report.newton.iterations < settings.max_iterations {
+        if ws.interrupt.requested() {
+            return Err(NewtonFailure::Interrupted(report.newton));
+        }
         report.newton.iterations += 1;
         for i in 0..m {
             sigma[i] = lambda[i] / s[i];

@@ -105,20 +105,27 @@ pub enum NewtonFailure {
     NotFinite(NewtonReport),
     /// The linear solve failed even with regularisation.
     Linear(NewtonReport, CholeskyError),
+    /// The host's interrupt poll asked to stop (before the iteration after `iterations`).
+    Interrupted(NewtonReport),
 }
 
 impl NewtonFailure {
     pub fn report(&self) -> NewtonReport {
         match self {
-            NewtonFailure::NotConverged(r) | NewtonFailure::LineSearch(r) | NewtonFailure::NotFinite(r) => *r,
+            NewtonFailure::NotConverged(r)
+            | NewtonFailure::LineSearch(r)
+            | NewtonFailure::NotFinite(r)
+            | NewtonFailure::Interrupted(r) => *r,
             NewtonFailure::Linear(r, _) => *r,
         }
     }
 }
 
-/// Reusable buffers of the method.
+/// Reusable buffers of the method, and the host's interrupt poll.
 #[derive(Default)]
 pub struct NewtonWorkspace {
+    /// Polled at the start of every iteration.
+    pub interrupt: crate::interrupt::Interrupt,
     g: Vec<f64>,
     dx: Vec<f64>,
     trial: Vec<f64>,
@@ -190,6 +197,9 @@ pub fn minimize(
     }
     let mut exact_failed = false;
     while report.iterations < settings.max_iterations {
+        if ws.interrupt.requested() {
+            return Err(NewtonFailure::Interrupted(report));
+        }
         report.iterations += 1;
         // the exact Hessian is skipped only right after an iteration where it failed
         let try_exact = !exact_failed;

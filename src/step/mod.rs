@@ -106,6 +106,9 @@ pub struct Stepper {
     /// The topology version the assembly was built for (`None`: not built).
     built_for: Option<u64>,
     work: Workspace,
+    /// Messages of the last step for the host's log (collected on the pool, delivered by
+    /// the caller on its own thread).
+    pub(crate) log: crate::log::LogBuffer,
 }
 
 /// The buffers one substep works in (split out of [`Stepper`] so a substep can borrow
@@ -156,7 +159,15 @@ impl Stepper {
                 newton: NewtonWorkspace::default(),
                 interior: InteriorPointWorkspace::default(),
             },
+            log: crate::log::LogBuffer::default(),
         }
+    }
+
+    /// Installs the host's interrupt poll for the following solves (polled once per
+    /// Newton iteration).
+    pub fn set_interrupt(&mut self, interrupt: &crate::interrupt::Interrupt) {
+        self.work.newton.interrupt = interrupt.clone();
+        self.work.interior.interrupt = interrupt.clone();
     }
 
     /// Bytes held by the numeric Cholesky factor of the last solve (0 before the first).
@@ -210,7 +221,10 @@ impl Stepper {
                 snapshot.restore(bodies, contacts);
                 if e.kind == ErrorKind::Internal {
                     // the workspace may hold a half-updated state: start afresh next time
+                    // (keeping the messages collected so far)
+                    let log = std::mem::take(&mut self.log);
                     *self = Stepper::new();
+                    self.log = log;
                 }
                 Err(e)
             }
@@ -241,6 +255,14 @@ impl Stepper {
             }
             Err(failure) => {
                 stats.newton_iterations += failure.iterations();
+                if failure.interrupted() {
+                    // the host asked to stop: no split, the caller rolls the whole step back
+                    return Err(Error::interrupted(format!(
+                        "the interrupt callback stopped the step in substep [{}, {}] s after {} Newton iterations; \
+                         the world is unchanged",
+                        span.t0, span.t1, stats.newton_iterations
+                    )));
+                }
                 let Some(before) = before else {
                     return Err(Error::solver_failed(format!(
                         "the step did not converge even split into {} substeps ({})",
@@ -251,6 +273,17 @@ impl Stepper {
                 before.restore(bodies, contacts);
                 let mid = 0.5 * (span.t0 + span.t1);
                 let depth = span.depth + 1;
+                self.log.push(crate::log::Level::Warning, || {
+                    format!(
+                        "substep split: [{}, {}] s of a {} s step failed ({}); retrying as two substeps of {} s \
+                         (split depth {depth} of {MAX_SPLIT_DEPTH})",
+                        span.t0,
+                        span.t1,
+                        frame.dt,
+                        failure.describe(),
+                        mid - span.t0
+                    )
+                });
                 let first = Span { t0: span.t0, t1: mid, depth };
                 self.advance(Scene { bodies, contacts }, frame, first, topology, stats)?;
                 let second = Span { t0: mid, t1: span.t1, depth };
@@ -327,5 +360,8 @@ fn describe(f: &NewtonFailure) -> String {
         NewtonFailure::LineSearch(r) => format!("the line search found no decrease at iteration {}", r.iterations),
         NewtonFailure::NotFinite(r) => format!("energy or gradient not finite at iteration {}", r.iterations),
         NewtonFailure::Linear(r, e) => format!("linear solve failed at iteration {}: {e:?}", r.iterations),
+        NewtonFailure::Interrupted(r) => {
+            format!("stopped by the interrupt callback after {} Newton iterations", r.iterations)
+        }
     }
 }

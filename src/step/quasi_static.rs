@@ -78,6 +78,10 @@ impl Stepper {
                 contacts.iter_mut().for_each(|c| c.forget());
                 Ok(report)
             }
+            Err(f @ crate::solver::newton::NewtonFailure::Interrupted(_)) => {
+                snapshot.restore(bodies, contacts);
+                Err(Error::interrupted(format!("the quasi-static solve was stopped: {}", describe(&f))))
+            }
             Err(f) => {
                 snapshot.restore(bodies, contacts);
                 Err(Error::solver_failed(format!("the quasi-static solve did not converge ({})", describe(&f))))

@@ -56,6 +56,11 @@ impl SubstepFailure {
         }
     }
 
+    /// Whether the host's interrupt poll stopped it (not a reason to split).
+    pub(super) fn interrupted(&self) -> bool {
+        matches!(self, SubstepFailure::Newton { failure: NewtonFailure::Interrupted(_), .. })
+    }
+
     pub(super) fn describe(&self) -> String {
         match self {
             SubstepFailure::Newton { failure, .. } => describe(failure),
