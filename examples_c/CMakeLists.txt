@@ -85,6 +85,13 @@ sc_example(implicit_sphere implicit_sphere.c)
 # g (sin - mu cos) above it, in any azimuth.
 sc_example(incline incline.c)
 
+# Caching and callbacks: save/step/restore/step bitwise equal (same world and a twin, 1 and 2
+# threads), the interrupt callback (SC_INTERRUPTED, world unchanged), the log callback (a
+# substep split, on the calling thread).
+find_package(Threads REQUIRED)
+sc_example(host_state host_state.c)
+target_link_libraries(host_state PRIVATE Threads::Threads)
+
 # A plugin's lifecycle: dlopen, use, dlclose, three times; /proc/self/maps shows the library
 # gone after each dlclose, and sc_world_destroy leaves no thread behind. Not linked against
 # the library: it loads the file by path.

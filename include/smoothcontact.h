@@ -216,6 +216,18 @@ typedef struct ScContactDef {
 } ScContactDef;
 
 /**
+ * Receives the library's messages: `level` 0 debug, 1 info, 2 warning, 3 error; `message`
+ * is NUL-terminated UTF-8, one line, valid only during the call. Called on the thread that
+ * called into the library, during that call.
+ */
+typedef void (*ScLogFn)(void *user, uint32_t level, const char *message);
+
+/**
+ * Polled during a step; a non-zero return stops it.
+ */
+typedef int (*ScInterruptFn)(void *user);
+
+/**
  * Success.
  */
 #define SC_OK 0
@@ -255,6 +267,11 @@ typedef struct ScContactDef {
  * A bug in the library; the message says where.
  */
 #define SC_ERROR_INTERNAL 7
+
+/**
+ * The host's interrupt callback stopped the step; the world is unchanged.
+ */
+#define SC_INTERRUPTED 9
 
 /**
  * Stable neo-Hookean (Smith et al. 2018); the default.
@@ -632,6 +649,67 @@ ScStatus sc_implicit_surface_potential(const struct ScImplicitSurface *surface,
                                        size_t point_count,
                                        float *out_potentials,
                                        float *out_gradients);
+
+/**
+ * Saves the state that steps and setters change (positions, velocities, contact impulses,
+ * external forces, animated sets and targets, carried friction and solver warm starts,
+ * step statistics, gravity) as bytes, for caching and timeline scrubbing. The buffer has a
+ * versioned header (magic, library version, a fingerprint of the world's layout) and a
+ * checksum; its size is proportional to the vertex and contact counts.
+ *
+ * `out_size` is required; `*out_size` gets the size in bytes. With `out_bytes` NULL only
+ * `*out_size` is written (`capacity` is ignored). Otherwise `capacity` (bytes) below the
+ * size is SC_ERROR_INVALID_ARGUMENT and the message says the size needed. On failure
+ * `*out_size` is 0 and `out_bytes` is not written.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `out_bytes` is NULL or valid for writing `capacity`
+ * bytes; `out_size` is NULL or valid for a write.
+ */
+ScStatus sc_world_save_state(const struct ScWorld *world,
+                             uint8_t *out_bytes,
+                             size_t capacity,
+                             size_t *out_size);
+
+/**
+ * Restores a state saved by `sc_world_save_state` into the same world, or into one built
+ * by the same calls in the same order (any thread_count); restore then step is bitwise
+ * the step taken when the state was saved. A buffer of another world layout, of another
+ * library version, truncated or corrupted (checksum) is SC_ERROR_INVALID_ARGUMENT, the
+ * message says which, and the world is unchanged. `bytes` may be NULL only when `size` is
+ * 0 (which is refused as truncated).
+ *
+ * # Safety
+ * `world` is NULL or a live world; `bytes` is NULL or valid for reading `size` bytes.
+ */
+ScStatus sc_world_restore_state(struct ScWorld *world, const uint8_t *bytes, size_t size);
+
+/**
+ * Installs the process-wide log callback (NULL: none, the default), replacing the
+ * previous one. Messages: substep splits (warning), refused or failed steps and restores
+ * (error), interrupted steps (info), a summary of each step (debug). Called on the thread
+ * that called into the library, during that call (a step's messages are delivered before
+ * sc_world_step returns). The library writes nothing to stdout or stderr itself. Does not
+ * change the last error message.
+ *
+ * # Safety
+ * `callback` is NULL or a function that may be called with `user` from any thread that
+ * calls into the library, until it is replaced.
+ */
+void sc_set_log_callback(ScLogFn callback, void *user);
+
+/**
+ * Installs the world's interrupt callback (NULL removes it). It is polled at the start of
+ * every Newton iteration of a step (so at least once per iteration); a non-zero return
+ * ends the step with SC_INTERRUPTED and the world unchanged. It runs on the thread that
+ * runs the step's Newton iterations: the caller of sc_world_step with thread_count 1, else
+ * one of the world's pool threads (so make it thread-safe, e.g. read an atomic flag).
+ *
+ * # Safety
+ * `world` is NULL or a live world; `callback` is NULL or a function that may be called
+ * with `user` from the threads above while the world lives or until it is replaced.
+ */
+ScStatus sc_world_set_interrupt_callback(struct ScWorld *world, ScInterruptFn callback, void *user);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -259,26 +259,23 @@ fn the_log_sink_gets_splits_refusals_and_interruptions_on_the_calling_thread() {
         all.clear();
         out
     };
-    // A squashed block released with 2 Newton iterations per solve: the whole step does not
-    // converge, halves do (the substeps start closer to the solution).
+    // A block squashed to half its height released with 4 Newton iterations per solve: the
+    // whole 1/30 s step does not converge in 4, eighths of it do (measured: 8 substeps).
     let mut w =
-        World::new(WorldSettings { max_iterations: 2, thread_count: 2, gravity: Vec3::zeros(), ..Default::default() })
+        World::new(WorldSettings { max_iterations: 4, thread_count: 2, gravity: Vec3::zeros(), ..Default::default() })
             .unwrap();
     let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
     let block = w.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
     let squashed: Vec<Vec3> = p.iter().map(|q| Vec3::new(q.x, 0.5 * q.y, q.z)).collect();
     w.set_positions(block, &squashed).unwrap();
-    let result = w.step(1.0 / 30.0);
+    w.step(1.0 / 30.0).unwrap();
     let got = mine(&records);
     let splits: Vec<&String> =
         got.iter().filter(|(l, m)| *l == Level::Warning && m.starts_with("substep split")).map(|(_, m)| m).collect();
-    assert!(w.step_stats().substeps > 1 || result.is_err(), "the scene must split: {:?}", w.step_stats());
-    assert!(!splits.is_empty(), "no split message: {got:?}");
-    assert!(splits[0].contains("no convergence in 2 Newton iterations"), "{}", splits[0]);
-    if result.is_ok() {
-        assert!(got.iter().any(|(l, m)| *l == Level::Debug && m.starts_with("step of")), "{got:?}");
-        assert_eq!(splits.len() as u32, w.step_stats().substeps - 1, "one split per extra substep");
-    }
+    assert!(w.step_stats().substeps > 1, "the scene must split: {:?}", w.step_stats());
+    assert_eq!(splits.len() as u32, w.step_stats().substeps - 1, "one split message per extra substep: {got:?}");
+    assert!(splits[0].contains("no convergence in 4 Newton iterations"), "{}", splits[0]);
+    assert!(got.iter().any(|(l, m)| *l == Level::Debug && m.starts_with("step of")), "{got:?}");
     // a refused step
     assert!(w.step(-1.0).is_err());
     let got = mine(&records);
