@@ -213,6 +213,7 @@ static void status_and_messages(void) {
   CHECK(strcmp(sc_status_string(SC_OK), "unknown status") != 0);
   for (ScStatus s = 0; s <= 7; ++s) CHECK(sc_status_string(s) != NULL && sc_status_string(s)[0] != 0);
   CHECK(strcmp(sc_status_string(8), "unknown status") == 0);
+  CHECK(strcmp(sc_status_string(SC_INTERRUPTED), "unknown status") != 0 && SC_INTERRUPTED == 9);
   CHECK(strcmp(sc_status_string((ScStatus)-1), "unknown status") == 0);
   CHECK(strcmp(sc_status_string(0x7fffffffu), "unknown status") == 0);
 
@@ -1056,6 +1057,111 @@ static void implicit_surface_potential(void) {
   CHECK(strcmp(sc_last_error_message(), kept) == 0);
 }
 
+/* sc_world_save_state / sc_world_restore_state: NULLs, a small capacity, and buffers that
+ * are truncated, corrupted, of another layout or another version. */
+static void save_restore_state(void) {
+  ScWorld *w = scene.world;
+  size_t size = 77;
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_save_state(NULL, NULL, 0, &size));
+  MESSAGE_HAS("world");
+  CHECK(size == 0);
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_save_state(w, NULL, 0, NULL));
+  MESSAGE_HAS("out_size");
+  EXPECT(SC_OK, sc_world_save_state(w, NULL, 0, &size));
+  CHECK(size > 52);
+  unsigned char *good = (unsigned char *)malloc(size + 1);
+  unsigned char *bad = (unsigned char *)malloc(size + 1);
+  memset(good, 0xAB, size + 1);
+  size_t got = 77;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_save_state(w, good, size - 1, &got));
+  MESSAGE_HAS("capacity");
+  CHECK(got == 0);
+  int untouched = 1;
+  for (size_t i = 0; i <= size; ++i) untouched &= good[i] == 0xAB;
+  CHECK(untouched);
+  EXPECT(SC_OK, sc_world_save_state(w, good, size + 1, &got));
+  CHECK(got == size && good[size] == 0xAB);
+
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_restore_state(NULL, good, size));
+  MESSAGE_HAS("world");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_restore_state(w, NULL, size));
+  MESSAGE_HAS("bytes");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, NULL, 0));
+  MESSAGE_HAS("truncated");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, good, 10));
+  MESSAGE_HAS("truncated");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, good, size - 1));
+  MESSAGE_HAS("truncated");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, good, size + 1));
+  MESSAGE_HAS("size");
+  memcpy(bad, good, size);
+  bad[size / 2] ^= 0x01;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, bad, size));
+  MESSAGE_HAS("corrupted");
+  memcpy(bad, good, size);
+  bad[0] = 'X';
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, bad, size));
+  MESSAGE_HAS("not a smoothcontact state");
+  memcpy(bad, good, size);
+  bad[14] ^= 0x01; /* the minor version */
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, bad, size));
+  MESSAGE_HAS("another library version");
+  /* another world: a single tet */
+  ScWorldDef wdef = sc_default_world_def();
+  wdef.thread_count = 1;
+  ScWorld *other = NULL;
+  ScSolidDef sdef = sc_default_solid_def();
+  ScBodyId id;
+  MUST(sc_world_create(&wdef, &other));
+  MUST(sc_world_add_solid(other, &sdef, tet_x, 4, tet_t, 1, &id));
+  size_t osize = 0;
+  MUST(sc_world_save_state(other, NULL, 0, &osize));
+  unsigned char *foreign = (unsigned char *)malloc(osize);
+  MUST(sc_world_save_state(other, foreign, osize, &osize));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(w, foreign, osize));
+  MESSAGE_HAS("another world layout");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_restore_state(other, good, size));
+  MESSAGE_HAS("another world layout");
+  sc_world_destroy(other);
+  free(foreign);
+  /* its own state restores and changes nothing observable */
+  EXPECT(SC_OK, sc_world_restore_state(w, good, size));
+  expect_unchanged(__LINE__);
+  free(good);
+  free(bad);
+}
+
+static int stop_always(void *user) {
+  (void)user;
+  return 1;
+}
+
+static void ignore_log(void *user, uint32_t level, const char *text) {
+  (void)user;
+  (void)level;
+  (void)text;
+}
+
+/* sc_world_set_interrupt_callback and sc_set_log_callback. */
+static void callbacks(void) {
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_set_interrupt_callback(NULL, stop_always, NULL));
+  MESSAGE_HAS("world");
+  EXPECT(SC_OK, sc_world_set_interrupt_callback(scene.world, stop_always, NULL));
+  BAD(SC_INTERRUPTED, sc_world_step(scene.world, 0.01));
+  MESSAGE_HAS("interrupt");
+  EXPECT(SC_OK, sc_world_set_interrupt_callback(scene.world, NULL, NULL));
+  /* the log callback returns nothing and leaves the last error message alone */
+  EXPECT(SC_ERROR_NULL_ARGUMENT, sc_world_step(NULL, 0.01));
+  char kept[512];
+  snprintf(kept, sizeof kept, "%s", sc_last_error_message());
+  sc_set_log_callback(ignore_log, NULL);
+  CHECK(strcmp(sc_last_error_message(), kept) == 0);
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_step(scene.world, -1.0));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_step(scene.world, -1.0));
+  sc_set_log_callback(NULL, NULL);
+  CHECK(strcmp(sc_last_error_message(), message) == 0);
+}
+
 /* After all that, the scene steps exactly like its twin. */
 static void still_steps(void) {
   for (int s = 0; s < 3; ++s) {
@@ -1116,6 +1222,8 @@ int main(void) {
   contact_impulses();
   implicit_surface_create();
   implicit_surface_potential();
+  save_restore_state();
+  callbacks();
   expect_unchanged(__LINE__);
   still_steps();
   /* No refused add_contact left a pair behind: the one tried most is still free. */
