@@ -12,7 +12,10 @@
  *  (c) the log callback receives a "substep split" warning from a step that has to split,
  *      on the thread that called sc_world_step (also with a 2-thread pool), before it
  *      returns; NULL removes it.
+ *      The library itself writes nothing to stdout or stderr meanwhile (both are redirected
+ *      to a file during the step, which must stay empty).
  * Exact equality is the right tolerance: the contract promises bitwise reproduction. */
+#define _POSIX_C_SOURCE 200809L
 #include "smoothcontact.h"
 
 #include <math.h>
@@ -20,6 +23,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "box_mesh.h"
 
@@ -279,7 +284,23 @@ static void log_split(uint32_t threads) {
   memset(&r, 0, sizeof r);
   r.caller = pthread_self();
   sc_set_log_callback(log_fn, &r);
+  /* stdout and stderr into a file for the step */
+  fflush(stdout);
+  fflush(stderr);
+  FILE *quiet = tmpfile();
+  if (quiet == NULL) exit(1);
+  int out_fd = dup(1), err_fd = dup(2);
+  if (out_fd < 0 || err_fd < 0 || dup2(fileno(quiet), 1) < 0 || dup2(fileno(quiet), 2) < 0) exit(1);
   ScStatus st = sc_world_step(w, 1.0 / 30.0);
+  fflush(stdout);
+  fflush(stderr);
+  dup2(out_fd, 1);
+  dup2(err_fd, 2);
+  close(out_fd);
+  close(err_fd);
+  struct stat info;
+  CHECK(fstat(fileno(quiet), &info) == 0 && info.st_size == 0);
+  fclose(quiet);
   ScStepStats stats;
   MUST(sc_world_get_step_stats(w, &stats));
   CHECK(st == SC_OK && stats.substeps > 1);
