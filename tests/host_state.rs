@@ -12,7 +12,7 @@ use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::{BodyId, ErrorKind, SolidParams, World, WorldSettings};
 
 /// A soft damped block sliding on a rough 30-degree slope (friction carried between steps,
-/// warm-started multipliers), with a pinned-free animated ground that moves, external
+/// warm-started multipliers) on a kinematic ground the host moves, external
 /// forces on a few vertices, and a second block pinned by one animated vertex.
 struct Scene {
     w: World,
@@ -199,7 +199,6 @@ fn foreign_truncated_and_corrupted_buffers_are_refused_and_change_nothing() {
     nan[52 + 24 + 12 + 32..52 + 24 + 12 + 32 + 8].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
     reseal(&mut nan);
     refuse(&mut s.w, &nan, "not finite");
-    // ... and one whose animated list repeats a vertex
     assert!(s.w.restore_state(&good).is_ok(), "the good buffer still restores");
 }
 
