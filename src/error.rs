@@ -21,6 +21,8 @@ pub enum ErrorKind {
     SolverFailed,
     /// A bug.
     Internal,
+    /// The host's interrupt callback stopped the step; the world is unchanged.
+    Interrupted,
 }
 
 /// The settings or parameter struct a [`Subject::Field`] belongs to.
@@ -163,6 +165,9 @@ impl Error {
     }
     pub fn internal(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Internal, message)
+    }
+    pub fn interrupted(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Interrupted, message)
     }
 
     /// An input error of `kind`: `subject` has `value`, which has `problem`.
