@@ -216,7 +216,7 @@ impl World {
     }
 
     /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged;
-    /// [`ErrorKind::Interrupted`](crate::ErrorKind::Interrupted) when the interrupt poll
+    /// [`ErrorKind::Interrupted`] when the interrupt poll
     /// stopped it. Messages (substep splits, a refused or failed step) go to the process's
     /// log sink ([`crate::log`]) on this thread before it returns.
     pub fn step(&mut self, dt: f64) -> Result<()> {

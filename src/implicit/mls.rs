@@ -30,18 +30,13 @@ use rayon::prelude::*;
 use super::bvh::Bvh;
 use super::grid::PointGrid;
 use super::kernel::{Kernel, KernelParams};
+#[cfg(doc)]
+use super::sampling::SAMPLE_BUDGET_EXTRA;
+use super::sampling::{area_normal, rest_samples, RestSamples};
 use crate::math::{Mat3, Vec3};
 
 /// Batch queries are split into parallel tasks of at least this many points.
 pub(crate) const BATCH_MIN_LEN: usize = 256;
-
-/// The target sample spacing is at most the bounding-box diagonal of the triangle's
-/// connected component (at rest) over this.
-pub const SPACING_DIVISOR: f64 = 32.0;
-
-/// At most this many samples beyond one per triangle (memory bound: about 150 bytes a
-/// sample); beyond it the spacing cap of every component is doubled until the samples fit.
-pub const SAMPLE_BUDGET_EXTRA: usize = 1 << 20;
 
 /// The smooth MLS potential of a triangle mesh: `phi < 0` inside, `> 0` outside (for a closed
 /// mesh whose triangles are counter-clockwise seen from outside), approximately the signed
@@ -109,17 +104,6 @@ impl std::fmt::Debug for ImplicitSurface {
     }
 }
 
-/// The area normal m of a triangle, |m|, and whether it has an area (beyond round-off).
-#[inline]
-fn area_normal(a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec3, f64, bool) {
-    let m = (b - a).cross(&(c - a));
-    let len = m.norm();
-    let lmax2 = (b - a).norm_squared().max((c - b).norm_squared()).max((a - c).norm_squared());
-    // Below this the normal is round-off: no sample.
-    let ok = len > 1e-14 * lmax2 && len.is_finite();
-    (m, len, ok)
-}
-
 /// A sample in grid order: position, unit normal, 1 / R_s^2 and area weight (one cache line).
 #[derive(Clone, Copy, Debug)]
 struct SampleRec {
@@ -137,126 +121,6 @@ struct Sums {
     gw: Vec3,
     gpsi: Vec3,
     wn: Vec3,
-}
-
-/// The base radius of a mesh (m): the largest centroid-to-vertex distance over the
-/// triangles that carry a sample (positive area); 0 if none does. (The polygonal model's
-/// range is `radius_multiplier` times it.)
-pub fn base_radius(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
-    let mut r: f64 = 0.0;
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        if area_normal(&a, &b, &c).2 {
-            let s = (a + b + c) / 3.0;
-            r = r.max((a - s).norm()).max((b - s).norm()).max((c - s).norm());
-        }
-    }
-    r
-}
-
-/// For each triangle of positive area: whether it repeats an earlier one with the same
-/// vertex set and the same cyclic order (`Some(earlier)`); and the first pair of triangles of
-/// positive area with the same vertex set in opposite orders, if any. (A zero-area triangle
-/// has no orientation and carries no sample: it is never a duplicate.)
-pub fn duplicate_triangles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<Option<u32>>, Option<(u32, u32)>) {
-    let mut seen = std::collections::HashMap::with_capacity(triangles.len());
-    let mut dup = vec![None; triangles.len()];
-    let mut opposite = None;
-    for (t, tri) in triangles.iter().enumerate() {
-        let [a, b, c] = tri.map(|i| positions[i as usize]);
-        if !area_normal(&a, &b, &c).2 {
-            continue;
-        }
-        let mut key = *tri;
-        key.sort_unstable();
-        match seen.entry(key) {
-            std::collections::hash_map::Entry::Vacant(e) => {
-                e.insert(t as u32);
-            }
-            std::collections::hash_map::Entry::Occupied(e) => {
-                let first = *e.get();
-                let f = triangles[first as usize];
-                let same = (0..3).any(|r| [f[r], f[(r + 1) % 3], f[(r + 2) % 3]] == *tri);
-                if same {
-                    dup[t] = Some(first);
-                } else if opposite.is_none() {
-                    opposite = Some((first, t as u32));
-                }
-            }
-        }
-    }
-    (dup, opposite)
-}
-
-/// Per triangle: the bounding-box diagonal (m) of its connected component (triangles sharing
-/// vertices), at `positions`.
-fn component_diagonals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
-    let mut parent: Vec<u32> = (0..positions.len() as u32).collect();
-    fn find(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            let g = p[p[i as usize] as usize];
-            p[i as usize] = g;
-            i = g;
-        }
-        i
-    }
-    for t in triangles {
-        let r0 = find(&mut parent, t[0]);
-        for &v in &t[1..] {
-            let r = find(&mut parent, v);
-            if r != r0 {
-                parent[r as usize] = r0;
-            }
-        }
-    }
-    let mut lo = vec![Vec3::repeat(f64::INFINITY); positions.len()];
-    let mut hi = vec![Vec3::repeat(f64::NEG_INFINITY); positions.len()];
-    let roots: Vec<u32> = triangles.iter().map(|t| find(&mut parent, t[0])).collect();
-    for (t, &r) in triangles.iter().zip(&roots) {
-        for &v in t {
-            let p = positions[v as usize];
-            lo[r as usize] = lo[r as usize].inf(&p);
-            hi[r as usize] = hi[r as usize].sup(&p);
-        }
-    }
-    roots.iter().map(|&r| (hi[r as usize] - lo[r as usize]).norm()).collect()
-}
-
-/// One leaf of the bisection: barycentric coordinates (in the parent) of its vertices.
-type Leaf = [[f64; 3]; 3];
-
-/// Splits the triangle `bary` (rest positions `x`) by longest-edge bisection until every
-/// piece's longest edge is <= h, pushing the leaves. Returns false once `out` would exceed
-/// `limit` (then `out` is incomplete).
-fn bisect(x: [Vec3; 3], bary: Leaf, h: f64, depth: u32, limit: usize, out: &mut Vec<Leaf>) -> bool {
-    let e = [(x[1] - x[0]).norm_squared(), (x[2] - x[1]).norm_squared(), (x[0] - x[2]).norm_squared()];
-    let i = if e[0] >= e[1] && e[0] >= e[2] {
-        0
-    } else if e[1] >= e[2] {
-        1
-    } else {
-        2
-    };
-    // a small slack so that round-off does not split a triangle exactly at the target
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    if !(e[i] > h * h * (1.0 + 1e-9)) || depth >= 48 {
-        if out.len() >= limit {
-            return false;
-        }
-        out.push(bary);
-        return true;
-    }
-    let (j, k) = ((i + 1) % 3, (i + 2) % 3);
-    let xm = (x[i] + x[j]) * 0.5;
-    let bm = [0, 1, 2].map(|c| 0.5 * (bary[i][c] + bary[j][c]));
-    let mut c1 = (x, bary);
-    c1.0[j] = xm;
-    c1.1[j] = bm;
-    let mut c2 = (x, bary);
-    c2.0[i] = xm;
-    c2.1[i] = bm;
-    let _ = k;
-    bisect(c1.0, c1.1, h, depth + 1, limit, out) && bisect(c2.0, c2.1, h, depth + 1, limit, out)
 }
 
 impl ImplicitSurface {
@@ -286,69 +150,8 @@ impl ImplicitSurface {
             "tolerance must be > 0, got {}",
             params.tolerance
         );
-        let (dup, _) = duplicate_triangles(positions, triangles);
-        let diag = component_diagonals(positions, triangles);
-        let nt = triangles.len();
-        let limit = nt.saturating_add(SAMPLE_BUDGET_EXTRA);
-        let mut factor = 1.0;
-        let mut leaves: Vec<Leaf> = Vec::new();
-        let mut first: Vec<u32> = Vec::with_capacity(nt + 1);
-        'retry: loop {
-            leaves.clear();
-            first.clear();
-            for (t, tri) in triangles.iter().enumerate() {
-                first.push(leaves.len() as u32);
-                let x = tri.map(|i| positions[i as usize]);
-                if dup[t].is_some() || !area_normal(&x[0], &x[1], &x[2]).2 {
-                    continue;
-                }
-                let lmax = (x[1] - x[0]).norm().max((x[2] - x[1]).norm()).max((x[0] - x[2]).norm());
-                let cap = factor * diag[t] / SPACING_DIVISOR;
-                let h = if cap.is_finite() && cap > 0.0 { lmax.min(cap) } else { lmax };
-                let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-                if !bisect(x, id, h, 0, limit, &mut leaves) {
-                    factor *= 2.0;
-                    continue 'retry;
-                }
-            }
-            first.push(leaves.len() as u32);
-            break;
-        }
-        let ns = leaves.len();
-        let mut parent = Vec::with_capacity(ns);
-        let mut beta = Vec::with_capacity(ns);
-        let mut radius = Vec::with_capacity(ns);
-        let mut area = Vec::with_capacity(ns);
-        for t in 0..nt {
-            let x = triangles[t].map(|i| positions[i as usize]);
-            for leaf in &leaves[first[t] as usize..first[t + 1] as usize] {
-                let v = leaf.map(|b| x[0] * b[0] + x[1] * b[1] + x[2] * b[2]);
-                let b = [0, 1, 2].map(|c| (leaf[0][c] + leaf[1][c] + leaf[2][c]) / 3.0);
-                let s = x[0] * b[0] + x[1] * b[1] + x[2] * b[2];
-                let r = (v[0] - s).norm().max((v[1] - s).norm()).max((v[2] - s).norm());
-                parent.push(t as u32);
-                beta.push(b);
-                radius.push(params.radius_multiplier * r);
-                area.push(0.5 * (v[1] - v[0]).cross(&(v[2] - v[0])).norm());
-            }
-        }
-        let amax = area.iter().fold(0.0f64, |m, &a| m.max(a));
-        // relative weights: a leaf too small to weigh (area / amax below ~1e-300) keeps the
-        // smallest positive weight rather than none
-        let weight: Vec<f64> = area.iter().map(|&a| (a / amax).max(f64::MIN_POSITIVE)).collect();
-        let rmax = radius.iter().fold(0.0f64, |m, &r| m.max(r));
-        // class c: radii in (rmax / 2^(c+1), rmax / 2^c]
-        let class: Vec<u8> = radius
-            .iter()
-            .map(|&r| {
-                let c = (rmax / r).log2().floor();
-                if c.is_finite() && c > 0.0 {
-                    c.min(255.0) as u8
-                } else {
-                    0
-                }
-            })
-            .collect();
+        let RestSamples { first, parent, beta, radius, weight, class } =
+            rest_samples(positions, triangles, params.radius_multiplier);
         let mut me = ImplicitSurface {
             params,
             kernel: Kernel::new(&params, 1.0),

@@ -24,10 +24,12 @@ mod grid;
 pub mod kernel;
 mod mls;
 pub mod polygonal;
+mod sampling;
 
 pub use kernel::{KernelKind, KernelParams};
-pub use mls::{base_radius, duplicate_triangles, ImplicitSurface, SAMPLE_BUDGET_EXTRA, SPACING_DIVISOR};
+pub use mls::ImplicitSurface;
 pub use polygonal::{closest_point_on_triangle, ClosestPoint, Feature, PolygonalSurface};
+pub use sampling::{base_radius, duplicate_triangles, SAMPLE_BUDGET_EXTRA, SPACING_DIVISOR};
 
 #[cfg(test)]
 mod tests;
