@@ -19,6 +19,7 @@
 
 mod friction_round;
 mod quasi_static;
+mod start;
 mod substep;
 #[cfg(test)]
 mod tests;

@@ -6,13 +6,14 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use super::friction_round::{FrictionOutcome, FrictionRound};
+use super::start;
 use super::{describe, Scene, Snapshot, Span, StepFrame, Workspace, MAX_CONTACT_PASSES, NEGLIGIBLE_MULTIPLIER};
 use crate::body::{Body, BodyKind};
 use crate::contact::{self, ContactPair, ContactSet};
 use crate::friction::forwarding;
 use crate::math::Vec3;
 use crate::solver::interior_point::{minimize_constrained, Constraints, InteriorPointSettings};
-use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings, Objective};
+use crate::solver::newton::{minimize, NewtonFailure, NewtonReport, NewtonSettings};
 use crate::system::{Assembly, IncrementalPotential, StepTerms};
 
 /// What one committed substep did.
@@ -201,22 +202,17 @@ impl<'a> Substep<'a> {
         }
     }
 
-    /// The solve's start: xhat (the answer in free flight); with contact constraints, or
-    /// where xhat is outside the energy's domain (an inverted classic neo-Hookean element),
-    /// x0, which satisfies the constraints linearised there. Multipliers warm-start from
-    /// the last committed substep.
+    /// The solve's start: the cheapest of xhat, x0 + h v0 and x0 by the incremental
+    /// potential, among those that keep the contact constraints linearised at x0 no more
+    /// violated than x0 does (`start.rs`). Multipliers warm-start from the last committed
+    /// substep.
     fn start_point(&mut self) {
-        self.x = self.terms.x_ref.clone();
         let bodies: &[Option<Body>] = self.bodies;
         let asm = &self.work.assembly;
         let mut objective =
             IncrementalPotential { bodies, asm, terms: &self.terms, config: &mut self.config, projected: true };
-        if !self.set.is_empty() || !objective.energy(&self.x).is_finite() {
-            for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
-                let p = bodies[s as usize].as_ref().expect("live").positions[v as usize];
-                self.x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
-            }
-        }
+        let constraints = (!self.set.is_empty()).then_some(&self.set.linear);
+        start::cheapest_start(&mut objective, bodies, asm, &self.terms.x_ref, self.h, constraints, &mut self.x);
         let contacts: &[ContactPair] = self.contacts;
         self.lambda = self
             .set
