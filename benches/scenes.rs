@@ -86,5 +86,10 @@ fn bench_scenes(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_scenes);
+// no plots: criterion's plotting backend panics where no font is installed
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = bench_scenes
+}
 criterion_main!(benches);
