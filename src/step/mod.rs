@@ -26,8 +26,8 @@ mod tests;
 use std::collections::HashMap;
 use std::time::Instant;
 
-use crate::body::Body;
-use crate::contact::{ContactPair, PointMemory};
+use crate::body::{Body, BodyKind};
+use crate::contact::{ContactPair, ContactSurface, PointMemory};
 use crate::error::{Error, ErrorKind, Result};
 use crate::friction::ConeKind;
 use crate::math::{bounding_box, Vec3};
@@ -211,6 +211,12 @@ impl Stepper {
                 if e.kind == ErrorKind::Internal {
                     // the workspace may hold a half-updated state: start afresh next time
                     *self = Stepper::new();
+                    // and so may a surface: a panic inside its rebuild leaves the new
+                    // positions with the old search structure, and the next update to the
+                    // same positions would skip the rebuild
+                    if let Err(reason) = rebuild_surfaces(bodies, contacts) {
+                        return Err(Error::internal(format!("{}; {reason}", e.message)));
+                    }
                 }
                 Err(e)
             }
@@ -306,6 +312,38 @@ impl Snapshot {
     fn positions(&self, slot: usize) -> &[Vec3] {
         self.positions[slot].as_ref().expect("same bodies")
     }
+}
+
+/// Rebuilds every pair's surface as it was declared (from the surface body's rest shape),
+/// after a panic may have interrupted one of its updates. Each use moves a surface to its
+/// own positions first (`ContactSurface::update`, a full rebuild from the positions alone
+/// unless they equal the cached ones), so a consistent surface at any positions gives the
+/// same results as its twin's: the step does not depend on where the surface was left.
+/// Only a half-built cache breaks that, and only a panic leaves one. A surface was built
+/// from its rest shape once already, so this cannot fail the same way; if it panics anyway
+/// the message says so.
+fn rebuild_surfaces(bodies: &[Option<Body>], contacts: &mut [ContactPair]) -> std::result::Result<(), String> {
+    for (p, pair) in contacts.iter_mut().enumerate() {
+        let Some(body) = &bodies[pair.surface_body.index as usize] else { continue };
+        let rest: &[Vec3] = match &body.kind {
+            BodyKind::Solid(s) => &s.mesh.positions,
+            BodyKind::Kinematic(k) => &k.mesh.positions,
+        };
+        let rebuilt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            ContactSurface::new(rest, body.surface_triangles(), &pair.params)
+        }));
+        match rebuilt {
+            Ok(Ok(surface)) => pair.surface = surface,
+            Ok(Err(e)) => return Err(format!("rebuilding the surface of contact pair {p} failed: {}", e.message)),
+            Err(payload) => {
+                return Err(format!(
+                    "rebuilding the surface of contact pair {p} panicked: {}",
+                    crate::error::panic_text(&*payload)
+                ))
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The length scale of a step: the bounding-box diagonal of the non-kinematic vertices
