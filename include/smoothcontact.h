@@ -323,8 +323,12 @@ ScStatus sc_world_create(const struct ScWorldDef *def, struct ScWorld **out_worl
 void sc_world_destroy(struct ScWorld *world);
 
 /**
- * Advances the world by `dt` seconds (> 0 and finite). On failure (e.g.
- * `SC_ERROR_SOLVER_FAILED`) the world is unchanged.
+ * Advances the world by `dt` seconds: finite and at least 1e-9 s (velocities are position
+ * differences over dt; below 1e-9 s they would keep too few digits), else
+ * `SC_ERROR_INVALID_ARGUMENT`. No upper bound, but a step whose positions, velocities or
+ * contact impulses would not fit in a float (|value| > FLT_MAX) or are not finite fails
+ * with `SC_ERROR_SOLVER_FAILED`. On failure (e.g. `SC_ERROR_SOLVER_FAILED`) the world is
+ * unchanged.
  *
  * # Safety
  * `world` is NULL or a live world.

@@ -18,6 +18,7 @@ pub mod friction;
 pub mod implicit;
 pub mod math;
 pub mod mesh;
+mod panic;
 pub mod parallel;
 pub mod solver;
 pub mod step;

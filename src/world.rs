@@ -206,7 +206,8 @@ impl World {
         self.stepper.factor_bytes()
     }
 
-    /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged.
+    /// Advances the world by `dt` seconds (finite, >= [`crate::step::MIN_DT`]). On failure
+    /// the world is unchanged.
     pub fn step(&mut self, dt: f64) -> Result<()> {
         let settings = self.settings.step_settings();
         let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };

@@ -13,17 +13,16 @@ struct Scene {
     w: World,
     ground: BodyId,
     block: BodyId,
-    ground_rest: Vec<Vec3>,
 }
 
 fn scene(surface: SurfaceModel, threads: usize) -> Scene {
     let mut w = World::new(WorldSettings { thread_count: threads, ..Default::default() }).unwrap();
     let (gp, gt) = ground_grid(0.05, 0.05, 0.3, 0.0, 12);
-    let ground = w.add_kinematic_mesh(gp.clone(), gt).unwrap();
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
     let (p, t) = box_tets(Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
     let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
     w.add_contact(ground, block, &ContactParams { surface, friction: 0.5, ..Default::default() }).unwrap();
-    Scene { w, ground, block, ground_rest: gp }
+    Scene { w, ground, block }
 }
 
 fn bits(w: &World) -> u64 {

@@ -3,12 +3,12 @@
 //! Every fallible exported function runs its body through [`guard`]: the body returns
 //! `Result<(), Failure>`; `guard` turns that (or a panic) into an [`ScStatus`] and sets the
 //! thread's last error message ("" on success). Query functions use [`guard_query`], which
-//! also catches panics but leaves the message alone unless something panicked.
+//! also catches panics but leaves the message alone unless something panicked. A panic is
+//! not printed: its location and message go into the last error message
+//! ([`crate::panic::catch`]).
 
-use std::any::Any;
 use std::cell::RefCell;
 use std::ffi::{c_char, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::error::{Error, ErrorKind};
 
@@ -86,11 +86,9 @@ fn set_last_error(message: &str) {
     let _ = LAST_ERROR.try_with(|slot| *slot.borrow_mut() = text);
 }
 
-/// Records a caught panic as the last error and returns `SC_ERROR_INTERNAL`.
-fn record_panic(function: &str, payload: Box<dyn Any + Send>) -> ScStatus {
-    let text = crate::error::panic_text(&*payload);
-    // Dropping the payload runs foreign code; a second panic there must not escape either.
-    let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
+/// Records a caught panic ("panic at FILE:LINE:COL: ...", from [`crate::panic::catch`]) as
+/// the last error and returns `SC_ERROR_INTERNAL`.
+fn record_panic(function: &str, text: &str) -> ScStatus {
     set_last_error(&format!("{function}: internal error (a Rust panic, please report it): {text}"));
     SC_ERROR_INTERNAL
 }
@@ -98,7 +96,7 @@ fn record_panic(function: &str, payload: Box<dyn Any + Send>) -> ScStatus {
 /// The panic boundary of a fallible function named `function`: runs `body`, sets the last
 /// error message ("" on success, else "function: reason") and returns the status.
 pub(crate) fn guard(function: &str, body: impl FnOnce() -> FfiResult) -> ScStatus {
-    match catch_unwind(AssertUnwindSafe(body)) {
+    match crate::panic::catch(body) {
         Ok(Ok(())) => {
             set_last_error("");
             SC_OK
@@ -112,17 +110,17 @@ pub(crate) fn guard(function: &str, body: impl FnOnce() -> FfiResult) -> ScStatu
             set_last_error(&message);
             failure.status
         }
-        Err(payload) => record_panic(function, payload),
+        Err(text) => record_panic(function, &text),
     }
 }
 
 /// The panic boundary of a query function: the last error message is left as it is unless
 /// `body` panics, in which case it says so and `fallback` is returned.
 pub(crate) fn guard_query<T>(function: &str, fallback: T, body: impl FnOnce() -> T) -> T {
-    match catch_unwind(AssertUnwindSafe(body)) {
+    match crate::panic::catch(body) {
         Ok(value) => value,
-        Err(payload) => {
-            record_panic(function, payload);
+        Err(text) => {
+            record_panic(function, &text);
             fallback
         }
     }
@@ -219,6 +217,7 @@ mod tests {
         assert_eq!(st, SC_ERROR_INTERNAL);
         let m = last();
         assert!(m.starts_with("sc_something: internal error") && m.contains("boom at step 3"), "{m}");
+        assert!(m.contains("panic at src/ffi/status.rs:"), "the location: {m}");
         assert_eq!(guard_query("q", 5, || panic!("x")), 5);
     }
 

@@ -39,6 +39,17 @@ use crate::system::Assembly;
 
 use substep::Substep;
 
+/// The shortest step honoured (s). Velocities are `(x - x0) / dt` from f64 positions, so
+/// they resolve no better than `2.2e-16 x |x| / dt`: 2.2e-7 m/s per metre of coordinate at
+/// 1e-9 s, and 0.2 m/s at 1e-15 s. There is no upper bound: a step whose positions,
+/// velocities or impulses a float cannot hold fails instead (see [`check_representable`]).
+pub const MIN_DT: f64 = 1e-9;
+
+/// Test hook, not API: when set, the next step (of any world) panics inside, on the world's
+/// thread or pool, as a bug would (to test the panic boundary; one atomic load per step).
+#[doc(hidden)]
+pub static INJECT_PANIC: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// How many times a step may be halved (up to 2^depth substeps).
 pub const MAX_SPLIT_DEPTH: u32 = 5;
 
@@ -180,8 +191,11 @@ impl Stepper {
         pool: &Executor,
         dt: f64,
     ) -> Result<StepStats> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::invalid_argument(format!("dt = {dt} must be finite and > 0")));
+        if !(dt.is_finite() && dt >= MIN_DT) {
+            return Err(Error::invalid_argument(format!(
+                "dt = {dt:e} s must be finite and at least {MIN_DT:e} s (below it velocities, (x - x0) / dt, \
+                 keep too few digits of the positions)"
+            )));
         }
         let started = Instant::now();
         let Scene { bodies, contacts } = scene;
@@ -194,13 +208,16 @@ impl Stepper {
         let whole = Span { t0: 0.0, t1: dt, depth: 0 };
         // A panic inside must not leave the world half-stepped: caught here, rolled back below.
         let result = pool.install(|| {
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            crate::panic::catch(|| {
+                if INJECT_PANIC.swap(false, std::sync::atomic::Ordering::Relaxed) {
+                    panic!("a panic injected for a test");
+                }
                 self.advance(Scene { bodies, contacts }, &frame, whole, topology, &mut stats)
-            }))
-            .unwrap_or_else(|payload| {
-                Err(Error::internal(format!("panic inside the step: {}", crate::error::panic_text(&*payload))))
             })
+            .unwrap_or_else(|text| Err(Error::internal(format!("{text} (inside the step)"))))
         });
+        // a step whose result a float cannot hold is refused like one that did not converge
+        let result = result.and_then(|()| check_representable(bodies, contacts, dt));
         match result {
             Ok(()) => {
                 stats.seconds = started.elapsed().as_secs_f64();
@@ -314,6 +331,45 @@ impl Snapshot {
     }
 }
 
+/// Refuses (`SolverFailed`) a step that leaves a position, velocity, contact impulse,
+/// multiplier or carried friction force that is not finite or beyond float range
+/// (|value| > f32::MAX, read back as inf through the C API). The message names the body,
+/// the vertex and the value.
+fn check_representable(bodies: &[Option<Body>], contacts: &[ContactPair], dt: f64) -> Result<()> {
+    let fits = |c: f64| c.abs() <= f32::MAX as f64; // false for NaN too
+    for (slot, body) in bodies.iter().enumerate() {
+        let Some(body) = body else { continue };
+        let buffers = [
+            ("position", "m", &body.positions),
+            ("velocity", "m/s", &body.velocities),
+            ("contact impulse", "N s", &body.contact_impulses),
+        ];
+        for (what, unit, buffer) in buffers {
+            if let Some((v, p)) = buffer.iter().enumerate().find(|(_, p)| !p.iter().all(|&c| fits(c))) {
+                return Err(Error::solver_failed(format!(
+                    "the step of dt = {dt:e} s would leave body slot {slot} vertex {v} with {what} ({:e}, {:e}, {:e}) \
+                     {unit}, beyond float range; the world is unchanged",
+                    p.x, p.y, p.z
+                )));
+            }
+        }
+    }
+    for (p, pair) in contacts.iter().enumerate() {
+        for (point, m) in &pair.memory {
+            let force = m.friction.map_or(Vec3::zeros(), |f| f.force);
+            if !(fits(m.multiplier) && force.iter().all(|&c| fits(c))) {
+                return Err(Error::solver_failed(format!(
+                    "the step of dt = {dt:e} s would leave contact pair {p} point {point} with multiplier {:e} N and \
+                     friction force {:e} N, beyond float range; the world is unchanged",
+                    m.multiplier,
+                    force.norm()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Rebuilds every pair's surface as it was declared (from the surface body's rest shape),
 /// after a panic may have interrupted one of its updates. Each use moves a surface to its
 /// own positions first (`ContactSurface::update`, a full rebuild from the positions alone
@@ -329,18 +385,10 @@ fn rebuild_surfaces(bodies: &[Option<Body>], contacts: &mut [ContactPair]) -> st
             BodyKind::Solid(s) => &s.mesh.positions,
             BodyKind::Kinematic(k) => &k.mesh.positions,
         };
-        let rebuilt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            ContactSurface::new(rest, body.surface_triangles(), &pair.params)
-        }));
-        match rebuilt {
+        match crate::panic::catch(|| ContactSurface::new(rest, body.surface_triangles(), &pair.params)) {
             Ok(Ok(surface)) => pair.surface = surface,
             Ok(Err(e)) => return Err(format!("rebuilding the surface of contact pair {p} failed: {}", e.message)),
-            Err(payload) => {
-                return Err(format!(
-                    "rebuilding the surface of contact pair {p} panicked: {}",
-                    crate::error::panic_text(&*payload)
-                ))
-            }
+            Err(text) => return Err(format!("rebuilding the surface of contact pair {p}: {text}")),
         }
     }
     Ok(())

@@ -78,6 +78,8 @@ pub(super) struct Substep<'a> {
     pub(super) h: f64,
     /// The length tolerance (m): settings.tolerance x the step's scale.
     pub(super) tol_len: f64,
+    /// The Newton step tolerance (m): see [`newton_step_tolerance`].
+    step_tol: f64,
     /// The force scale of the problem (N).
     pub(super) force_scale: f64,
     /// Per body slot: every vertex, animated ones at their end-of-substep positions, the
@@ -128,6 +130,8 @@ impl<'a> Substep<'a> {
         let h = span.t1 - span.t0;
         let config = prescribe(bodies, frame.start, span.t1, frame.dt);
         let (x_ref, force_scale) = inertial_target(bodies, &work.assembly, frame.settings.gravity, h);
+        let tol_len = frame.settings.tolerance * frame.scale;
+        let step_tol = newton_step_tolerance(bodies, &config, &x_ref, frame, h, tol_len);
         let terms = step_terms(bodies, &work.assembly, h, x_ref);
         Substep {
             bodies,
@@ -135,7 +139,8 @@ impl<'a> Substep<'a> {
             work,
             frame,
             h,
-            tol_len: frame.settings.tolerance * frame.scale,
+            tol_len,
+            step_tol,
             force_scale,
             config,
             base_x_ref: Vec::new(),
@@ -284,7 +289,7 @@ impl<'a> Substep<'a> {
         let settings = self.frame.settings;
         let newton_settings = NewtonSettings {
             max_iterations: settings.max_iterations,
-            step_tolerance: self.tol_len,
+            step_tolerance: self.step_tol,
             ..Default::default()
         };
         let Workspace { assembly, matrix, chol, newton, interior } = &mut *self.work;
@@ -300,8 +305,11 @@ impl<'a> Substep<'a> {
         } else {
             let ip_settings = InteriorPointSettings {
                 max_iterations: settings.max_iterations,
-                step_tolerance: self.tol_len,
-                force_scale: self.force_scale,
+                step_tolerance: self.step_tol,
+                // the barrier's floor (1e-2 x step_tolerance x force_scale) is a length x
+                // force: kept at the length tolerance, so that the resting gap it leaves
+                // (and with it where a resting body sits) does not change with h
+                force_scale: self.force_scale * (self.tol_len / self.step_tol),
                 armijo: newton_settings.armijo,
                 max_halvings: newton_settings.max_halvings,
             };
@@ -391,6 +399,41 @@ fn prescribed(start: &Vec3, target: &Vec3, t: f64, dt: f64) -> Vec3 {
     } else {
         start + (target - start) * (t / dt)
     }
+}
+
+/// When a Newton step is small enough to stop (m): within the length tolerance
+/// (`tolerance x` the scene's scale `L`) and, since the velocities are `(x - x0) / h`, within
+/// `tolerance x V x h`, the step judged in velocity terms against the scene's velocity scale
+/// `V = max(sqrt(|g| L), max |v0|, max prescribed speed)` (the speed of a fall over the
+/// scene's size, or the fastest motion in it). A length-only criterion lets the velocities
+/// err by `tolerance x L / h`: 0.2 m/s for a resting 0.17 m box at h = 1e-6 s. Never below
+/// 4 ulps of the largest coordinate, where a step is lost to rounding anyway.
+fn newton_step_tolerance(
+    bodies: &[Option<Body>],
+    config: &[Vec<Vec3>],
+    x_ref: &[f64],
+    frame: &StepFrame,
+    h: f64,
+    tol_len: f64,
+) -> f64 {
+    let mut speed = (frame.settings.gravity.norm() * frame.scale).sqrt();
+    let mut coordinate = x_ref.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    for (slot, body) in bodies.iter().enumerate() {
+        let Some(body) = body else { continue };
+        for v in &body.velocities {
+            speed = speed.max(v.norm());
+        }
+        for &v in &body.animated.vertices {
+            let (end, start) = (config[slot][v as usize], body.positions[v as usize]);
+            speed = speed.max((end - start).norm() / h);
+            coordinate = coordinate.max(end.amax()).max(start.amax());
+        }
+        for p in &body.positions {
+            coordinate = coordinate.max(p.amax());
+        }
+    }
+    let resolution = 4.0 * f64::EPSILON * coordinate;
+    tol_len.min(frame.settings.tolerance * speed * h).max(resolution)
 }
 
 /// The inertial target `xhat = x0 + h v0 + h^2 (g + f / m)` (3 per node, m) and the force
