@@ -100,3 +100,22 @@ fn a_resting_box_at_small_dt_stays_at_rest() {
     eprintln!("settled {settled:e} m/s, worst at dt 1e-6: {worst:e} m/s");
     assert!(worst < 1e-5, "max |v| = {worst:e} m/s at dt = 1e-6 (settled: {settled:e})");
 }
+
+/// Long steps have no fixed bound, but a result a float cannot hold is refused: a free fall
+/// over dt = 1e20 s would move the block by g dt^2 / 2 ~ 5e40 m (beyond 3.4e38, FLT_MAX).
+#[test]
+fn a_step_whose_positions_a_float_cannot_hold_is_refused() {
+    let mut w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
+    let (p, t) = box_tets(Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.1, 0.1, 0.1), [2, 2, 2]);
+    let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    let before = state(&w);
+    let e = w.step(1e20).expect_err("positions beyond float range");
+    assert_eq!(e.kind, ErrorKind::SolverFailed, "{e:?}");
+    assert!(e.message.contains("beyond float range") && e.message.contains("dt = 1e20"), "{}", e.message);
+    assert_eq!(state(&w), before, "a refused step changed the world");
+    // and a long step that fits is fine: one backward Euler step from rest moves by g dt^2
+    // (v1 = g dt, x1 = x0 + v1 dt): 9.81e18 m down, to 1e-9 relative (the tolerance)
+    w.step(1e9).unwrap();
+    let y = w.positions(block).unwrap()[0].y;
+    assert!((y / (-9.81 * 1e18) - 1.0).abs() < 1e-9, "y = {y:e}");
+}
