@@ -405,7 +405,8 @@ fn prescribed(start: &Vec3, target: &Vec3, t: f64, dt: f64) -> Vec3 {
 /// (`tolerance x` the scene's scale `L`) and, since the velocities are `(x - x0) / h`, within
 /// `tolerance x V x h`, the step judged in velocity terms against the scene's velocity scale
 /// `V = max(sqrt(|g| L), max |v0|, max prescribed speed)` (the speed of a fall over the
-/// scene's size, or the fastest motion in it). A length-only criterion lets the velocities
+/// scene's size, or the fastest motion in it; V = 0, a scene at rest without gravity, has
+/// no velocity scale and keeps the length criterion). A length-only criterion lets the velocities
 /// err by `tolerance x L / h`: 0.2 m/s for a resting 0.17 m box at h = 1e-6 s. Never below
 /// 4 ulps of the largest coordinate, where a step is lost to rounding anyway.
 fn newton_step_tolerance(
@@ -433,6 +434,9 @@ fn newton_step_tolerance(
         }
     }
     let resolution = 4.0 * f64::EPSILON * coordinate;
+    if speed == 0.0 {
+        return tol_len;
+    }
     tol_len.min(frame.settings.tolerance * speed * h).max(resolution)
 }
 
