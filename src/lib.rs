@@ -20,6 +20,7 @@ pub mod interrupt;
 pub mod log;
 pub mod math;
 pub mod mesh;
+mod panic;
 pub mod parallel;
 pub mod solver;
 pub mod state;

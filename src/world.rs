@@ -215,10 +215,10 @@ impl World {
         self.stepper.factor_bytes()
     }
 
-    /// Advances the world by `dt` seconds (> 0, finite). On failure the world is unchanged;
-    /// [`ErrorKind::Interrupted`] when the interrupt poll
-    /// stopped it. Messages (substep splits, a refused or failed step) go to the process's
-    /// log sink ([`crate::log`]) on this thread before it returns.
+    /// Advances the world by `dt` seconds (finite, >= [`crate::step::MIN_DT`]). On failure
+    /// the world is unchanged; [`ErrorKind::Interrupted`] when the interrupt poll stopped it.
+    /// Messages (substep splits, a refused or failed step) go to the process's log sink
+    /// ([`crate::log`]) on this thread before it returns.
     pub fn step(&mut self, dt: f64) -> Result<()> {
         let settings = self.settings.step_settings();
         let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };

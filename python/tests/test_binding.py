@@ -155,12 +155,16 @@ class BadArguments(unittest.TestCase):
 class Surface(unittest.TestCase):
     def test_potential_of_a_flat_grid_is_the_height(self):
         # Over a flat grid with one normal the smooth potential is the distance to the plane
-        # (examples_c/drop_on_ground.c), gradient +y; float output: 1e-6.
+        # (examples_c/drop_on_ground.c), gradient +y; float output: 1e-6. Only within the
+        # samples' reach: the 0.1 m cells are bisected to the spacing cap (diagonal / 32 =
+        # 0.044 m), leaves with 0.025 m legs, radius 1.5 x 0.0186 = 0.028 m; every point of the
+        # plane is within 0.0186 m of a sample, so heights up to sqrt(0.028^2 - 0.0186^2) =
+        # 0.021 m are inside the support (beyond it phi is the distance to the closest sample).
         gx, gt = ground_grid(1.0, 10)
         with sc.ImplicitSurface(gx, gt) as s:
-            phi, grad = s.potential([(0.01, 0.03, -0.02), (0.2, -0.02, 0.1)])
-            self.assertAlmostEqual(phi[0], 0.03, delta=1e-6)
-            self.assertAlmostEqual(phi[1], -0.02, delta=1e-6)
+            phi, grad = s.potential([(0.01, 0.015, -0.02), (0.2, -0.012, 0.1)])
+            self.assertAlmostEqual(phi[0], 0.015, delta=1e-6)
+            self.assertAlmostEqual(phi[1], -0.012, delta=1e-6)
             for r, expect in enumerate((0.0, 1.0, 0.0)):
                 self.assertAlmostEqual(grad[r], expect, delta=1e-5)
 
