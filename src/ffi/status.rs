@@ -5,7 +5,7 @@
 //! thread's last error message ("" on success). Query functions use `guard_query`, which
 //! also catches panics but leaves the message alone unless something panicked. A panic is
 //! not printed: its location and message go into the last error message
-//! ([`crate::panic::catch`]).
+//! (`crate::panic::catch`).
 
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -162,7 +162,7 @@ fn set_last_error(message: &str) {
     });
 }
 
-/// Records a caught panic ("panic at FILE:LINE:COL: ...", from [`crate::panic::catch`]) as
+/// Records a caught panic ("panic at FILE:LINE:COL: ...", from `crate::panic::catch`) as
 /// the last error and returns `SC_ERROR_INTERNAL`.
 fn record_panic(function: &str, text: &str) -> ScStatus {
     set_last_error(&format!("{function}: internal error (a Rust panic, please report it): {text}"));

@@ -1,15 +1,15 @@
 //! One time step, in stages (docs/DESIGN.md Sec. 1). [`Stepper`] holds the step's scratch (the
 //! assembly, the Hessian, the Cholesky factor and the solvers' buffers); the world's state
 //! (bodies, contact pairs) is borrowed for the step as a [`Scene`]. One substep runs these
-//! stages over one [`substep::Substep`] context:
+//! stages over one `substep::Substep` context:
 //!
 //! | stage | function | module |
 //! |---|---|---|
-//! | prescribe: animated vertices at their end-of-substep positions (linear in time over the step, exact at its end) | [`substep::prescribe`] | `substep.rs` |
-//! | inertial target `xhat = x0 + h v0 + h^2 (g + f / m)`, damping | [`substep::inertial_target`] | `substep.rs` |
+//! | prescribe: animated vertices at their end-of-substep positions (linear in time over the step, exact at its end) | `substep::prescribe` | `substep.rs` |
+//! | inertial target `xhat = x0 + h v0 + h^2 (g + f / m)`, damping | `substep::inertial_target` | `substep.rs` |
 //! | linearise contacts at x0; carried friction transported to the new frames as a force | `Substep::linearise_contacts` | `substep.rs` |
 //! | solve: interior-point Newton under the constraints, outer passes re-linearise where points newly violate | `Substep::solve_with_contact_passes` | `substep.rs` |
-//! | friction round: tangential polar projection with the Delassus operator through the step's Newton matrix, `friction_iterations` rounds ([`friction_round::FrictionRound`]) | `Substep::friction_round` | `friction_round.rs` |
+//! | friction round: tangential polar projection with the Delassus operator through the step's Newton matrix, `friction_iterations` rounds (`friction_round::FrictionRound`) | `Substep::friction_round` | `friction_round.rs` |
 //! | corrector `x = x0 + h (v + H^-1 J^T dr / h)`, else one more solve with friction as a force | `Substep::correct` | `friction_round.rs` |
 //! | commit: contact memory, impulses, `x`, `v = (x - x0) / h` | `Substep::commit` | `substep.rs` |
 //!
@@ -43,7 +43,7 @@ use substep::Substep;
 /// The shortest step honoured (s). Velocities are `(x - x0) / dt` from f64 positions, so
 /// they resolve no better than `2.2e-16 x |x| / dt`: 2.2e-7 m/s per metre of coordinate at
 /// 1e-9 s, and 0.2 m/s at 1e-15 s. There is no upper bound: a step whose positions,
-/// velocities or impulses a float cannot hold fails instead (see [`check_representable`]).
+/// velocities or impulses a float cannot hold fails instead (see `check_representable`).
 pub const MIN_DT: f64 = 1e-9;
 
 /// Test hook, not API: when set, the next step (of any world) panics inside, on the world's
