@@ -544,6 +544,77 @@ static void add_kinematic_mesh(void) {
 static ScBodyId bad_ids[5];
 static const char *bad_id_names[5] = {"{0, 0}", "removed", "other world", "unknown", "generation 0"};
 
+/* sc_world_add_kinematic_points: refusals leave scene.world unchanged; a point set is never
+ * a contact surface. */
+static void add_kinematic_points(void) {
+  ScWorld *w = scene.world;
+  ScBodyId out = {77, 77};
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_kinematic_points(NULL, ground_positions, 4, &out));
+  CHECK(is_zero_id(out));
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_kinematic_points(w, NULL, 4, &out));
+  MESSAGE_HAS("positions");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_kinematic_points(w, ground_positions, 4, NULL));
+  MESSAGE_HAS("out_body");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_kinematic_points(w, NULL, 0, &out));
+  MESSAGE_HAS("point_count = 0");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_kinematic_points(w, ground_positions, SIZE_MAX, &out));
+  MESSAGE_HAS("point_count");
+  float x[12];
+  memcpy(x, ground_positions, sizeof x);
+  x[10] = NAN;
+  out.index = 77;
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_kinematic_points(w, x, 4, &out));
+  MESSAGE_HAS("positions[3]");
+  CHECK(is_zero_id(out));
+
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  ScBodyId points = {0, 0}, ground = {0, 0};
+  EXPECT(SC_OK, sc_world_add_kinematic_points(other, plate_positions, 4, &points));
+  EXPECT(SC_OK, sc_world_add_kinematic_mesh(other, ground_positions, 4, ground_triangles, 2, &ground));
+  ScBodyKind kind = 99;
+  EXPECT(SC_OK, sc_body_get_kind(other, points, &kind));
+  CHECK(kind == SC_BODY_KINEMATIC_POINTS);
+  size_t count = 0;
+  EXPECT(SC_OK, sc_body_get_surface_triangles(other, points, NULL, 0, &count));
+  CHECK(count == 0);
+  ScContactDef def = sc_default_contact_def();
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(other, points, ground, &def));
+  MESSAGE_HAS("kinematic point set");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(other, ground, points, &def));
+  MESSAGE_HAS("both kinematic");
+  uint32_t one = 0;
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(other, points, &one, 1));
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_positions(other, points, plate_positions, 3));
+  EXPECT(SC_OK, sc_body_set_animated_positions(other, points, ground_positions, 4));
+  EXPECT(SC_OK, sc_world_step(other, 0.01));
+  float moved[12];
+  EXPECT(SC_OK, sc_body_get_positions(other, points, moved, 4));
+  CHECK(memcmp(moved, ground_positions, sizeof moved) == 0);
+  sc_world_destroy(other);
+}
+
+/* sc_body_get_kind: every kind of scene.world, and the refusals (*out_kind cleared to 0). */
+static void body_get_kind(void) {
+  ScBodyKind kind = 99;
+  EXPECT(SC_OK, sc_body_get_kind(scene.world, scene.solid, &kind));
+  CHECK(kind == SC_BODY_SOLID);
+  EXPECT(SC_OK, sc_body_get_kind(scene.world, scene.ground, &kind));
+  CHECK(kind == SC_BODY_KINEMATIC_MESH);
+  kind = 99;
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_kind(NULL, scene.solid, &kind));
+  CHECK(kind == SC_BODY_SOLID);
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_kind(scene.world, scene.solid, NULL));
+  MESSAGE_HAS("out_kind");
+  for (int i = 0; i < 5; ++i) {
+    kind = 99;
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_kind(scene.world, bad_ids[i], &kind));
+    CHECK(kind == SC_BODY_SOLID);
+  }
+}
+
+
 static void remove_body(void) {
   BAD(SC_ERROR_NULL_ARGUMENT, sc_world_remove_body(NULL, scene.solid));
   for (int i = 0; i < 5; ++i) {
@@ -1232,8 +1303,10 @@ int main(void) {
   world_step_gravity_stats();
   add_solid();
   add_kinematic_mesh();
+  add_kinematic_points();
   remove_body();
   body_is_valid();
+  body_get_kind();
   animated();
   getters();
   setters();

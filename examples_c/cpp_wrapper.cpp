@@ -106,6 +106,14 @@ int main() {
     check(world.positions(body) == before, "the world is unchanged after the failures");
     check(world.try_step(h).ok(), "try_step(h) succeeds");
     check(world.surface_triangles(body).size() == 4 * 3, "a tet has 4 surface triangles");
+    const std::vector<float> under = {0.02f, -0.5f, 0.02f, 0.05f, -0.5f, 0.02f};
+    ScBodyId points = world.add_kinematic_points(under);
+    check(world.kind(points) == SC_BODY_KINEMATIC_POINTS && world.kind(body) == SC_BODY_SOLID,
+          "kind() tells a point set from a solid");
+    expect_error(SC_ERROR_INVALID_ARGUMENT, "kinematic point set", "a point set as a contact surface",
+                 [&] { world.add_contact(points, body); });
+    check(world.positions(points) == under && world.surface_triangles(points).empty(),
+          "a point set is where it was put and has no triangles");
 
     ScWorldDef def = sc_default_world_def();
     def.tolerance = -1.0;

@@ -139,6 +139,12 @@ typedef struct ScBodyId {
 } ScBodyId;
 
 /**
+ * What kind of body a body is: `uint32_t` with the `SC_BODY_*` constants. Rigid bodies and
+ * shells are part of the contract but not built yet: no body has those kinds today.
+ */
+typedef uint32_t ScBodyKind;
+
+/**
  * The elastic energy of a solid. Read as a 32-bit integer; unknown values are refused with
  * SC_ERROR_INVALID_ARGUMENT. (A `uint32_t` typedef with constants, so that no value is
  * undefined behaviour.)
@@ -275,6 +281,31 @@ typedef int (*ScInterruptFn)(void *user);
  * The host's interrupt callback stopped the step; the world is unchanged.
  */
 #define SC_INTERRUPTED 9
+
+/**
+ * A tetrahedral elastic solid (sc_world_add_solid).
+ */
+#define SC_BODY_SOLID 0
+
+/**
+ * A triangle mesh moved only by the host (sc_world_add_kinematic_mesh).
+ */
+#define SC_BODY_KINEMATIC_MESH 1
+
+/**
+ * A rigid body (reserved: not built yet).
+ */
+#define SC_BODY_RIGID 2
+
+/**
+ * A shell or cloth (reserved: not built yet).
+ */
+#define SC_BODY_SHELL 3
+
+/**
+ * A point cloud moved only by the host (sc_world_add_kinematic_points).
+ */
+#define SC_BODY_KINEMATIC_POINTS 4
 
 /**
  * Stable neo-Hookean (Smith et al. 2018); the default.
@@ -418,6 +449,14 @@ ScStatus sc_body_set_animated_positions(struct ScWorld *world,
                                         size_t count);
 
 /**
+ * The kind of a body. On failure `*out_kind` is SC_BODY_SOLID (0).
+ *
+ * # Safety
+ * `world` is NULL or a live world; `out_kind` is NULL or valid for a write.
+ */
+ScStatus sc_body_get_kind(const struct ScWorld *world, struct ScBodyId body, ScBodyKind *out_kind);
+
+/**
  * The number of vertices of a body. On failure `*out_count` is 0.
  *
  * # Safety
@@ -556,6 +595,22 @@ ScStatus sc_world_add_kinematic_mesh(struct ScWorld *world,
                                      const uint32_t *triangles,
                                      size_t triangle_count,
                                      struct ScBodyId *out_body);
+
+/**
+ * Adds a point cloud moved only by the host (e.g. a sampled collider): all its points are
+ * animated, in the given order (see sc_body_set_animated_positions). `positions` holds
+ * `point_count` points (m, 3 floats each), at least one. A point body only: as
+ * `surface_body` of a contact it is SC_ERROR_INVALID_ARGUMENT. On failure `*out_body` is
+ * {0, 0}.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `positions` is NULL or valid for `3 * point_count`
+ * reads; `out_body` is NULL or valid for a write.
+ */
+ScStatus sc_world_add_kinematic_points(struct ScWorld *world,
+                                       const float *positions,
+                                       size_t point_count,
+                                       struct ScBodyId *out_body);
 
 /**
  * The default contact parameters, with the cookie set. Does not change the last error

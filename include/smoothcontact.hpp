@@ -210,7 +210,19 @@ class World {
         triangles.data(), detail::count_of(triangles.size(), 3, "sc_world_add_kinematic_mesh", "triangles"), &id));
     return id;
   }
+  ScBodyId add_kinematic_points(Span<const float> positions) {
+    ScBodyId id{};
+    check(sc_world_add_kinematic_points(
+        get(), positions.data(), detail::count_of(positions.size(), 3, "sc_world_add_kinematic_points", "positions"),
+        &id));
+    return id;
+  }
   void remove_body(ScBodyId body) { check(sc_world_remove_body(get(), body)); }
+  ScBodyKind kind(ScBodyId body) const {
+    ScBodyKind k = SC_BODY_SOLID;
+    check(sc_body_get_kind(get(), body, &k));
+    return k;
+  }
 
   // --- contact
   void add_contact(ScBodyId surface_body, ScBodyId point_body, const ScContactDef &def = sc_default_contact_def()) {

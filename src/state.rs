@@ -94,6 +94,10 @@ pub fn layout_fingerprint(world: &World) -> u64 {
                 h.u32(k.mesh.triangles.len() as u32);
                 k.mesh.triangles.iter().flatten().for_each(|&v| h.u32(v));
             }
+            BodyKind::KinematicPoints(_) => {
+                h.u32(4);
+                h.u32(b.vertex_count() as u32);
+            }
         }
     }
     h.u32(world.contacts.len() as u32);

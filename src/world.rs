@@ -4,7 +4,7 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use crate::body::{Animated, Body, BodyId, BodyKind, Kinematic, Solid, SolidParams};
+use crate::body::{Animated, Body, BodyId, BodyKind, Kind, Kinematic, KinematicPoints, Solid, SolidParams};
 use crate::contact::{ContactPair, ContactParams, ContactSurface};
 use crate::error::{check_finite_points, Error, ErrorKind, Params, Problem, Result, Subject};
 use crate::math::Vec3;
@@ -349,6 +349,28 @@ impl World {
         })
     }
 
+    /// Adds a point cloud moved only by the host (all points animated, in the given order;
+    /// see [`World::set_animated_positions`]). It has no surface: in a contact pair it can
+    /// only be the point body.
+    pub fn add_kinematic_points(&mut self, positions: Vec<Vec3>) -> Result<BodyId> {
+        let points = KinematicPoints::new(positions)?;
+        let n = points.rest.len();
+        let positions = points.rest.clone();
+        self.insert(Body {
+            kind: BodyKind::KinematicPoints(points),
+            velocities: vec![Vec3::zeros(); n],
+            external_forces: None,
+            contact_impulses: vec![Vec3::zeros(); n],
+            animated: Animated::all(&positions),
+            positions,
+        })
+    }
+
+    /// What kind of body `id` is.
+    pub fn body_kind(&self, id: BodyId) -> Result<Kind> {
+        Ok(self.body(id)?.kind())
+    }
+
     /// Removes a body and every contact pair it is part of.
     pub fn remove_body(&mut self, id: BodyId) -> Result<()> {
         self.body(id)?;
@@ -362,14 +384,14 @@ impl World {
     /// vertex's current position.
     pub fn set_animated_vertices(&mut self, id: BodyId, indices: &[u32]) -> Result<()> {
         let body = self.body(id)?;
-        if body.is_kinematic() {
-            return Err(Error::bad_value(
-                Subject::argument("body"),
-                id,
-                Problem::Other(
-                    "is a kinematic mesh: all its vertices are animated, in mesh order; its list cannot be set".into(),
-                ),
-            ));
+        let why = match body.kind() {
+            Kind::KinematicMesh => Some("is a kinematic mesh: all its vertices are animated, in mesh order"),
+            Kind::KinematicPoints => Some("is a kinematic point set: all its points are animated, in order"),
+            Kind::Solid => None,
+        };
+        if let Some(why) = why {
+            let problem = Problem::Other(format!("{why}; its list cannot be set"));
+            return Err(Error::bad_value(Subject::argument("body"), id, problem));
         }
         let animated = Animated::from_list(indices, &body.positions)?;
         self.body_mut(id)?.animated = animated;
@@ -463,7 +485,7 @@ impl World {
     pub fn masses(&self, id: BodyId) -> Result<&[f64]> {
         Ok(match &self.body(id)?.kind {
             BodyKind::Solid(s) => &s.mass,
-            BodyKind::Kinematic(_) => &[],
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => &[],
         })
     }
 
@@ -481,6 +503,11 @@ impl World {
                 "surface_body = point_body = {surface_body}, the same body: self-contact is not supported"
             )));
         }
+        if s.kind() == Kind::KinematicPoints {
+            return Err(Error::invalid_argument(format!(
+                "surface_body = {surface_body} is a kinematic point set: it has no surface (use it as point_body)"
+            )));
+        }
         if s.is_kinematic() && p.is_kinematic() {
             return Err(Error::invalid_argument(format!(
                 "surface_body = {surface_body} and point_body = {point_body} are both kinematic: nothing would be simulated"
@@ -491,14 +518,10 @@ impl World {
                 "the pair (surface_body = {surface_body}, point_body = {point_body}) is already declared"
             )));
         }
-        let rest: &[Vec3] = match &s.kind {
-            BodyKind::Solid(solid) => &solid.mesh.positions,
-            BodyKind::Kinematic(k) => &k.mesh.positions,
-        };
-        let surface = ContactSurface::new(rest, s.surface_triangles(), params)?;
+        let surface = ContactSurface::new(s.rest_positions(), s.surface_triangles(), params)?;
         let points = match &p.kind {
             BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
-            BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => (0..p.vertex_count() as u32).collect(),
         };
         self.contacts.push(ContactPair {
             surface_body,

@@ -70,6 +70,13 @@ NEO_HOOKEAN = 1
 SURFACE_SMOOTH = 0
 SURFACE_POLYGONAL = 1
 
+# ScBodyKind
+BODY_SOLID = 0
+BODY_KINEMATIC_MESH = 1
+BODY_RIGID = 2
+BODY_SHELL = 3
+BODY_KINEMATIC_POINTS = 4
+
 _STATUS_NAMES = {
     OK: "SC_OK",
     NULL_ARGUMENT: "SC_ERROR_NULL_ARGUMENT",
@@ -184,6 +191,8 @@ _SIGNATURES = {
     "sc_default_solid_def": (_SolidDef, []),
     "sc_world_add_solid": (_S, [_P, ctypes.POINTER(_SolidDef), _F, _N, _U, _N, ctypes.POINTER(_ID)]),
     "sc_world_add_kinematic_mesh": (_S, [_P, _F, _N, _U, _N, ctypes.POINTER(_ID)]),
+    "sc_world_add_kinematic_points": (_S, [_P, _F, _N, ctypes.POINTER(_ID)]),
+    "sc_body_get_kind": (_S, [_P, _ID, ctypes.POINTER(ctypes.c_uint32)]),
     "sc_default_contact_def": (_ContactDef, []),
     "sc_world_add_contact": (_S, [_P, _ID, _ID, ctypes.POINTER(_ContactDef)]),
     "sc_world_remove_contact": (_S, [_P, _ID, _ID]),
@@ -481,6 +490,15 @@ class World:
         _check(status, "sc_world_add_kinematic_mesh")
         return Body(self, body, "kinematic")
 
+    def add_kinematic_points(self, positions):
+        """A point cloud moved only by the host (every point animated, in order); it has
+        no surface, so in add_contact it can only be ``points``."""
+        x, xp = _floats(positions, "positions")
+        body = _BodyId()
+        status = _L().sc_world_add_kinematic_points(self._handle, xp, len(x) // 3, ctypes.byref(body))
+        _check(status, "sc_world_add_kinematic_points")
+        return Body(self, body, "kinematic_points")
+
     def add_contact(
         self, surface, points, friction=None, radius_multiplier=None, kernel_tolerance=None, offset=None, model=None
     ):
@@ -501,7 +519,8 @@ class World:
 
 
 class Body:
-    """A body of a World (ScBodyId). ``kind`` is 'solid' or 'kinematic'."""
+    """A body of a World (ScBodyId). ``kind`` is 'solid', 'kinematic' (a mesh) or
+    'kinematic_points'; ``library_kind`` asks the library (sc_body_get_kind: BODY_*)."""
 
     def __init__(self, world, body_id, kind):
         self.world = world
@@ -515,6 +534,13 @@ class Body:
 
     def __repr__(self):
         return "Body(%s, index=%d, generation=%d)" % (self.kind, self._id.index, self._id.generation)
+
+    @property
+    def library_kind(self):
+        """The body's ScBodyKind (BODY_SOLID, BODY_KINEMATIC_MESH, BODY_KINEMATIC_POINTS)."""
+        k = ctypes.c_uint32()
+        _check(_L().sc_body_get_kind(self.world._handle, self._id, ctypes.byref(k)), "sc_body_get_kind")
+        return k.value
 
     @property
     def vertex_count(self):

@@ -42,6 +42,29 @@ def ground_grid(size, cells, up_y=True):
     return x, t
 
 
+class KinematicPoints(unittest.TestCase):
+    def test_points_hold_a_tet_up_and_are_never_a_surface(self):
+        # a tet with one face down resting on three points under its bottom face: in the
+        # last step the impulses on it add up to its weight x dt (1%), and the points stay
+        # where the host put them
+        with sc.World(thread_count=1) as w:
+            tet = w.add_solid([(0.0, 0.0, 0.0), (0.1, 0.0, 0.0), (0.0, 0.0, 0.1), (0.0, 0.1, 0.0)], [0, 1, 2, 3])
+            pts = [0.02, -0.0005, 0.02, 0.05, -0.0005, 0.02, 0.02, -0.0005, 0.05]
+            points = w.add_kinematic_points(pts)
+            self.assertEqual(points.library_kind, sc.BODY_KINEMATIC_POINTS)
+            self.assertEqual(tet.library_kind, sc.BODY_SOLID)
+            with self.assertRaises(sc.Error) as e:
+                w.add_contact(points, tet)
+            self.assertEqual(e.exception.status, sc.INVALID_ARGUMENT)
+            w.add_contact(tet, points)
+            h = 0.01
+            for _ in range(100):
+                w.step(h)
+            weight_dt = 1000.0 * 0.1 ** 3 / 6.0 * 9.81 * h
+            self.assertAlmostEqual(sum(tet.contact_impulses()[1::3]), weight_dt, delta=0.01 * weight_dt)
+            self.assertEqual(list(points.positions()), [float(array("f", [p])[0]) for p in pts])
+
+
 class FreeFall(unittest.TestCase):
     def test_free_fall_is_the_discrete_backward_euler_solution(self):
         # Backward Euler with no elastic force (a rigid translation has zero stress):

@@ -5,13 +5,16 @@
 //! |---|---|
 //! | [`Solid`] | 3 per free (not animated) vertex |
 //! | [`Kinematic`] | none: every vertex follows the host's targets |
+//! | [`KinematicPoints`] | none: every point follows the host's targets |
 
 pub mod animated;
 pub mod kinematic;
+pub mod kinematic_points;
 pub mod solid;
 
 pub use animated::Animated;
 pub use kinematic::Kinematic;
+pub use kinematic_points::KinematicPoints;
 pub use solid::{Solid, SolidParams};
 
 use crate::math::Vec3;
@@ -36,6 +39,18 @@ impl std::fmt::Display for BodyId {
 pub enum BodyKind {
     Solid(Solid),
     Kinematic(Kinematic),
+    KinematicPoints(KinematicPoints),
+}
+
+/// What kind of body a body is (the C API's `ScBodyKind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kind {
+    /// A tetrahedral elastic solid.
+    Solid,
+    /// A triangle mesh moved only by the host.
+    KinematicMesh,
+    /// A point cloud moved only by the host.
+    KinematicPoints,
 }
 
 /// One body of a world: its kind plus the per-vertex state every kind has.
@@ -59,23 +74,45 @@ impl Body {
         self.positions.len()
     }
 
-    /// The outward surface triangles (a solid's boundary, a mesh's own triangles).
+    /// What kind of body this is.
+    pub fn kind(&self) -> Kind {
+        match &self.kind {
+            BodyKind::Solid(_) => Kind::Solid,
+            BodyKind::Kinematic(_) => Kind::KinematicMesh,
+            BodyKind::KinematicPoints(_) => Kind::KinematicPoints,
+        }
+    }
+
+    /// The outward surface triangles (a solid's boundary, a mesh's own triangles; none for
+    /// a point set).
     pub fn surface_triangles(&self) -> &[[u32; 3]] {
         match &self.kind {
             BodyKind::Solid(s) => &s.mesh.boundary,
             BodyKind::Kinematic(k) => &k.mesh.triangles,
+            BodyKind::KinematicPoints(_) => &[],
         }
     }
 
+    /// The vertex positions the body was created with (m): the shape its contact surface
+    /// is sampled from.
+    pub fn rest_positions(&self) -> &[Vec3] {
+        match &self.kind {
+            BodyKind::Solid(s) => &s.mesh.positions,
+            BodyKind::Kinematic(k) => &k.mesh.positions,
+            BodyKind::KinematicPoints(p) => &p.rest,
+        }
+    }
+
+    /// True for the kinds the host moves (every vertex animated, no unknowns).
     pub fn is_kinematic(&self) -> bool {
-        matches!(self.kind, BodyKind::Kinematic(_))
+        matches!(self.kind, BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_))
     }
 
     /// Lumped mass of vertex `v` (kg); kinematic vertices have none (infinite inertia).
     pub fn vertex_mass(&self, v: usize) -> Option<f64> {
         match &self.kind {
             BodyKind::Solid(s) => Some(s.mass[v]),
-            BodyKind::Kinematic(_) => None,
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => None,
         }
     }
 }

@@ -10,10 +10,11 @@ use std::ffi::c_int;
 use super::args::{
     check_vertex_count, clear, read_indices, read_points, require, require_buffer, write_elements, write_points,
 };
+use super::enums::{c_enum, CEnum};
 use super::opaque;
 use super::status::{guard, guard_query, Failure, FfiResult, ScStatus, SC_ERROR_INVALID_HANDLE};
 use super::world::ScWorld;
-use crate::{BodyId, World};
+use crate::{BodyId, Kind, World};
 
 /// A body of a world, by value. Generation 0 is never valid; generations are unique in the
 /// process, so a removed body's id or an id from another world is refused with
@@ -151,6 +152,47 @@ pub unsafe extern "C" fn sc_body_set_animated_positions(
             )));
         }
         w.set_animated_positions(id, &read_points(positions, count))?;
+        Ok(())
+    })
+}
+
+/// What kind of body a body is: `uint32_t` with the `SC_BODY_*` constants. Rigid bodies and
+/// shells are part of the contract but not built yet: no body has those kinds today.
+pub type ScBodyKind = u32;
+
+/// A tetrahedral elastic solid (sc_world_add_solid).
+pub const SC_BODY_SOLID: ScBodyKind = 0;
+/// A triangle mesh moved only by the host (sc_world_add_kinematic_mesh).
+pub const SC_BODY_KINEMATIC_MESH: ScBodyKind = 1;
+/// A rigid body (reserved: not built yet).
+pub const SC_BODY_RIGID: ScBodyKind = 2;
+/// A shell or cloth (reserved: not built yet).
+pub const SC_BODY_SHELL: ScBodyKind = 3;
+/// A point cloud moved only by the host (sc_world_add_kinematic_points).
+pub const SC_BODY_KINEMATIC_POINTS: ScBodyKind = 4;
+
+c_enum!(Kind as ScBodyKind {
+    SC_BODY_SOLID => Kind::Solid,
+    SC_BODY_KINEMATIC_MESH => Kind::KinematicMesh,
+    SC_BODY_KINEMATIC_POINTS => Kind::KinematicPoints,
+});
+
+/// The kind of a body. On failure `*out_kind` is SC_BODY_SOLID (0).
+///
+/// # Safety
+/// `world` is NULL or a live world; `out_kind` is NULL or valid for a write.
+#[no_mangle]
+pub unsafe extern "C" fn sc_body_get_kind(
+    world: *const ScWorld,
+    body: ScBodyId,
+    out_kind: *mut ScBodyKind,
+) -> ScStatus {
+    clear(out_kind, SC_BODY_SOLID);
+    guard("sc_body_get_kind", || {
+        let w = opaque::get(world, "world")?;
+        require(out_kind, "out_kind")?;
+        let (id, _) = check_body(w, body, "body")?;
+        out_kind.write(w.body_kind(id)?.to_c());
         Ok(())
     })
 }

@@ -25,11 +25,11 @@ mod enums;
 mod opaque;
 // ScWorld, ScWorldDef, ScStepStats.
 pub mod world;
-// ScBodyId and what all bodies share.
+// ScBodyId, ScBodyKind and what all bodies share.
 pub mod body;
 // ScSolidDef, ScElasticModel, sc_world_add_solid.
 pub mod solid;
-// sc_world_add_kinematic_mesh.
+// sc_world_add_kinematic_mesh, sc_world_add_kinematic_points.
 pub mod kinematic;
 // ScSurfaceModel, ScContactDef, contact pairs, contact impulses.
 pub mod contact;

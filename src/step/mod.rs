@@ -27,7 +27,7 @@ mod tests;
 use std::collections::HashMap;
 use std::time::Instant;
 
-use crate::body::{Body, BodyKind};
+use crate::body::Body;
 use crate::contact::{ContactPair, ContactSurface, PointMemory};
 use crate::error::{Error, ErrorKind, Result};
 use crate::friction::ConeKind;
@@ -415,10 +415,7 @@ fn check_representable(bodies: &[Option<Body>], contacts: &[ContactPair], dt: f6
 fn rebuild_surfaces(bodies: &[Option<Body>], contacts: &mut [ContactPair]) -> std::result::Result<(), String> {
     for (p, pair) in contacts.iter_mut().enumerate() {
         let Some(body) = &bodies[pair.surface_body.index as usize] else { continue };
-        let rest: &[Vec3] = match &body.kind {
-            BodyKind::Solid(s) => &s.mesh.positions,
-            BodyKind::Kinematic(k) => &k.mesh.positions,
-        };
+        let rest = body.rest_positions();
         match crate::panic::catch(|| ContactSurface::new(rest, body.surface_triangles(), &pair.params)) {
             Ok(Ok(surface)) => pair.surface = surface,
             Ok(Err(e)) => return Err(format!("rebuilding the surface of contact pair {p} failed: {}", e.message())),

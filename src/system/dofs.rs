@@ -34,7 +34,7 @@ impl DofMap {
                         }
                     })
                     .collect(),
-                BodyKind::Kinematic(_) => vec![NO_NODE; body.vertex_count()],
+                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => vec![NO_NODE; body.vertex_count()],
             };
             map.node_of.push(nodes);
         }

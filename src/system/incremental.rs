@@ -182,7 +182,7 @@ impl IncrementalPotential<'_> {
     fn solid(&self, slot: u32) -> &Solid {
         match &self.bodies[slot as usize].as_ref().expect("live body").kind {
             BodyKind::Solid(s) => s,
-            BodyKind::Kinematic(_) => unreachable!("elements belong to solids"),
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => unreachable!("elements belong to solids"),
         }
     }
 
