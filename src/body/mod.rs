@@ -10,6 +10,7 @@
 pub mod animated;
 pub mod kinematic;
 pub mod kinematic_points;
+pub mod mass_properties;
 pub mod solid;
 
 pub use animated::Animated;
