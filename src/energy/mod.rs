@@ -7,8 +7,10 @@
 //! stable neo-Hookean formula of docs/DESIGN.md carries a constant that is subtracted; see
 //! [`material`]).
 
+pub mod dual2;
 pub mod lame;
 pub mod material;
+pub mod shell;
 pub mod svd;
 pub mod tet_element;
 
