@@ -85,6 +85,9 @@ sc_example(implicit_sphere implicit_sphere.c)
 # g (sin - mu cos) above it, in any azimuth.
 sc_example(incline incline.c)
 
+# Cloth (a shell) draped over a kinematic sphere: never inside it, corners below the equator.
+sc_example(drape drape.c)
+
 # Caching and callbacks: save/step/restore/step bitwise equal (same world and a twin, 1 and 2
 # threads), the interrupt callback (SC_INTERRUPTED, world unchanged), the log callback (a
 # substep split, on the calling thread).

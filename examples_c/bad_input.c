@@ -595,6 +595,96 @@ static void add_kinematic_points(void) {
   sc_world_destroy(other);
 }
 
+/* sc_world_add_shell: NULLs, cookie, def values, counts, coordinates, mesh contents, all
+ * refused with scene.world unchanged; a good shell in another world. */
+static void add_shell(void) {
+  ScWorld *w = scene.world;
+  ScShellDef def = sc_default_shell_def();
+  ScBodyId out = {77, 77};
+  const float x[4 * 3] = {0, 0, 0, 1, 0, 0, 1, 0, 1, 0, 0, 1};
+  const uint32_t t[2 * 3] = {0, 2, 1, 0, 3, 2};
+#define ADD(d, xx, nv, tt, nt) sc_world_add_shell(w, (d), (xx), (nv), (tt), (nt), &out)
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_shell(NULL, &def, x, 4, t, 2, &out));
+  CHECK(is_zero_id(out));
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(NULL, x, 4, t, 2));
+  MESSAGE_HAS("def");
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&def, NULL, 4, t, 2));
+  MESSAGE_HAS("positions");
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&def, x, 4, NULL, 2));
+  MESSAGE_HAS("triangles");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_shell(w, &def, x, 4, t, 2, NULL));
+  ScShellDef zeroed;
+  memset(&zeroed, 0, sizeof zeroed);
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&zeroed, x, 4, t, 2));
+  ScSolidDef solid_def = sc_default_solid_def();
+  ScShellDef other_kind = def;
+  other_kind.internal_cookie = solid_def.internal_cookie;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&other_kind, x, 4, t, 2));
+  struct {
+    const char *name;
+    double *field;
+    double value;
+  } bad_values[] = {
+      {"density", &def.density, 0.0},
+      {"thickness", &def.thickness, 0.0},
+      {"thickness", &def.thickness, NAN},
+      {"youngs_modulus", &def.youngs_modulus, -1.0},
+      {"poisson_ratio", &def.poisson_ratio, 0.5},
+      {"bending_stiffness", &def.bending_stiffness, -1e-4},
+      {"bending_stiffness", &def.bending_stiffness, INFINITY},
+      {"damping", &def.damping, NAN},
+  };
+  for (size_t i = 0; i < sizeof bad_values / sizeof *bad_values; ++i) {
+    double saved = *bad_values[i].field;
+    *bad_values[i].field = bad_values[i].value;
+    out.index = 77;
+    BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, t, 2));
+    CHECK(is_zero_id(out));
+    MESSAGE_HAS(bad_values[i].name);
+    *bad_values[i].field = saved;
+  }
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, NULL, 0, t, 2));
+  MESSAGE_HAS("vertex_count = 0");
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, x, 4, NULL, 0));
+  MESSAGE_HAS("triangle_count = 0");
+  float nan_x[12];
+  memcpy(nan_x, x, sizeof nan_x);
+  nan_x[4] = NAN;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, nan_x, 4, t, 2));
+  MESSAGE_HAS("positions[1]");
+  uint32_t bad_t[6];
+  memcpy(bad_t, t, sizeof bad_t);
+  bad_t[5] = 4;
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, x, 4, bad_t, 2));
+  memcpy(bad_t, t, sizeof bad_t);
+  bad_t[3] = 1, bad_t[4] = 2, bad_t[5] = 3; /* 1 -> 2 again: the first triangle runs 2 -> 1 ... */
+  bad_t[0] = 0, bad_t[1] = 1, bad_t[2] = 2; /* ... now both run 1 -> 2 */
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, x, 4, bad_t, 2));
+  MESSAGE_HAS("same direction");
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, x, 4, t, 1)); /* vertex 3 in no triangle */
+  MESSAGE_HAS("vertex 3");
+  const float line[9] = {0, 0, 0, 1, 0, 0, 2, 0, 0};
+  const uint32_t one[3] = {0, 1, 2};
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, line, 3, one, 1));
+  MESSAGE_HAS("zero area");
+#undef ADD
+
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  EXPECT(SC_OK, sc_world_add_shell(other, &def, x, 4, t, 2, &out));
+  ScBodyKind kind = 99;
+  EXPECT(SC_OK, sc_body_get_kind(other, out, &kind));
+  CHECK(kind == SC_BODY_SHELL);
+  const uint32_t pinned[2] = {0, 1};
+  EXPECT(SC_OK, sc_body_set_animated_vertices(other, out, pinned, 2));
+  EXPECT(SC_OK, sc_world_step(other, 0.01));
+  float after[12];
+  EXPECT(SC_OK, sc_body_get_positions(other, out, after, 4));
+  CHECK(after[0] == 0.0f && after[3] == 1.0f && after[7] < 0.0f); /* pinned stay, vertex 2 falls */
+  sc_world_destroy(other);
+}
+
 /* sc_body_get_kind: every kind of scene.world, and the refusals (*out_kind cleared to 0). */
 static void body_get_kind(void) {
   ScBodyKind kind = 99;
@@ -1304,6 +1394,7 @@ int main(void) {
   add_solid();
   add_kinematic_mesh();
   add_kinematic_points();
+  add_shell();
   remove_body();
   body_is_valid();
   body_get_kind();

@@ -139,8 +139,8 @@ typedef struct ScBodyId {
 } ScBodyId;
 
 /**
- * What kind of body a body is: `uint32_t` with the `SC_BODY_*` constants. Rigid bodies and
- * shells are part of the contract but not built yet: no body has those kinds today.
+ * What kind of body a body is: `uint32_t` with the `SC_BODY_*` constants. Rigid bodies are
+ * part of the contract but not built yet: no body has that kind today.
  */
 typedef uint32_t ScBodyKind;
 
@@ -180,6 +180,41 @@ typedef struct ScSolidDef {
    */
   uint32_t internal_cookie;
 } ScSolidDef;
+
+/**
+ * Material of a shell (cloth, sheet). Make it with `sc_default_shell_def()`, then edit.
+ */
+typedef struct ScShellDef {
+  /**
+   * kg/m^3, > 0; default 200.
+   */
+  double density;
+  /**
+   * m, > 0; default 1e-3.
+   */
+  double thickness;
+  /**
+   * Pa, > 0 (membrane, St. Venant-Kirchhoff, plane stress); default 1e6.
+   */
+  double youngs_modulus;
+  /**
+   * In (-1, 0.5); default 0.3.
+   */
+  double poisson_ratio;
+  /**
+   * Flexural rigidity D (N m), >= 0 (0: a membrane): a sheet bent to radius R stores
+   * D / (2 R^2) per area; default 1e-4.
+   */
+  double bending_stiffness;
+  /**
+   * Rayleigh stiffness-proportional damping coefficient (s), >= 0; default 0.
+   */
+  double damping;
+  /**
+   * Set by sc_default_shell_def; do not touch.
+   */
+  uint32_t internal_cookie;
+} ScShellDef;
 
 /**
  * Which potential a contact surface uses. Read as a 32-bit integer; unknown values are
@@ -298,7 +333,7 @@ typedef int (*ScInterruptFn)(void *user);
 #define SC_BODY_RIGID 2
 
 /**
- * A shell or cloth (reserved: not built yet).
+ * A shell or cloth (sc_world_add_shell).
  */
 #define SC_BODY_SHELL 3
 
@@ -611,6 +646,35 @@ ScStatus sc_world_add_kinematic_points(struct ScWorld *world,
                                        const float *positions,
                                        size_t point_count,
                                        struct ScBodyId *out_body);
+
+/**
+ * The default shell material, with the cookie set. Does not change the last error message.
+ */
+struct ScShellDef sc_default_shell_def(void);
+
+/**
+ * Adds a shell: a triangle mesh (open or closed; `positions` holds `vertex_count` rest
+ * positions, m, 3 floats each; `triangles` holds `triangle_count` triangles, 3 vertex
+ * indices each) with membrane and bending energy and lumped mass rho t A / 3 per corner.
+ * Every vertex must be in a triangle, every triangle must have an area, and every edge may
+ * be in at most two triangles that traverse it in opposite directions (a consistently
+ * oriented manifold), else SC_ERROR_INVALID_MESH. Its vertices may be animated
+ * (sc_body_set_animated_vertices, e.g. pinned corners). As a contact surface it is
+ * one-sided, like a kinematic mesh: points are kept on the side its triangles face
+ * ((p1 - p0) x (p2 - p0)). Initial velocities are zero. On failure `*out_body` is {0, 0}.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `def` is NULL or points to an `ScShellDef`; `positions`
+ * is NULL or valid for `3 * vertex_count` reads, `triangles` for `3 * triangle_count`;
+ * `out_body` is NULL or valid for a write.
+ */
+ScStatus sc_world_add_shell(struct ScWorld *world,
+                            const struct ScShellDef *def,
+                            const float *positions,
+                            size_t vertex_count,
+                            const uint32_t *triangles,
+                            size_t triangle_count,
+                            struct ScBodyId *out_body);
 
 /**
  * The default contact parameters, with the cookie set. Does not change the last error

@@ -210,6 +210,14 @@ class World {
         triangles.data(), detail::count_of(triangles.size(), 3, "sc_world_add_kinematic_mesh", "triangles"), &id));
     return id;
   }
+  ScBodyId add_shell(Span<const float> positions, Span<const std::uint32_t> triangles,
+                     const ScShellDef &def = sc_default_shell_def()) {
+    ScBodyId id{};
+    check(sc_world_add_shell(get(), &def, positions.data(),
+                             detail::count_of(positions.size(), 3, "sc_world_add_shell", "positions"), triangles.data(),
+                             detail::count_of(triangles.size(), 3, "sc_world_add_shell", "triangles"), &id));
+    return id;
+  }
   ScBodyId add_kinematic_points(Span<const float> positions) {
     ScBodyId id{};
     check(sc_world_add_kinematic_points(

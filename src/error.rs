@@ -34,6 +34,8 @@ pub enum Params {
     Solid,
     /// [`crate::contact::ContactParams`]
     Contact,
+    /// [`crate::body::ShellParams`]
+    Shell,
 }
 
 impl Params {
@@ -43,6 +45,7 @@ impl Params {
             Params::World => "WorldSettings",
             Params::Solid => "SolidParams",
             Params::Contact => "ContactParams",
+            Params::Shell => "ShellParams",
         }
     }
 }

@@ -98,6 +98,12 @@ pub fn layout_fingerprint(world: &World) -> u64 {
                 h.u32(4);
                 h.u32(b.vertex_count() as u32);
             }
+            BodyKind::Shell(s) => {
+                h.u32(3);
+                h.u32(b.vertex_count() as u32);
+                h.u32(s.mesh.triangles.len() as u32);
+                s.mesh.triangles.iter().flatten().for_each(|&v| h.u32(v));
+            }
         }
     }
     h.u32(world.contacts.len() as u32);

@@ -4,7 +4,9 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use crate::body::{Animated, Body, BodyId, BodyKind, Kind, Kinematic, KinematicPoints, Solid, SolidParams};
+use crate::body::{
+    Animated, Body, BodyId, BodyKind, Kind, Kinematic, KinematicPoints, Shell, ShellParams, Solid, SolidParams,
+};
 use crate::contact::{ContactPair, ContactParams, ContactSurface};
 use crate::error::{check_finite_points, Error, ErrorKind, Params, Problem, Result, Subject};
 use crate::math::Vec3;
@@ -334,6 +336,31 @@ impl World {
         })
     }
 
+    /// Adds a shell (cloth, sheet): a triangle mesh with membrane and bending energy, every
+    /// vertex free until animated (`set_animated_vertices`, e.g. pinned corners). As a
+    /// contact surface it is one-sided like a kinematic mesh: points are kept on the side
+    /// its triangles face.
+    pub fn add_shell(
+        &mut self,
+        params: &ShellParams,
+        positions: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<BodyId> {
+        params.validate()?;
+        let mesh = TriMesh::new(positions, triangles)?;
+        let shell = Shell::new(*params, mesh)?;
+        let n = shell.mesh.positions.len();
+        let positions = shell.mesh.positions.clone();
+        self.insert(Body {
+            kind: BodyKind::Shell(shell),
+            velocities: vec![Vec3::zeros(); n],
+            external_forces: None,
+            contact_impulses: vec![Vec3::zeros(); n],
+            animated: Animated::none(n),
+            positions,
+        })
+    }
+
     /// Adds a triangle mesh moved only by the host (all vertices animated, in mesh order).
     pub fn add_kinematic_mesh(&mut self, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
         let mesh = TriMesh::new(positions, triangles)?;
@@ -387,7 +414,7 @@ impl World {
         let why = match body.kind() {
             Kind::KinematicMesh => Some("is a kinematic mesh: all its vertices are animated, in mesh order"),
             Kind::KinematicPoints => Some("is a kinematic point set: all its points are animated, in order"),
-            Kind::Solid => None,
+            Kind::Solid | Kind::Shell => None,
         };
         if let Some(why) = why {
             let problem = Problem::Other(format!("{why}; its list cannot be set"));
@@ -485,6 +512,7 @@ impl World {
     pub fn masses(&self, id: BodyId) -> Result<&[f64]> {
         Ok(match &self.body(id)?.kind {
             BodyKind::Solid(s) => &s.mass,
+            BodyKind::Shell(s) => &s.mass,
             BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => &[],
         })
     }
@@ -521,7 +549,9 @@ impl World {
         let surface = ContactSurface::new(s.rest_positions(), s.surface_triangles(), params)?;
         let points = match &p.kind {
             BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
-            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => (0..p.vertex_count() as u32).collect(),
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Shell(_) => {
+                (0..p.vertex_count() as u32).collect()
+            }
         };
         self.contacts.push(ContactPair {
             surface_body,

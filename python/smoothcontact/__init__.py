@@ -134,6 +134,18 @@ class _StepStats(ctypes.Structure):
     ]
 
 
+class _ShellDef(ctypes.Structure):
+    _fields_ = [
+        ("density", ctypes.c_double),
+        ("thickness", ctypes.c_double),
+        ("youngs_modulus", ctypes.c_double),
+        ("poisson_ratio", ctypes.c_double),
+        ("bending_stiffness", ctypes.c_double),
+        ("damping", ctypes.c_double),
+        ("internal_cookie", ctypes.c_uint32),
+    ]
+
+
 class _BodyId(ctypes.Structure):
     _fields_ = [("index", ctypes.c_uint32), ("generation", ctypes.c_uint32)]
 
@@ -189,6 +201,8 @@ _SIGNATURES = {
     "sc_body_set_external_forces": (_S, [_P, _ID, _F, _N]),
     "sc_body_get_surface_triangles": (_S, [_P, _ID, _U, _N, ctypes.POINTER(_N)]),
     "sc_default_solid_def": (_SolidDef, []),
+    "sc_default_shell_def": (_ShellDef, []),
+    "sc_world_add_shell": (_S, [_P, ctypes.POINTER(_ShellDef), _F, _N, _U, _N, ctypes.POINTER(_ID)]),
     "sc_world_add_solid": (_S, [_P, ctypes.POINTER(_SolidDef), _F, _N, _U, _N, ctypes.POINTER(_ID)]),
     "sc_world_add_kinematic_mesh": (_S, [_P, _F, _N, _U, _N, ctypes.POINTER(_ID)]),
     "sc_world_add_kinematic_points": (_S, [_P, _F, _N, ctypes.POINTER(_ID)]),
@@ -479,6 +493,26 @@ class World:
         )
         _check(status, "sc_world_add_solid")
         return Body(self, body, "solid")
+
+    def add_shell(self, positions, triangles, **material):
+        """A shell (cloth, sheet): rest positions (m, 3 per vertex), triangles (3 indices
+        each, a consistently oriented manifold). ``material`` sets ScShellDef fields by name
+        (density, thickness, youngs_modulus, poisson_ratio, bending_stiffness, damping);
+        the rest keep the defaults (200 kg/m^3, 1 mm, 1e6 Pa, 0.3, 1e-4 N m, 0 s)."""
+        lib = _L()
+        d = lib.sc_default_shell_def()
+        for field, value in material.items():
+            if field not in ("density", "thickness", "youngs_modulus", "poisson_ratio", "bending_stiffness", "damping"):
+                raise TypeError("add_shell: no material field %r" % field)
+            setattr(d, field, value)
+        x, xp = _floats(positions, "positions")
+        t, tp = _indices(triangles, "triangles", 3)
+        body = _BodyId()
+        status = lib.sc_world_add_shell(
+            self._handle, ctypes.byref(d), xp, len(x) // 3, tp, len(t) // 3, ctypes.byref(body)
+        )
+        _check(status, "sc_world_add_shell")
+        return Body(self, body, "shell")
 
     def add_kinematic_mesh(self, positions, triangles):
         """A triangle mesh moved only by the host (every vertex animated); a triangle

@@ -65,6 +65,25 @@ class KinematicPoints(unittest.TestCase):
             self.assertEqual(list(points.positions()), [float(array("f", [p])[0]) for p in pts])
 
 
+class Shells(unittest.TestCase):
+    def test_a_shell_falls_freely_and_keeps_its_pinned_corners(self):
+        # a square sheet pinned at two corners: those stay exactly where they were (floats
+        # in, floats out); a free corner falls; a bad thickness is refused by name
+        x, t = ground_grid(0.2, 4)
+        with sc.World(thread_count=1) as w:
+            sheet = w.add_shell(x, t, bending_stiffness=1e-4, damping=0.01)
+            self.assertEqual(sheet.library_kind, sc.BODY_SHELL)
+            sheet.set_animated_vertices([0, 4])
+            for _ in range(20):
+                w.step(0.01)
+            p = sheet.positions()
+            self.assertEqual(list(p[0:3]), [float(array("f", [v])[0]) for v in x[0:3]])
+            self.assertLess(p[3 * 24 + 1], -0.01)
+            with self.assertRaises(sc.Error) as e:
+                w.add_shell(x, t, thickness=0.0)
+            self.assertIn("thickness", e.exception.message)
+
+
 class FreeFall(unittest.TestCase):
     def test_free_fall_is_the_discrete_backward_euler_solution(self):
         # Backward Euler with no elastic force (a rigid translation has zero stress):

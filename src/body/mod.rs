@@ -6,16 +6,19 @@
 //! | [`Solid`] | 3 per free (not animated) vertex |
 //! | [`Kinematic`] | none: every vertex follows the host's targets |
 //! | [`KinematicPoints`] | none: every point follows the host's targets |
+//! | [`Shell`] | 3 per free (not animated) vertex |
 
 pub mod animated;
 pub mod kinematic;
 pub mod kinematic_points;
 pub mod mass_properties;
+pub mod shell;
 pub mod solid;
 
 pub use animated::Animated;
 pub use kinematic::Kinematic;
 pub use kinematic_points::KinematicPoints;
+pub use shell::{Shell, ShellParams};
 pub use solid::{Solid, SolidParams};
 
 use crate::math::Vec3;
@@ -41,6 +44,7 @@ pub enum BodyKind {
     Solid(Solid),
     Kinematic(Kinematic),
     KinematicPoints(KinematicPoints),
+    Shell(Shell),
 }
 
 /// What kind of body a body is (the C API's `ScBodyKind`).
@@ -52,6 +56,8 @@ pub enum Kind {
     KinematicMesh,
     /// A point cloud moved only by the host.
     KinematicPoints,
+    /// A triangle mesh with membrane and bending energy (cloth, sheets).
+    Shell,
 }
 
 /// One body of a world: its kind plus the per-vertex state every kind has.
@@ -81,6 +87,7 @@ impl Body {
             BodyKind::Solid(_) => Kind::Solid,
             BodyKind::Kinematic(_) => Kind::KinematicMesh,
             BodyKind::KinematicPoints(_) => Kind::KinematicPoints,
+            BodyKind::Shell(_) => Kind::Shell,
         }
     }
 
@@ -91,6 +98,7 @@ impl Body {
             BodyKind::Solid(s) => &s.mesh.boundary,
             BodyKind::Kinematic(k) => &k.mesh.triangles,
             BodyKind::KinematicPoints(_) => &[],
+            BodyKind::Shell(s) => &s.mesh.triangles,
         }
     }
 
@@ -101,6 +109,7 @@ impl Body {
             BodyKind::Solid(s) => &s.mesh.positions,
             BodyKind::Kinematic(k) => &k.mesh.positions,
             BodyKind::KinematicPoints(p) => &p.rest,
+            BodyKind::Shell(s) => &s.mesh.positions,
         }
     }
 
@@ -113,6 +122,7 @@ impl Body {
     pub fn vertex_mass(&self, v: usize) -> Option<f64> {
         match &self.kind {
             BodyKind::Solid(s) => Some(s.mass[v]),
+            BodyKind::Shell(s) => Some(s.mass[v]),
             BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => None,
         }
     }

@@ -156,8 +156,8 @@ pub unsafe extern "C" fn sc_body_set_animated_positions(
     })
 }
 
-/// What kind of body a body is: `uint32_t` with the `SC_BODY_*` constants. Rigid bodies and
-/// shells are part of the contract but not built yet: no body has those kinds today.
+/// What kind of body a body is: `uint32_t` with the `SC_BODY_*` constants. Rigid bodies are
+/// part of the contract but not built yet: no body has that kind today.
 pub type ScBodyKind = u32;
 
 /// A tetrahedral elastic solid (sc_world_add_solid).
@@ -166,7 +166,7 @@ pub const SC_BODY_SOLID: ScBodyKind = 0;
 pub const SC_BODY_KINEMATIC_MESH: ScBodyKind = 1;
 /// A rigid body (reserved: not built yet).
 pub const SC_BODY_RIGID: ScBodyKind = 2;
-/// A shell or cloth (reserved: not built yet).
+/// A shell or cloth (sc_world_add_shell).
 pub const SC_BODY_SHELL: ScBodyKind = 3;
 /// A point cloud moved only by the host (sc_world_add_kinematic_points).
 pub const SC_BODY_KINEMATIC_POINTS: ScBodyKind = 4;
@@ -174,6 +174,7 @@ pub const SC_BODY_KINEMATIC_POINTS: ScBodyKind = 4;
 c_enum!(Kind as ScBodyKind {
     SC_BODY_SOLID => Kind::Solid,
     SC_BODY_KINEMATIC_MESH => Kind::KinematicMesh,
+    SC_BODY_SHELL => Kind::Shell,
     SC_BODY_KINEMATIC_POINTS => Kind::KinematicPoints,
 });
 

@@ -31,6 +31,8 @@ pub mod body;
 pub mod solid;
 // sc_world_add_kinematic_mesh, sc_world_add_kinematic_points.
 pub mod kinematic;
+// ScShellDef, sc_world_add_shell.
+pub mod shell;
 // ScSurfaceModel, ScContactDef, contact pairs, contact impulses.
 pub mod contact;
 // ScImplicitSurface: the potential of a triangle mesh on its own.
@@ -45,6 +47,7 @@ pub use callbacks::*;
 pub use contact::*;
 pub use implicit_surface::*;
 pub use kinematic::*;
+pub use shell::*;
 pub use solid::*;
 pub use state::*;
 pub use status::*;

@@ -8,7 +8,7 @@ use std::time::Instant;
 use super::friction_round::{FrictionOutcome, FrictionRound};
 use super::start;
 use super::{describe, Scene, Snapshot, Span, StepFrame, Workspace, MAX_CONTACT_PASSES, NEGLIGIBLE_MULTIPLIER};
-use crate::body::{Body, BodyKind};
+use crate::body::Body;
 use crate::contact::{self, ContactPair, ContactSet};
 use crate::friction::forwarding;
 use crate::math::Vec3;
@@ -461,7 +461,7 @@ pub(super) fn inertial_target(bodies: &[Option<Body>], asm: &Assembly, gravity: 
 /// The backward Euler terms of the substep: `xhat`, the start positions and, when a solid
 /// is damped, the damping Hessians at the start.
 fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) -> StepTerms {
-    let damped = bodies.iter().flatten().any(|b| matches!(&b.kind, BodyKind::Solid(s) if s.params.damping > 0.0));
+    let damped = bodies.iter().flatten().any(|b| crate::system::ElementRef::damping(b) > 0.0);
     let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
     let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
     StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 }
@@ -471,11 +471,9 @@ fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) 
 fn damping_terms(bodies: &[Option<Body>], asm: &Assembly, x0: &[Vec<Vec3>], h: f64) -> Vec<crate::math::Mat12> {
     use rayon::prelude::*;
     let damping = |e: &crate::system::ElementRef| {
-        let Some(Body { kind: BodyKind::Solid(s), .. }) = &bodies[e.slot as usize] else {
-            unreachable!("elements belong to solids")
-        };
-        let xe = s.corners(e.tet as usize, &x0[e.slot as usize]);
-        s.elements[e.tet as usize].hessian(&s.material, &xe, true) * (s.params.damping / h)
+        let body = bodies[e.slot as usize].as_ref().expect("elements belong to live bodies");
+        let xe = e.corners(body, &x0[e.slot as usize]);
+        e.energy_gradient_hessian(body, &xe, true).2 * (crate::system::ElementRef::damping(body) / h)
     };
     if crate::parallel::inline() {
         asm.elements.iter().map(damping).collect()

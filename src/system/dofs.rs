@@ -24,7 +24,7 @@ impl DofMap {
                 continue;
             };
             let nodes = match &body.kind {
-                BodyKind::Solid(_) => (0..body.vertex_count())
+                BodyKind::Solid(_) | BodyKind::Shell(_) => (0..body.vertex_count())
                     .map(|v| {
                         if body.animated.is_animated(v) {
                             NO_NODE

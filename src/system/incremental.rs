@@ -5,7 +5,8 @@ use rayon::prelude::*;
 
 use super::coloring::color_stencils;
 use super::dofs::{DofMap, NO_NODE};
-use crate::body::{Body, BodyKind, Solid};
+use super::element::{ElementKind, ElementRef};
+use crate::body::{Body, BodyKind};
 use crate::math::{Mat12, Mat3, Vec12, Vec3};
 use crate::solver::newton::Objective;
 use crate::solver::sparse::{add_block_raw, BlockPattern, BlockSparseMatrix};
@@ -13,19 +14,6 @@ use crate::solver::sparse::{add_block_raw, BlockPattern, BlockSparseMatrix};
 /// Elements per chunk of the energy sum: fixed, so the sum's order (and its rounding)
 /// does not depend on the thread count.
 const SUM_CHUNK: usize = 256;
-
-/// One tet that touches at least one free node.
-#[derive(Clone, Copy, Debug)]
-pub struct ElementRef {
-    /// Body slot and tet index in that solid.
-    pub slot: u32,
-    pub tet: u32,
-    /// Node of each corner, or [`NO_NODE`] for an animated corner.
-    pub nodes: [u32; 4],
-    /// In-column offset of block `(nodes[a], nodes[b])` at `4 a + b`, for pairs of free
-    /// corners with `nodes[a] <= nodes[b]`.
-    pub offsets: [u32; 16],
-}
 
 /// What stays fixed while the unknowns and the matrix pattern do: node numbering,
 /// element stencils and their colouring, and the Hessian's block pattern.
@@ -50,13 +38,29 @@ impl Assembly {
         let dofs = DofMap::new(bodies);
         let mut elements = Vec::new();
         for (slot, body) in bodies.iter().enumerate() {
-            let Some(Body { kind: BodyKind::Solid(solid), .. }) = body else { continue };
+            let Some(body) = body else { continue };
             let node_of = &dofs.node_of[slot];
-            for (t, tet) in solid.mesh.tets.iter().enumerate() {
-                let nodes = tet.map(|v| node_of[v as usize]);
+            let mut push = |kind: ElementKind, index: usize, corners: [u32; 4], used: usize| {
+                let nodes: [u32; 4] =
+                    std::array::from_fn(|c| if c < used { node_of[corners[c] as usize] } else { NO_NODE });
                 if nodes.iter().any(|&n| n != NO_NODE) {
-                    elements.push(ElementRef { slot: slot as u32, tet: t as u32, nodes, offsets: [u32::MAX; 16] });
+                    let index = index as u32;
+                    elements.push(ElementRef { slot: slot as u32, kind, index, nodes, offsets: [u32::MAX; 16] });
                 }
+            };
+            match &body.kind {
+                BodyKind::Solid(solid) => {
+                    solid.mesh.tets.iter().enumerate().for_each(|(t, &tet)| push(ElementKind::Tet, t, tet, 4));
+                }
+                BodyKind::Shell(shell) => {
+                    for (t, &[a, b, c]) in shell.mesh.triangles.iter().enumerate() {
+                        push(ElementKind::Membrane, t, [a, b, c, a], 3);
+                    }
+                    for (k, h) in shell.hinges.iter().enumerate() {
+                        push(ElementKind::Hinge, k, h.corners, 4);
+                    }
+                }
+                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => {}
             }
         }
         let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
@@ -179,17 +183,13 @@ impl IncrementalPotential<'_> {
         }
     }
 
-    fn solid(&self, slot: u32) -> &Solid {
-        match &self.bodies[slot as usize].as_ref().expect("live body").kind {
-            BodyKind::Solid(s) => s,
-            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => unreachable!("elements belong to solids"),
-        }
+    fn body(&self, slot: u32) -> &Body {
+        self.bodies[slot as usize].as_ref().expect("live body")
     }
 
     fn damping_d(&self, k: usize, e: &ElementRef, x: &[Vec3; 4]) -> Option<(Vec12, &Mat12)> {
         let d0 = self.terms.damping.get(k)?;
-        let solid = self.solid(e.slot);
-        let x0 = solid.corners(e.tet as usize, &self.terms.x0[e.slot as usize]);
+        let x0 = e.corners(self.body(e.slot), &self.terms.x0[e.slot as usize]);
         let mut d = Vec12::zeros();
         for c in 0..4 {
             d.fixed_rows_mut::<3>(3 * c).copy_from(&(x[c] - x0[c]));
@@ -219,9 +219,9 @@ impl Objective for IncrementalPotential<'_> {
         let chunk_sum = |(c, els): (usize, &[ElementRef])| {
             let mut sum = 0.0;
             for (i, e) in els.iter().enumerate() {
-                let solid = this.solid(e.slot);
-                let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
-                sum += solid.elements[e.tet as usize].energy(&solid.material, &xe);
+                let body = this.body(e.slot);
+                let xe = e.corners(body, &this.config[e.slot as usize]);
+                sum += e.energy(body, &xe);
                 if let Some((d, h0)) = this.damping_d(c * SUM_CHUNK + i, e, &xe) {
                     sum += 0.5 * d.dot(&(h0 * d));
                 }
@@ -261,10 +261,9 @@ impl Objective for IncrementalPotential<'_> {
         let add_element = |&k: &u32| {
             let k = k as usize;
             let e = &this.asm.elements[k];
-            let solid = this.solid(e.slot);
-            let xe = solid.corners(e.tet as usize, &this.config[e.slot as usize]);
-            let (_, mut ge, mut he) =
-                solid.elements[e.tet as usize].energy_gradient_hessian(&solid.material, &xe, this.projected);
+            let body = this.body(e.slot);
+            let xe = e.corners(body, &this.config[e.slot as usize]);
+            let (_, mut ge, mut he) = e.energy_gradient_hessian(body, &xe, this.projected);
             if let Some((d, h0)) = this.damping_d(k, e, &xe) {
                 ge += h0 * d;
                 he += h0;
@@ -338,8 +337,8 @@ mod tests {
             .elements
             .iter()
             .map(|e| {
-                let BodyKind::Solid(s) = &w.bodies[0].as_ref().unwrap().kind else { unreachable!() };
-                s.elements[e.tet as usize].hessian(&s.material, &s.corners(e.tet as usize, &x0[0]), true) * (0.02 / h)
+                let body = w.bodies[0].as_ref().unwrap();
+                e.energy_gradient_hessian(body, &e.corners(body, &x0[0]), true).2 * (0.02 / h)
             })
             .collect();
         let terms = StepTerms { h, inertia: true, x_ref: x_ref.clone(), force: Vec::new(), damping, x0: x0.clone() };

@@ -4,7 +4,9 @@
 
 pub mod coloring;
 pub mod dofs;
+pub mod element;
 pub mod incremental;
 
 pub use dofs::{DofMap, NO_NODE};
-pub use incremental::{Assembly, ElementRef, IncrementalPotential, StepTerms};
+pub use element::{ElementKind, ElementRef};
+pub use incremental::{Assembly, IncrementalPotential, StepTerms};
