@@ -83,14 +83,14 @@ fn honoured_steps_leave_float_state() {
 /// 1.7e-7 m / 1e-6 s = 0.17 m/s (the issue measured 0.5 m/s). Judged also in velocity
 /// terms (tolerance x a velocity scale of sqrt(g L) = 1.3 m/s, so 1.3e-6 m/s per step),
 /// the box must stay at rest: below 1e-5 m/s, ten times that criterion, for the barrier's
-/// gap settling at the new step length (the settled box itself moves at ~1e-15 m/s; the
-/// length-only criterion gave 3.6e-4 m/s here).
+/// gap settling at the new step length (measured: 4.0e-8 m/s, a bounded oscillation on the
+/// barrier's stiffness; the settled box itself moves at ~1e-11 m/s; the length-only
+/// criterion gave 3.6e-4 m/s here).
 ///
-/// Known failure since the merge with the per-sample surface and the cheapest Newton start
-/// (each passed this alone: 4.6e-10 m/s): together the box reaches 0.15 m/s at dt 1e-6.
-/// `cargo test --release --test small_dt -- --ignored` shows it; docs/known-issues.md.
+/// Also a regression test for the barrier floor: scaled with the momenta `m |v0| / h`, it
+/// pushed a resting body by about its own velocity noise every step, doubling it (0.15 m/s
+/// after 50 steps); the floor is now scaled with the loads alone.
 #[test]
-#[ignore = "known failure: 0.15 m/s velocity noise at dt 1e-6 after merging the surface and Newton-start changes (issue 11 item 7)"]
 fn a_resting_box_at_small_dt_stays_at_rest() {
     let (mut w, _ground, block) = scene();
     for _ in 0..100 {

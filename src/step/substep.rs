@@ -88,6 +88,8 @@ pub(super) struct Substep<'a> {
     step_tol: f64,
     /// The force scale of the problem (N).
     pub(super) force_scale: f64,
+    /// The force scale of the barrier's floor (N): see [`ForceScales::barrier`].
+    barrier_scale: f64,
     /// Per body slot: every vertex, animated ones at their end-of-substep positions, the
     /// others at the latest solution.
     pub(super) config: Vec<Vec<Vec3>>,
@@ -135,7 +137,7 @@ impl<'a> Substep<'a> {
         let Scene { bodies, contacts } = scene;
         let h = span.t1 - span.t0;
         let config = prescribe(bodies, frame.start, span.t1, frame.dt);
-        let (x_ref, force_scale) = inertial_target(bodies, &work.assembly, frame.settings.gravity, h);
+        let (x_ref, scales) = inertial_target(bodies, &work.assembly, frame.settings.gravity, h);
         let tol_len = frame.settings.tolerance * frame.scale;
         let step_tol = newton_step_tolerance(bodies, &config, &x_ref, frame, h, tol_len);
         let terms = step_terms(bodies, &work.assembly, h, x_ref);
@@ -147,7 +149,8 @@ impl<'a> Substep<'a> {
             h,
             tol_len,
             step_tol,
-            force_scale,
+            force_scale: scales.total,
+            barrier_scale: scales.barrier,
             config,
             base_x_ref: Vec::new(),
             terms,
@@ -309,8 +312,9 @@ impl<'a> Substep<'a> {
                 step_tolerance: self.step_tol,
                 // the barrier's floor (1e-2 x step_tolerance x force_scale) is a length x
                 // force: kept at the length tolerance, so that the resting gap it leaves
-                // (and with it where a resting body sits) does not change with h
-                force_scale: self.force_scale * (self.tol_len / self.step_tol),
+                // (and with it where a resting body sits) does not change with h; and
+                // over the loads, not the momenta (`ForceScales::barrier`)
+                force_scale: self.barrier_scale * (self.tol_len / self.step_tol),
                 armijo: newton_settings.armijo,
                 max_halvings: newton_settings.max_halvings,
             };
@@ -441,11 +445,30 @@ fn newton_step_tolerance(
     tol_len.min(frame.settings.tolerance * speed * h).max(resolution)
 }
 
+/// The force scales of a substep (N, each at least 1e-12).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct ForceScales {
+    /// `sum m (|g| + |v0| / h) + |f|`: the loads and the force that stops every node
+    /// within the substep (what a multiplier is negligible against).
+    pub total: f64,
+    /// `sum m |g| + |f|`, the loads alone (or `total` when there are none): the scale of
+    /// the barrier's floor. Not the momenta: the floor leaves a resting contact a force
+    /// of about the floor's scale, and one that grew with `|v0| / h` would push a resting
+    /// body by `h x` that force `/ m`, about `|v0|` again, doubling its velocity noise
+    /// every step at small h (a resting box reached 0.15 m/s at h = 1e-6 s).
+    pub barrier: f64,
+}
+
 /// The inertial target `xhat = x0 + h v0 + h^2 (g + f / m)` (3 per node, m) and the force
-/// scale of the problem (N, at least 1e-12).
-pub(super) fn inertial_target(bodies: &[Option<Body>], asm: &Assembly, gravity: Vec3, h: f64) -> (Vec<f64>, f64) {
+/// scales of the problem.
+pub(super) fn inertial_target(
+    bodies: &[Option<Body>],
+    asm: &Assembly,
+    gravity: Vec3,
+    h: f64,
+) -> (Vec<f64>, ForceScales) {
     let mut x_ref = vec![0.0; 3 * asm.node_count()];
-    let mut force_scale = 0.0;
+    let (mut total, mut loads) = (0.0, 0.0);
     for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
         let body = bodies[s as usize].as_ref().expect("live body");
         let m = asm.node_mass[node];
@@ -453,9 +476,13 @@ pub(super) fn inertial_target(bodies: &[Option<Body>], asm: &Assembly, gravity: 
         let v0 = body.velocities[v as usize];
         let xhat = body.positions[v as usize] + h * v0 + h * h * (gravity + f / m);
         x_ref[3 * node..3 * node + 3].copy_from_slice(xhat.as_slice());
-        force_scale += m * (gravity.norm() + v0.norm() / h) + f.norm();
+        let load = m * gravity.norm() + f.norm();
+        loads += load;
+        total += load + m * v0.norm() / h;
     }
-    (x_ref, f64::max(force_scale, 1e-12))
+    let total = f64::max(total, 1e-12);
+    let barrier = if loads > 0.0 { loads.max(1e-12) } else { total };
+    (x_ref, ForceScales { total, barrier })
 }
 
 /// The backward Euler terms of the substep: `xhat`, the start positions and, when a solid
