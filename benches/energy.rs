@@ -92,7 +92,7 @@ fn scene_50k() -> Scene {
     let n = [20, 20, 21];
     let (p, t) = box_tets(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.05), n);
     let mesh = TetMesh::new(p, t).unwrap();
-    let elements = tet_elements(&mesh);
+    let elements = tet_elements(&mesh).unwrap();
     // A smooth bend plus small per-vertex noise (a few percent strain, varied per element).
     let h = 1.0 / 20.0;
     let x = mesh

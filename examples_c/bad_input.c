@@ -212,8 +212,9 @@ static int is_zero_id(ScBodyId id) { return id.index == 0 && id.generation == 0;
 static void status_and_messages(void) {
   CHECK(strcmp(sc_status_string(SC_OK), "unknown status") != 0);
   for (ScStatus s = 0; s <= 7; ++s) CHECK(sc_status_string(s) != NULL && sc_status_string(s)[0] != 0);
-  CHECK(strcmp(sc_status_string(8), "unknown status") == 0);
+  CHECK(strcmp(sc_status_string(SC_ERROR_OUT_OF_MEMORY), "unknown status") != 0 && SC_ERROR_OUT_OF_MEMORY == 8);
   CHECK(strcmp(sc_status_string(SC_INTERRUPTED), "unknown status") != 0 && SC_INTERRUPTED == 9);
+  CHECK(strcmp(sc_status_string(10), "unknown status") == 0);
   CHECK(strcmp(sc_status_string((ScStatus)-1), "unknown status") == 0);
   CHECK(strcmp(sc_status_string(0x7fffffffu), "unknown status") == 0);
 

@@ -272,6 +272,11 @@ typedef int (*ScInterruptFn)(void *user);
 #define SC_ERROR_INTERNAL 7
 
 /**
+ * An allocation sized by the arguments (or a step's workspace) failed; nothing changed.
+ */
+#define SC_ERROR_OUT_OF_MEMORY 8
+
+/**
  * The host's interrupt callback stopped the step; the world is unchanged.
  */
 #define SC_INTERRUPTED 9

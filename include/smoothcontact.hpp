@@ -3,7 +3,9 @@
 // - sc::World and sc::ImplicitSurface own their C handles (move-only; the destructor frees).
 // - Every failing call throws sc::Error (status() and what() = sc_last_error_message()), or,
 //   through the try_* forms, returns an sc::Result<T>: an expected-like value or status and
-//   message, never throwing.
+//   message, never throwing. A call whose allocation failed in the library throws sc::Error
+//   with status() SC_ERROR_OUT_OF_MEMORY (out_of_memory() is true; the world is unchanged);
+//   this layer's own containers throw std::bad_alloc as usual.
 // - Buffers are sc::Span<T>: made from any contiguous container with data() and size()
 //   (std::vector, std::array, std::span, a C array) or a pointer and a length, always
 //   counted in scalars (floats or indices), 3 floats per point. A size that is not a multiple
@@ -39,6 +41,8 @@ class Error : public std::runtime_error {
  public:
   Error(ScStatus status, const std::string &message) : std::runtime_error(message), status_(status) {}
   ScStatus status() const noexcept { return status_; }
+  /// SC_ERROR_OUT_OF_MEMORY: the library could not allocate what the call needed.
+  bool out_of_memory() const noexcept { return status_ == SC_ERROR_OUT_OF_MEMORY; }
 
  private:
   ScStatus status_;
@@ -65,6 +69,8 @@ class Result {
   bool ok() const noexcept { return status_ == SC_OK; }
   explicit operator bool() const noexcept { return ok(); }
   ScStatus status() const noexcept { return status_; }
+  /// SC_ERROR_OUT_OF_MEMORY: the library could not allocate what the call needed.
+  bool out_of_memory() const noexcept { return status_ == SC_ERROR_OUT_OF_MEMORY; }
   /// "" when ok().
   const std::string &message() const noexcept { return message_; }
   /// The value; throws the failure as sc::Error.
@@ -97,6 +103,8 @@ class Result<void> {
   bool ok() const noexcept { return status_ == SC_OK; }
   explicit operator bool() const noexcept { return ok(); }
   ScStatus status() const noexcept { return status_; }
+  /// SC_ERROR_OUT_OF_MEMORY: the library could not allocate what the call needed.
+  bool out_of_memory() const noexcept { return status_ == SC_ERROR_OUT_OF_MEMORY; }
   const std::string &message() const noexcept { return message_; }
   /// Throws the failure as sc::Error.
   void value() const {

@@ -23,6 +23,9 @@ pub enum ErrorKind {
     Internal,
     /// The host's interrupt callback stopped the step; the world is unchanged.
     Interrupted,
+    /// An allocation sized by the input (or by the step's workspaces) failed; the world is
+    /// unchanged.
+    OutOfMemory,
 }
 
 /// The settings or parameter struct a [`Subject::Field`] belongs to.
@@ -168,6 +171,9 @@ impl Error {
     }
     pub fn interrupted(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Interrupted, message)
+    }
+    pub fn out_of_memory(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::OutOfMemory, message)
     }
 
     /// An input error of `kind`: `subject` has `value`, which has `problem`.

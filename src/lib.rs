@@ -9,6 +9,7 @@
 //! Units are SI throughout. Internal state is `f64`; the C API (module `ffi`) exchanges
 //! `float` buffers.
 
+mod alloc;
 pub mod body;
 pub mod contact;
 pub mod energy;

@@ -323,13 +323,13 @@ impl World {
         let mesh = TetMesh::new(positions, tets)?;
         let solid = Solid::new(*params, mesh)?;
         let n = solid.mesh.vertex_count();
-        let positions = solid.mesh.positions.clone();
+        let positions = crate::alloc::copy(&solid.mesh.positions, "the body's positions")?;
         self.insert(Body {
             kind: BodyKind::Solid(solid),
-            velocities: vec![Vec3::zeros(); n],
+            velocities: crate::alloc::filled(n, Vec3::zeros(), "the body's velocities")?,
             external_forces: None,
-            contact_impulses: vec![Vec3::zeros(); n],
-            animated: Animated::none(n),
+            contact_impulses: crate::alloc::filled(n, Vec3::zeros(), "the body's contact impulses")?,
+            animated: Animated::none(n)?,
             positions,
         })
     }
@@ -338,13 +338,14 @@ impl World {
     pub fn add_kinematic_mesh(&mut self, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
         let mesh = TriMesh::new(positions, triangles)?;
         let n = mesh.positions.len();
-        let positions = mesh.positions.clone();
+        let positions = crate::alloc::copy(&mesh.positions, "the body's positions")?;
+        let animated = Animated::all(&positions)?;
         self.insert(Body {
             kind: BodyKind::Kinematic(Kinematic { mesh }),
-            velocities: vec![Vec3::zeros(); n],
+            velocities: crate::alloc::filled(n, Vec3::zeros(), "the body's velocities")?,
             external_forces: None,
-            contact_impulses: vec![Vec3::zeros(); n],
-            animated: Animated::all(&positions),
+            contact_impulses: crate::alloc::filled(n, Vec3::zeros(), "the body's contact impulses")?,
+            animated,
             positions,
         })
     }
@@ -446,7 +447,8 @@ impl World {
             Self::check_count(body, "forces", f.len())?;
             check_finite_points("forces", f)?;
         }
-        self.body_mut(id)?.external_forces = f.map(|f| f.to_vec());
+        let forces = f.map(|f| crate::alloc::copy(f, "forces")).transpose()?;
+        self.body_mut(id)?.external_forces = forces;
         Ok(())
     }
 
@@ -497,8 +499,8 @@ impl World {
         };
         let surface = ContactSurface::new(rest, s.surface_triangles(), params)?;
         let points = match &p.kind {
-            BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
-            BodyKind::Kinematic(_) => (0..p.vertex_count() as u32).collect(),
+            BodyKind::Solid(solid) => crate::alloc::copy(&solid.mesh.boundary_vertices, "the contact points")?,
+            BodyKind::Kinematic(_) => crate::alloc::collect(0..p.vertex_count() as u32, "the contact points")?,
         };
         self.contacts.push(ContactPair {
             surface_body,

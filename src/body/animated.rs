@@ -19,24 +19,27 @@ pub struct Animated {
 }
 
 impl Animated {
-    /// No animated vertex among `vertex_count`.
-    pub fn none(vertex_count: usize) -> Animated {
-        Animated { vertices: Vec::new(), targets: Vec::new(), slot: vec![NOT_ANIMATED; vertex_count] }
+    /// No animated vertex among `vertex_count` (`OutOfMemory` when the table does not fit).
+    pub fn none(vertex_count: usize) -> Result<Animated> {
+        let slot = crate::alloc::filled(vertex_count, NOT_ANIMATED, "the animated-vertex table")?;
+        Ok(Animated { vertices: Vec::new(), targets: Vec::new(), slot })
     }
 
-    /// Every vertex animated, in mesh order, with the current positions as targets.
-    pub fn all(positions: &[Vec3]) -> Animated {
-        Animated {
-            vertices: (0..positions.len() as u32).collect(),
-            targets: positions.to_vec(),
-            slot: (0..positions.len() as u32).collect(),
-        }
+    /// Every vertex animated, in mesh order, with the current positions as targets
+    /// (`OutOfMemory` when they do not fit).
+    pub fn all(positions: &[Vec3]) -> Result<Animated> {
+        let n = positions.len() as u32;
+        Ok(Animated {
+            vertices: crate::alloc::collect(0..n, "the animated vertices")?,
+            targets: crate::alloc::copy(positions, "the animation targets")?,
+            slot: crate::alloc::collect(0..n, "the animated-vertex table")?,
+        })
     }
 
     /// The list `indices` (validated: in range, no duplicates), targets at `positions`.
     pub fn from_list(indices: &[u32], positions: &[Vec3]) -> Result<Animated> {
         let n = positions.len();
-        let mut a = Animated::none(n);
+        let mut a = Animated::none(n)?;
         for (k, &v) in indices.iter().enumerate() {
             if v as usize >= n {
                 return Err(Error::bad_value(
@@ -54,8 +57,8 @@ impl Animated {
             }
             a.slot[v as usize] = k as u32;
         }
-        a.vertices = indices.to_vec();
-        a.targets = indices.iter().map(|&v| positions[v as usize]).collect();
+        a.vertices = crate::alloc::copy(indices, "the animated vertices")?;
+        a.targets = crate::alloc::collect(indices.iter().map(|&v| positions[v as usize]), "the animation targets")?;
         Ok(a)
     }
 

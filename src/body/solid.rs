@@ -79,8 +79,8 @@ impl Solid {
     pub fn new(params: SolidParams, mesh: TetMesh) -> Result<Solid> {
         params.validate()?;
         let material = Material::new(params.model, params.youngs_modulus, params.poisson_ratio);
-        let elements = crate::energy::tet_elements(&mesh);
-        let mass = crate::energy::lumped_masses(&mesh, &elements, params.density);
+        let elements = crate::energy::tet_elements(&mesh)?;
+        let mass = crate::energy::lumped_masses(&mesh, &elements, params.density)?;
         Ok(Solid { mesh, params, material, elements, mass })
     }
 

@@ -24,25 +24,24 @@ pub use tet_element::{HessianKind, TetElement};
 
 use crate::mesh::TetMesh;
 
-/// Rest data of every tet of a mesh, in mesh order.
-pub fn tet_elements(mesh: &TetMesh) -> Vec<TetElement> {
-    mesh.tets
-        .iter()
-        .map(|t| {
-            let p = |i: usize| mesh.positions[t[i] as usize];
-            TetElement::new(&[p(0), p(1), p(2), p(3)])
-        })
-        .collect()
+/// Rest data of every tet of a mesh, in mesh order (`OutOfMemory` when it does not fit).
+pub fn tet_elements(mesh: &TetMesh) -> crate::Result<Vec<TetElement>> {
+    let elements = mesh.tets.iter().map(|t| {
+        let p = |i: usize| mesh.positions[t[i] as usize];
+        TetElement::new(&[p(0), p(1), p(2), p(3)])
+    });
+    crate::alloc::collect(elements, "the rest data of the tets")
 }
 
 /// Lumped (diagonal) vertex masses (kg): each tet's [`TetElement::corner_mass`] to each of
-/// its corners; `elements` are the mesh's, in mesh order ([`tet_elements`]).
-pub fn lumped_masses(mesh: &TetMesh, elements: &[TetElement], density: f64) -> Vec<f64> {
-    let mut m = vec![0.0; mesh.positions.len()];
+/// its corners; `elements` are the mesh's, in mesh order ([`tet_elements`]). `OutOfMemory`
+/// when they do not fit.
+pub fn lumped_masses(mesh: &TetMesh, elements: &[TetElement], density: f64) -> crate::Result<Vec<f64>> {
+    let mut m = crate::alloc::filled(mesh.positions.len(), 0.0, "the vertex masses")?;
     for (t, e) in mesh.tets.iter().zip(elements) {
         for &i in t {
             m[i as usize] += e.corner_mass(density);
         }
     }
-    m
+    Ok(m)
 }

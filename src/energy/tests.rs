@@ -369,8 +369,8 @@ fn element_rest_data_and_masses() {
 
     let (p, t) = crate::mesh::generate::box_tets(Vec3::zeros(), Vec3::new(2.0, 1.0, 0.5), [3, 2, 2]);
     let mesh = crate::mesh::TetMesh::new(p, t).unwrap();
-    let els = tet_elements(&mesh);
-    let masses = lumped_masses(&mesh, &els, 800.0);
+    let els = tet_elements(&mesh).unwrap();
+    let masses = lumped_masses(&mesh, &els, 800.0).unwrap();
     let total: f64 = masses.iter().sum();
     assert!((total - 800.0 * 2.0 * 1.0 * 0.5).abs() < 1e-9, "{total}");
     assert!(masses.iter().all(|&m| m > 0.0));

@@ -81,31 +81,37 @@ pub(crate) fn check_vertex_count(given: usize, actual: usize, count_name: &str) 
     }
 }
 
-/// Copies `count` points (3 floats each) to `f64`.
+/// Copies `count` points (3 floats each) to `f64`. The copy is allocated before the buffer
+/// is read, fallibly: a count whose copy does not fit in memory is `OutOfMemory`.
 ///
 /// # Safety
 /// `count` passed [`check_point_count`]; `p` is valid for reading `3 * count` floats (it may be
 /// NULL when `count` is 0).
-pub(crate) unsafe fn read_points(p: *const f32, count: usize) -> Vec<Vec3> {
-    if count == 0 {
-        return Vec::new();
+pub(crate) unsafe fn read_points(p: *const f32, count: usize, what: &str) -> crate::Result<Vec<Vec3>> {
+    let mut out = crate::alloc::vec_with_capacity(count, what)?;
+    if count > 0 {
+        let floats = std::slice::from_raw_parts(p, 3 * count);
+        out.extend(floats.chunks_exact(3).map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64)));
     }
-    std::slice::from_raw_parts(p, 3 * count)
-        .chunks_exact(3)
-        .map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64))
-        .collect()
+    Ok(out)
 }
 
-/// Copies `count` elements of `K` indices.
+/// Copies `count` elements of `K` indices, allocated (fallibly) before the buffer is read.
 ///
 /// # Safety
 /// `count` passed [`check_element_count`]; `p` is valid for reading `K * count` `uint32_t`s
 /// (it may be NULL when `count` is 0).
-pub(crate) unsafe fn read_elements<const K: usize>(p: *const u32, count: usize) -> Vec<[u32; K]> {
-    if count == 0 {
-        return Vec::new();
+pub(crate) unsafe fn read_elements<const K: usize>(
+    p: *const u32,
+    count: usize,
+    what: &str,
+) -> crate::Result<Vec<[u32; K]>> {
+    let mut out = crate::alloc::vec_with_capacity(count, what)?;
+    if count > 0 {
+        let indices = std::slice::from_raw_parts(p, K * count);
+        out.extend(indices.chunks_exact(K).map(|c| std::array::from_fn(|k| c[k])));
     }
-    std::slice::from_raw_parts(p, K * count).chunks_exact(K).map(|c| std::array::from_fn(|k| c[k])).collect()
+    Ok(out)
 }
 
 /// Borrows `count` indices.
@@ -178,13 +184,13 @@ mod tests {
     #[test]
     fn points_round_trip() {
         let f = [1.0f32, 2.0, 3.0, -4.5, 0.25, 1e-3];
-        let p = unsafe { read_points(f.as_ptr(), 2) };
+        let p = unsafe { read_points(f.as_ptr(), 2, "f") }.unwrap();
         assert_eq!(p[1], Vec3::new(-4.5, 0.25, 1e-3f32 as f64));
         let mut back = [0f32; 6];
         unsafe { write_points(back.as_mut_ptr(), &p) };
         assert_eq!(back, f);
         let t = [0u32, 1, 2, 3, 4, 5, 6, 7];
-        assert_eq!(unsafe { read_elements::<4>(t.as_ptr(), 2) }, vec![[0, 1, 2, 3], [4, 5, 6, 7]]);
-        assert!(unsafe { read_points(std::ptr::null(), 0) }.is_empty());
+        assert_eq!(unsafe { read_elements::<4>(t.as_ptr(), 2, "t") }.unwrap(), vec![[0, 1, 2, 3], [4, 5, 6, 7]]);
+        assert!(unsafe { read_points(std::ptr::null(), 0, "p") }.unwrap().is_empty());
     }
 }

@@ -150,7 +150,7 @@ pub unsafe extern "C" fn sc_body_set_animated_positions(
                 "count = {count}, but the body has {animated} animated vertices"
             )));
         }
-        w.set_animated_positions(id, &read_points(positions, count))?;
+        w.set_animated_positions(id, &read_points(positions, count, "positions")?)?;
         Ok(())
     })
 }
@@ -235,7 +235,7 @@ pub unsafe extern "C" fn sc_body_set_velocities(
     guard("sc_body_set_velocities", || {
         let w = opaque::get_mut(world, "world")?;
         let id = check_vertex_buffer(w, body, velocities, vertex_count, "velocities")?;
-        w.set_velocities(id, &read_points(velocities, vertex_count))?;
+        w.set_velocities(id, &read_points(velocities, vertex_count, "velocities")?)?;
         Ok(())
     })
 }
@@ -257,7 +257,7 @@ pub unsafe extern "C" fn sc_body_set_positions(
     guard("sc_body_set_positions", || {
         let w = opaque::get_mut(world, "world")?;
         let id = check_vertex_buffer(w, body, positions, vertex_count, "positions")?;
-        w.set_positions(id, &read_points(positions, vertex_count))?;
+        w.set_positions(id, &read_points(positions, vertex_count, "positions")?)?;
         Ok(())
     })
 }
@@ -285,7 +285,7 @@ pub unsafe extern "C" fn sc_body_set_external_forces(
             w.set_external_forces(id, None)?;
         } else {
             check_vertex_count(vertex_count, n, "vertex_count")?;
-            w.set_external_forces(id, Some(&read_points(forces, vertex_count)))?;
+            w.set_external_forces(id, Some(&read_points(forces, vertex_count, "forces")?))?;
         }
         Ok(())
     })

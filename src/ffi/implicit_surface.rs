@@ -86,14 +86,14 @@ pub unsafe extern "C" fn sc_implicit_surface_create(
             return Err(Failure::invalid_argument("vertex_count = 0: a surface needs vertices"));
         }
         check_point_count(vertex_count, "vertex_count")?;
-        let points = read_points(positions, vertex_count);
+        let points = read_points(positions, vertex_count, "positions")?;
         check_finite_points("positions", &points)?;
         if triangle_count == 0 {
             return Err(Failure::invalid_argument("triangle_count = 0: a surface needs triangles"));
         }
         check_element_count::<3>(triangle_count, "triangle_count")?;
         let params = def.to_params()?;
-        let mesh = TriMesh::new(points, read_elements(triangles, triangle_count))?;
+        let mesh = TriMesh::new(points, read_elements(triangles, triangle_count, "triangles")?)?;
         let surface = ContactSurface::new(&mesh.positions, &mesh.triangles, &params)?;
         out_surface.write(opaque::into_raw(surface));
         Ok(())
@@ -141,11 +141,17 @@ pub unsafe extern "C" fn sc_implicit_surface_potential(
                 "point_count = {point_count} is too large (at most {MAX_QUERY_POINTS})"
             )));
         }
-        let queries = read_points(points, point_count);
+        let queries = read_points(points, point_count, "points")?;
         check_finite_points("points", &queries)?;
         // Everything is computed before anything is written: a failure (even a panic)
         // leaves the output buffers alone.
-        let (phi, gradients): (Vec<f64>, Vec<Vec3>) = queries.iter().map(|q| surface.potential_gradient(q)).unzip();
+        let mut phi: Vec<f64> = crate::alloc::vec_with_capacity(point_count, "potentials")?;
+        let mut gradients: Vec<Vec3> = crate::alloc::vec_with_capacity(point_count, "gradients")?;
+        for q in &queries {
+            let (p, g) = surface.potential_gradient(q);
+            phi.push(p);
+            gradients.push(g);
+        }
         if point_count != 0 {
             let out = std::slice::from_raw_parts_mut(out_potentials, point_count);
             for (o, p) in out.iter_mut().zip(&phi) {

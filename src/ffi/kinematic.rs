@@ -33,10 +33,10 @@ pub unsafe extern "C" fn sc_world_add_kinematic_mesh(
         require(out_body, "out_body")?;
         check_point_count(vertex_count, "vertex_count")?;
         // arguments left to right: the coordinates are checked before the element count
-        let points = read_points(positions, vertex_count);
+        let points = read_points(positions, vertex_count, "positions")?;
         crate::error::check_finite_points("positions", &points)?;
         check_element_count::<3>(triangle_count, "triangle_count")?;
-        let id = w.add_kinematic_mesh(points, read_elements(triangles, triangle_count))?;
+        let id = w.add_kinematic_mesh(points, read_elements(triangles, triangle_count, "triangles")?)?;
         out_body.write(id.into());
         Ok(())
     })

@@ -128,10 +128,10 @@ pub unsafe extern "C" fn sc_world_add_solid(
         let params = def.to_params()?;
         check_point_count(vertex_count, "vertex_count")?;
         // arguments left to right: the coordinates are checked before the element count
-        let points = read_points(positions, vertex_count);
+        let points = read_points(positions, vertex_count, "positions")?;
         crate::error::check_finite_points("positions", &points)?;
         check_element_count::<4>(tet_count, "tet_count")?;
-        let id = w.add_solid(&params, points, read_elements(tets, tet_count))?;
+        let id = w.add_solid(&params, points, read_elements(tets, tet_count, "tets")?)?;
         out_body.write(id.into());
         Ok(())
     })

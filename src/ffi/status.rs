@@ -40,6 +40,8 @@ pub const SC_ERROR_UNINITIALIZED_DEF: ScStatus = 5;
 pub const SC_ERROR_SOLVER_FAILED: ScStatus = 6;
 /// A bug in the library; the message says where.
 pub const SC_ERROR_INTERNAL: ScStatus = 7;
+/// An allocation sized by the arguments (or a step's workspace) failed; nothing changed.
+pub const SC_ERROR_OUT_OF_MEMORY: ScStatus = 8;
 /// The host's interrupt callback stopped the step; the world is unchanged.
 pub const SC_INTERRUPTED: ScStatus = 9;
 
@@ -72,6 +74,7 @@ impl From<Error> for Failure {
             ErrorKind::SolverFailed => SC_ERROR_SOLVER_FAILED,
             ErrorKind::Internal => SC_ERROR_INTERNAL,
             ErrorKind::Interrupted => SC_INTERRUPTED,
+            ErrorKind::OutOfMemory => SC_ERROR_OUT_OF_MEMORY,
         };
         let message = match &e.detail {
             Detail::Message(m) => m.clone(),
@@ -216,6 +219,7 @@ fn status_cstr(status: ScStatus) -> &'static std::ffi::CStr {
         SC_ERROR_UNINITIALIZED_DEF => c"def not made by its sc_default_*_def function",
         SC_ERROR_SOLVER_FAILED => c"the step did not converge; the world is unchanged",
         SC_ERROR_INTERNAL => c"internal error",
+        SC_ERROR_OUT_OF_MEMORY => c"out of memory; nothing changed",
         SC_INTERRUPTED => c"the interrupt callback stopped the step; the world is unchanged",
         _ => c"unknown status",
     }
@@ -283,6 +287,7 @@ mod tests {
             (ErrorKind::SolverFailed, SC_ERROR_SOLVER_FAILED),
             (ErrorKind::Internal, SC_ERROR_INTERNAL),
             (ErrorKind::Interrupted, SC_INTERRUPTED),
+            (ErrorKind::OutOfMemory, SC_ERROR_OUT_OF_MEMORY),
         ];
         for (kind, status) in kinds {
             assert_eq!(guard("g", || Err(Error::new(kind, "m").into())), status);
@@ -301,11 +306,11 @@ mod tests {
 
     #[test]
     fn status_strings_cover_every_code_and_any_integer() {
-        for s in (0..=7).chain([SC_INTERRUPTED]) {
+        for s in 0..=SC_INTERRUPTED {
             let text = unsafe { CStr::from_ptr(sc_status_string(s)) }.to_str().unwrap();
             assert!(!text.is_empty() && text != "unknown status");
         }
-        for s in [8, 100, u32::MAX] {
+        for s in [10, 100, u32::MAX] {
             let text = unsafe { CStr::from_ptr(sc_status_string(s)) };
             assert_eq!(text.to_str().unwrap(), "unknown status");
         }

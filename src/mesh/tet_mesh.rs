@@ -57,7 +57,7 @@ impl TetMesh {
             return Err(Error::input_without_value(ErrorKind::InvalidArgument, tets_arg(), Problem::Empty { need }));
         }
         let mut tets = tets;
-        let mut used = vec![false; n];
+        let mut used = crate::alloc::filled(n, false, "the vertex use flags")?;
         for (t, tet) in tets.iter_mut().enumerate() {
             for (k, &v) in tet.iter().enumerate() {
                 if v as usize >= n {
@@ -102,8 +102,9 @@ impl TetMesh {
         if let Some(v) = used.iter().position(|u| !u) {
             return Err(Error::invalid_mesh(format!("vertex {v} is not used by any tet")));
         }
-        let boundary = extract_boundary(&tets);
-        let mut boundary_vertices: Vec<u32> = boundary.iter().flatten().copied().collect();
+        let boundary = extract_boundary(&tets)?;
+        let mut boundary_vertices = crate::alloc::vec_with_capacity(3 * boundary.len(), "the boundary vertices")?;
+        boundary_vertices.extend(boundary.iter().flatten().copied());
         boundary_vertices.sort_unstable();
         boundary_vertices.dedup();
         Ok(TetMesh { positions, tets, boundary, boundary_vertices })
@@ -114,9 +115,12 @@ impl TetMesh {
     }
 }
 
-/// Faces that belong to exactly one tet, oriented outward, in tet order.
-fn extract_boundary(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
-    let mut count: HashMap<[u32; 3], u32> = HashMap::with_capacity(tets.len() * 4);
+/// Faces that belong to exactly one tet, oriented outward, in tet order (`OutOfMemory` when
+/// the face table does not fit).
+fn extract_boundary(tets: &[[u32; 4]]) -> Result<Vec<[u32; 3]>> {
+    let mut count: HashMap<[u32; 3], u32> = HashMap::new();
+    let faces = tets.len().saturating_mul(4);
+    count.try_reserve(faces).map_err(|_| crate::alloc::out_of_memory::<([u32; 3], u32)>("the face table", faces))?;
     for tet in tets {
         for f in TET_FACES {
             let mut key = [tet[f[0]], tet[f[1]], tet[f[2]]];
@@ -124,7 +128,8 @@ fn extract_boundary(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
             *count.entry(key).or_insert(0) += 1;
         }
     }
-    let mut out = Vec::new();
+    let boundary_faces = count.values().filter(|&&c| c == 1).count();
+    let mut out = crate::alloc::vec_with_capacity(boundary_faces, "the boundary triangles")?;
     for tet in tets {
         for f in TET_FACES {
             let tri = [tet[f[0]], tet[f[1]], tet[f[2]]];
@@ -135,7 +140,7 @@ fn extract_boundary(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
             }
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]

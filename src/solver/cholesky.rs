@@ -15,7 +15,9 @@ use super::sparse::BlockSparseMatrix;
 pub enum CholeskyError {
     /// The matrix is not (numerically) positive definite.
     NotPositiveDefinite,
-    /// Out of memory or another faer error.
+    /// The factor or its workspace (of this many bytes, when known) could not be allocated.
+    OutOfMemory(Option<usize>),
+    /// Another faer error.
     Other(String),
 }
 
@@ -57,12 +59,26 @@ impl SparseCholesky {
                 SymmetricOrdering::Amd,
                 CholeskySymbolicParams::default(),
             )
-            .map_err(|e| CholeskyError::Other(format!("{e:?}")))?;
+            .map_err(|e| match e {
+                faer::sparse::FaerError::OutOfMemory => CholeskyError::OutOfMemory(None),
+                e => CholeskyError::Other(format!("{e:?}")),
+            })?;
+            // the factor's buffers are sized by the problem: allocated fallibly (the old
+            // ones are released first, so a failure leaves nothing half-built behind)
+            self.symbolic = None;
+            self.factor_buf = None;
+            self.solve_buf = None;
+            self.values = Vec::new();
             let req = sym.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
-            self.factor_buf = Some(MemBuffer::try_new(req).map_err(|_| CholeskyError::Other("out of memory".into()))?);
+            let oom = |req: faer::dyn_stack::StackReq| CholeskyError::OutOfMemory(Some(req.size_bytes()));
+            self.factor_buf = Some(MemBuffer::try_new(req).map_err(|_| oom(req))?);
             let req = sym.solve_in_place_scratch::<f64>(1, Par::Seq);
-            self.solve_buf = Some(MemBuffer::try_new(req).map_err(|_| CholeskyError::Other("out of memory".into()))?);
-            self.values = vec![0.0; sym.len_val()];
+            self.solve_buf = Some(MemBuffer::try_new(req).map_err(|_| oom(req))?);
+            let len = sym.len_val();
+            let mut values = Vec::new();
+            values.try_reserve_exact(len).map_err(|_| CholeskyError::OutOfMemory(Some(len.saturating_mul(8))))?;
+            values.resize(len, 0.0);
+            self.values = values;
             self.symbolic = Some((a.pattern.clone(), sym));
             self.symbolic_count += 1;
         }

@@ -279,6 +279,9 @@ impl Stepper {
             }
             Err(failure) => {
                 stats.newton_iterations += failure.iterations();
+                if let Some(e) = failure.newton().and_then(out_of_memory) {
+                    return Err(e); // the caller rolls the whole step back
+                }
                 if failure.interrupted() {
                     // the host asked to stop: no split, the caller rolls the whole step back
                     return Err(Error::interrupted(format!(
@@ -436,6 +439,17 @@ pub fn scene_scale(bodies: &[Option<Body>]) -> f64 {
         Some((lo, hi)) if (hi - lo).norm() > 0.0 => (hi - lo).norm(),
         _ => 1.0,
     }
+}
+
+/// The `OutOfMemory` error of a solve whose factorisation could not be allocated (`None`
+/// for any other failure): splitting the step would not help, so it is reported at once.
+fn out_of_memory(f: &NewtonFailure) -> Option<Error> {
+    let NewtonFailure::Linear(_, crate::solver::CholeskyError::OutOfMemory(bytes)) = f else { return None };
+    let size = bytes.map_or(String::new(), |b| format!(" of {b} bytes ({:.3} GiB)", b as f64 / (1u64 << 30) as f64));
+    Some(Error::out_of_memory(format!(
+        "out of memory: the sparse Cholesky factor of the step's Newton matrix{size} could not be allocated; \
+         the world is unchanged"
+    )))
 }
 
 /// A Newton failure in words (for the `SolverFailed` message).

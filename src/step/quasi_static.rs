@@ -84,6 +84,9 @@ impl Stepper {
             }
             Err(f) => {
                 snapshot.restore(bodies, contacts);
+                if let Some(e) = super::out_of_memory(&f) {
+                    return Err(e);
+                }
                 Err(Error::solver_failed(format!("the quasi-static solve did not converge ({})", describe(&f))))
             }
         }

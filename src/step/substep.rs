@@ -57,6 +57,14 @@ impl SubstepFailure {
         }
     }
 
+    /// The Newton failure, when it is one.
+    pub(super) fn newton(&self) -> Option<&NewtonFailure> {
+        match self {
+            SubstepFailure::Newton { failure, .. } => Some(failure),
+            _ => None,
+        }
+    }
+
     /// Whether the host's interrupt poll stopped it (not a reason to split).
     pub(super) fn interrupted(&self) -> bool {
         matches!(self, SubstepFailure::Newton { failure: NewtonFailure::Interrupted(_), .. })
