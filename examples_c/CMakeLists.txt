@@ -34,6 +34,17 @@ message(STATUS "smoothcontact (${SMOOTHCONTACT_FROM}): ${SMOOTHCONTACT_SHARED_LI
 
 set(WARNINGS -Wall -Wextra -Wpedantic -Werror)
 
+# -DSC_SANITIZE=ON: the examples (not the Rust library, which Rust checks) built with
+# AddressSanitizer and UndefinedBehaviorSanitizer, any finding fatal. The library's
+# allocations go through the sanitizer's malloc like the host's, so a host-side overflow of
+# a buffer the library filled, a double free of a handle or a leak of one is reported.
+option(SC_SANITIZE "Build the examples with -fsanitize=address,undefined" OFF)
+if(SC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+set(SC_FUZZ_CALLS 3000 CACHE STRING "Calls of the fuzz_api ctest run")
+
 function(sc_example name source)
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${WARNINGS})
@@ -85,6 +96,16 @@ sc_example(implicit_sphere implicit_sphere.c)
 # g (sin - mu cos) above it, in any azimuth.
 sc_example(incline incline.c)
 
+# The API fuzzer: random call sequences (live, stale, foreign and forged ids; NULLs; wrong
+# counts; NaN, inf and huge values; degenerate meshes; dt from 5e-324 to 1e9 s) against a
+# status-precedence oracle and a twin world; a fixed seed budget here (some 15 s), long runs
+# by hand: fuzz_api --seed N --calls M.
+add_executable(fuzz_api fuzz_api.c)
+target_compile_options(fuzz_api PRIVATE ${WARNINGS})
+target_link_libraries(fuzz_api PRIVATE smoothcontact::smoothcontact m)
+add_test(NAME fuzz_api COMMAND fuzz_api --seed 1 --calls ${SC_FUZZ_CALLS})
+set_tests_properties(fuzz_api PROPERTIES TIMEOUT 600)
+
 # Caching and callbacks: save/step/restore/step bitwise equal (same world and a twin, 1 and 2
 # threads), the interrupt callback (SC_INTERRUPTED, world unchanged), the log callback (a
 # substep split, on the calling thread).
@@ -106,4 +127,9 @@ add_test(NAME reload COMMAND reload)
 set_tests_properties(reload PROPERTIES TIMEOUT 900)
 if(SMOOTHCONTACT_FROM STREQUAL "source")
   add_dependencies(reload smoothcontact_cargo)
+endif()
+if(SC_SANITIZE)
+  # Each dlopen/dlclose cycle leaves the allocations the library's statics held (some 13 KB,
+  # docs/known-issues.md); LeakSanitizer reports them once the library is unmapped.
+  set_tests_properties(reload PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 endif()

@@ -219,7 +219,41 @@ fn examples_c_build_against_the_installed_package_and_pass_under_ctest() {
     let tests =
         run("ctest", Command::new("ctest").current_dir(&build).args(["--output-on-failure", "--no-tests=error"]));
     println!("{tests}");
-    for test in ["cpp_wrapper", "reload", "header_c_static", "bad_input"] {
+    for test in ["cpp_wrapper", "reload", "header_c_static", "bad_input", "fuzz_api"] {
+        assert!(tests.contains(&format!(": {test} ")), "ctest did not run {test}:\n{tests}");
+    }
+}
+
+/// The same examples built with `-fsanitize=address,undefined` (`-DSC_SANITIZE=ON`; the
+/// Rust library itself is not instrumented, its allocations go through the sanitizer's
+/// malloc) and run under ctest, with a shorter fuzzer budget.
+#[test]
+fn examples_c_pass_under_address_and_undefined_behaviour_sanitizers() {
+    require_tool("ctest");
+    let prefix = installed();
+    let build = scratch("examples_c_sanitized");
+    println!(
+        "{}",
+        run(
+            "cmake configure (examples_c, sanitizers)",
+            Command::new("cmake")
+                .arg("-S")
+                .arg(root().join("examples_c"))
+                .arg("-B")
+                .arg(&build)
+                .arg("-DCMAKE_BUILD_TYPE=Release")
+                .arg("-DSC_SANITIZE=ON")
+                .arg("-DSC_FUZZ_CALLS=500")
+                .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display())),
+        )
+    );
+    println!("{}", run("cmake --build (sanitized)", Command::new("cmake").arg("--build").arg(&build).arg("-j2")));
+    let tests = run(
+        "ctest (sanitized)",
+        Command::new("ctest").current_dir(&build).args(["--output-on-failure", "--no-tests=error"]),
+    );
+    println!("{tests}");
+    for test in ["bad_input", "host_state", "fuzz_api", "cpp_wrapper"] {
         assert!(tests.contains(&format!(": {test} ")), "ctest did not run {test}:\n{tests}");
     }
 }
