@@ -21,7 +21,7 @@
  *     before and after a failed call.
  *  3. A twin world receives only the calls that succeeded (with its own ids); they must
  *     succeed there too, and the two worlds' positions, velocities and impulses must stay
- *     bitwise equal.
+ *     bitwise equal, and finite as floats.
  *
  * On the first violation it prints the seed, the call number and what was wrong, and exits
  * 1. A summary of the statuses seen goes to stdout. ctest runs a fixed budget; long runs:
@@ -187,6 +187,8 @@ static void compare_twins(void) {
         violation("%sa getter failed on a live body", "");
       if (memcmp(fa, fb, 3 * n * sizeof(float)) != 0)
         violation("the twin worlds differ (%s)", g == 0 ? "positions" : g == 1 ? "velocities" : "impulses");
+      for (size_t i = 0; i < 3 * n; ++i) /* no call leaves state a float cannot hold */
+        if (!isfinite(fa[i])) violation("a body holds a non-finite value (%s)", g == 0 ? "position" : "velocity or impulse");
     }
   }
 }
