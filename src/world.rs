@@ -319,21 +319,31 @@ impl World {
         Ok(BodyId { index: index as u32, generation })
     }
 
+    /// A body of `kind` at rest in its rest shape `rest`, with no external forces; every
+    /// vertex animated (kinematic kinds) or none.
+    fn at_rest(kind: BodyKind) -> Result<Body> {
+        let n = kind.rest_positions().len();
+        let positions = crate::alloc::copy(kind.rest_positions(), "the body's positions")?;
+        let animated = if matches!(kind, BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_)) {
+            Animated::all(&positions)?
+        } else {
+            Animated::none(n)?
+        };
+        Ok(Body {
+            kind,
+            velocities: crate::alloc::filled(n, Vec3::zeros(), "the body's velocities")?,
+            external_forces: None,
+            contact_impulses: crate::alloc::filled(n, Vec3::zeros(), "the body's contact impulses")?,
+            animated,
+            positions,
+        })
+    }
+
     /// Adds a tetrahedral solid at rest in the shape given (which is its rest shape).
     pub fn add_solid(&mut self, params: &SolidParams, positions: Vec<Vec3>, tets: Vec<[u32; 4]>) -> Result<BodyId> {
         params.validate()?;
-        let mesh = TetMesh::new(positions, tets)?;
-        let solid = Solid::new(*params, mesh)?;
-        let n = solid.mesh.vertex_count();
-        let positions = solid.mesh.positions.clone();
-        self.insert(Body {
-            kind: BodyKind::Solid(solid),
-            velocities: vec![Vec3::zeros(); n],
-            external_forces: None,
-            contact_impulses: vec![Vec3::zeros(); n],
-            animated: Animated::none(n),
-            positions,
-        })
+        let solid = Solid::new(*params, TetMesh::new(positions, tets)?)?;
+        self.insert(Self::at_rest(BodyKind::Solid(solid))?)
     }
 
     /// Adds a shell (cloth, sheet): a triangle mesh with membrane and bending energy, every
@@ -347,33 +357,14 @@ impl World {
         triangles: Vec<[u32; 3]>,
     ) -> Result<BodyId> {
         params.validate()?;
-        let mesh = TriMesh::new(positions, triangles)?;
-        let shell = Shell::new(*params, mesh)?;
-        let n = shell.mesh.positions.len();
-        let positions = shell.mesh.positions.clone();
-        self.insert(Body {
-            kind: BodyKind::Shell(shell),
-            velocities: vec![Vec3::zeros(); n],
-            external_forces: None,
-            contact_impulses: vec![Vec3::zeros(); n],
-            animated: Animated::none(n),
-            positions,
-        })
+        let shell = Shell::new(*params, TriMesh::new(positions, triangles)?)?;
+        self.insert(Self::at_rest(BodyKind::Shell(shell))?)
     }
 
     /// Adds a triangle mesh moved only by the host (all vertices animated, in mesh order).
     pub fn add_kinematic_mesh(&mut self, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
         let mesh = TriMesh::new(positions, triangles)?;
-        let n = mesh.positions.len();
-        let positions = mesh.positions.clone();
-        self.insert(Body {
-            kind: BodyKind::Kinematic(Kinematic { mesh }),
-            velocities: vec![Vec3::zeros(); n],
-            external_forces: None,
-            contact_impulses: vec![Vec3::zeros(); n],
-            animated: Animated::all(&positions),
-            positions,
-        })
+        self.insert(Self::at_rest(BodyKind::Kinematic(Kinematic { mesh }))?)
     }
 
     /// Adds a point cloud moved only by the host (all points animated, in the given order;
@@ -381,16 +372,7 @@ impl World {
     /// only be the point body.
     pub fn add_kinematic_points(&mut self, positions: Vec<Vec3>) -> Result<BodyId> {
         let points = KinematicPoints::new(positions)?;
-        let n = points.rest.len();
-        let positions = points.rest.clone();
-        self.insert(Body {
-            kind: BodyKind::KinematicPoints(points),
-            velocities: vec![Vec3::zeros(); n],
-            external_forces: None,
-            contact_impulses: vec![Vec3::zeros(); n],
-            animated: Animated::all(&positions),
-            positions,
-        })
+        self.insert(Self::at_rest(BodyKind::KinematicPoints(points))?)
     }
 
     /// What kind of body `id` is.
@@ -495,7 +477,8 @@ impl World {
             Self::check_count(body, "forces", f.len())?;
             check_finite_points("forces", f)?;
         }
-        self.body_mut(id)?.external_forces = f.map(|f| f.to_vec());
+        let forces = f.map(|f| crate::alloc::copy(f, "forces")).transpose()?;
+        self.body_mut(id)?.external_forces = forces;
         Ok(())
     }
 
@@ -548,9 +531,9 @@ impl World {
         }
         let surface = ContactSurface::new(s.rest_positions(), s.surface_triangles(), params)?;
         let points = match &p.kind {
-            BodyKind::Solid(solid) => solid.mesh.boundary_vertices.clone(),
+            BodyKind::Solid(solid) => crate::alloc::copy(&solid.mesh.boundary_vertices, "the contact points")?,
             BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Shell(_) => {
-                (0..p.vertex_count() as u32).collect()
+                crate::alloc::collect(0..p.vertex_count() as u32, "the contact points")?
             }
         };
         self.contacts.push(ContactPair {

@@ -47,6 +47,18 @@ pub enum BodyKind {
     Shell(Shell),
 }
 
+impl BodyKind {
+    /// The vertex positions the body was created with (m).
+    pub fn rest_positions(&self) -> &[Vec3] {
+        match self {
+            BodyKind::Solid(s) => &s.mesh.positions,
+            BodyKind::Kinematic(k) => &k.mesh.positions,
+            BodyKind::KinematicPoints(p) => &p.rest,
+            BodyKind::Shell(s) => &s.mesh.positions,
+        }
+    }
+}
+
 /// What kind of body a body is (the C API's `ScBodyKind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Kind {
@@ -105,12 +117,7 @@ impl Body {
     /// The vertex positions the body was created with (m): the shape its contact surface
     /// is sampled from.
     pub fn rest_positions(&self) -> &[Vec3] {
-        match &self.kind {
-            BodyKind::Solid(s) => &s.mesh.positions,
-            BodyKind::Kinematic(k) => &k.mesh.positions,
-            BodyKind::KinematicPoints(p) => &p.rest,
-            BodyKind::Shell(s) => &s.mesh.positions,
-        }
+        self.kind.rest_positions()
     }
 
     /// True for the kinds the host moves (every vertex animated, no unknowns).

@@ -114,10 +114,10 @@ pub unsafe extern "C" fn sc_world_add_shell(
         params.validate()?;
         check_point_count(vertex_count, "vertex_count")?;
         // arguments left to right: the coordinates are checked before the element count
-        let points = read_points(positions, vertex_count);
+        let points = read_points(positions, vertex_count, "positions")?;
         crate::error::check_finite_points("positions", &points)?;
         check_element_count::<3>(triangle_count, "triangle_count")?;
-        let id = w.add_shell(&params, points, read_elements(triangles, triangle_count))?;
+        let id = w.add_shell(&params, points, read_elements(triangles, triangle_count, "triangles")?)?;
         out_body.write(id.into());
         Ok(())
     })
