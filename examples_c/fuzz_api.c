@@ -2,8 +2,9 @@
  *
  *   fuzz_api [--seed N] [--calls M] [--verbose]
  *
- * Each call is drawn at random (seeded, reproducible): create/destroy worlds, add solids and
- * kinematic meshes (valid, degenerate, NaN/inf/huge coordinates, bad indices), remove bodies,
+ * Each call is drawn at random (seeded, reproducible): create/destroy worlds, add solids,
+ * shells, kinematic meshes and kinematic point sets (valid, degenerate, NaN/inf/huge
+ * coordinates, bad indices, bad defs), ask a body's kind, remove bodies,
  * declare/remove contact pairs, step with dt from 5e-324 s to 1e9 s (and NaN, inf, <= 0),
  * set/get positions, velocities, forces, animated sets and targets, gravity, save/restore
  * state (valid, truncated, corrupted, stale), standalone implicit surfaces. Bodies are named
@@ -112,6 +113,8 @@ typedef struct Body {
   int live;
   int kinematic;
   int degenerate; /* a kinematic mesh without a triangle of positive area */
+  int points_only; /* a kinematic point set: never a contact surface */
+  int shell;
   size_t vertex_count;
   size_t animated; /* animated count (a kinematic mesh: every vertex) */
   ScBodyId a, b;   /* its id in world A and in the twin B */
@@ -367,7 +370,8 @@ static void op_add_solid(void) {
   box_mesh_free(&box);
 }
 
-static void op_add_kinematic(void) {
+/* A kinematic mesh or (shell = 1) a shell: a grid of cells x cells squares. */
+static void op_add_sheet(int shell) {
   int slot = free_slot();
   int cells = 1 + below(3);
   size_t vcount = (size_t)(cells + 1) * (size_t)(cells + 1), tcount = 2 * (size_t)cells * (size_t)cells;
@@ -391,6 +395,13 @@ static void op_add_kinematic(void) {
       t += 6;
     }
   unsigned faults = 0;
+  ScShellDef def = sc_default_shell_def();
+  const ScShellDef *defp = &def;
+  if (shell && degenerate) faults |= F_MESH; /* a shell triangle needs an area */
+  if (shell && chance(10)) { def.internal_cookie = 0; faults |= F_COOKIE; }
+  if (shell && chance(10)) { def.thickness = chance(50) ? 0.0 : (double)NAN; faults |= F_VALUE; }
+  if (shell && chance(5)) { defp = NULL; faults |= F_NULL; }
+  if (shell && chance(20)) def.bending_stiffness = chance(50) ? 0.0 : 1e-2;
   ScWorld *world = m.a;
   const float *positions = p;
   const uint32_t *triangles = idx;
@@ -412,24 +423,89 @@ static void op_add_kinematic(void) {
     }
   }
   if (slot < 0 && faults == 0) return;
-  snprintf(what, sizeof what, "sc_world_add_kinematic_mesh(%s, %zu vertices, %zu triangles%s) faults %u",
-           world ? "A" : "NULL", vcount, tcount, degenerate ? ", all at one point" : "", faults);
-  ScStatus st = sc_world_add_kinematic_mesh(world, positions, vcount, triangles, tcount, outp);
+  snprintf(what, sizeof what, "%s(%s, %zu vertices, %zu triangles%s) faults %u",
+           shell ? "sc_world_add_shell" : "sc_world_add_kinematic_mesh", world ? "A" : "NULL", vcount, tcount,
+           degenerate ? ", all at one point" : "", faults);
+  ScStatus st = shell ? sc_world_add_shell(world, defp, positions, vcount, triangles, tcount, outp)
+                      : sc_world_add_kinematic_mesh(world, positions, vcount, triangles, tcount, outp);
   if (outp && st != SC_OK && (out.index != 0 || out.generation != 0))
     violation("%sout_body not cleared on failure", "");
   if (after_a(st, faults, MAY_NOTHING)) {
     ScBodyId out_b;
-    twin_must_succeed(sc_world_add_kinematic_mesh(m.b, positions, vcount, triangles, tcount, &out_b));
+    twin_must_succeed(shell ? sc_world_add_shell(m.b, defp, positions, vcount, triangles, tcount, &out_b)
+                            : sc_world_add_kinematic_mesh(m.b, positions, vcount, triangles, tcount, &out_b));
+    Body *b = &m.bodies[slot];
+    memset(b, 0, sizeof *b);
+    b->live = 1;
+    b->kinematic = !shell;
+    b->shell = shell;
+    b->degenerate = degenerate;
+    b->vertex_count = vcount;
+    b->animated = shell ? 0 : vcount;
+    b->a = out;
+    b->b = out_b;
+    for (int k = 0; k < MAX_BODIES; ++k) m.pairs[slot][k].declared = m.pairs[k][slot].declared = 0;
+  }
+}
+
+/* A kinematic point set of 1..64 points. */
+static void op_add_points(void) {
+  int slot = free_slot();
+  size_t n = 1 + below(64);
+  unsigned faults = 0;
+  for (size_t i = 0; i < 3 * n; ++i) buf_a[i] = (float)uniform(-0.5, 0.5);
+  ScWorld *world = m.a;
+  const float *positions = buf_a;
+  size_t count = n;
+  ScBodyId out = {0, 0}, *outp = &out;
+  if (chance(5)) { world = NULL; faults |= F_NULL; }
+  if (chance(5)) { positions = NULL; faults |= F_NULL; }
+  if (chance(5)) { outp = NULL; faults |= F_NULL; }
+  if (chance(5)) { count = 0; faults |= F_VALUE; if (!positions) faults &= ~F_NULL; }
+  if (chance(8)) { buf_a[below((uint32_t)(3 * n))] = nasty_float(); faults |= F_VALUE; }
+  if (!world) faults |= F_NULL;
+  if (!outp) faults |= F_NULL;
+  if (slot < 0 && faults == 0) return;
+  snprintf(what, sizeof what, "sc_world_add_kinematic_points(%s, %zu points) faults %u", world ? "A" : "NULL",
+           count, faults);
+  ScStatus st = sc_world_add_kinematic_points(world, positions, count, outp);
+  if (outp && st != SC_OK && (out.index != 0 || out.generation != 0))
+    violation("%sout_body not cleared on failure", "");
+  if (after_a(st, faults, MAY_NOTHING)) {
+    ScBodyId out_b;
+    twin_must_succeed(sc_world_add_kinematic_points(m.b, positions, count, &out_b));
     Body *b = &m.bodies[slot];
     memset(b, 0, sizeof *b);
     b->live = 1;
     b->kinematic = 1;
-    b->degenerate = degenerate;
-    b->vertex_count = vcount;
-    b->animated = vcount;
+    b->points_only = 1;
+    b->vertex_count = count;
+    b->animated = count;
     b->a = out;
     b->b = out_b;
     for (int k = 0; k < MAX_BODIES; ++k) m.pairs[slot][k].declared = m.pairs[k][slot].declared = 0;
+  }
+}
+
+/* sc_body_get_kind: the kind the model knows, or a refusal with out_kind cleared. */
+static void op_get_kind(void) {
+  Target t = random_target();
+  ScWorld *world = chance(5) ? NULL : m.a;
+  unsigned faults = (world ? 0 : F_NULL) | t.fault;
+  if (t.slot < 0) faults |= F_HANDLE;
+  ScBodyKind kind = 77, *outp = chance(5) ? NULL : &kind;
+  if (!outp) faults |= F_NULL;
+  snprintf(what, sizeof what, "sc_body_get_kind(%s, {%u, %u}) faults %u", world ? "A" : "NULL", t.a.index,
+           t.a.generation, faults);
+  ScStatus st = sc_body_get_kind(world, t.a, outp);
+  if (outp && st != SC_OK && kind != SC_BODY_SOLID) violation("%sout_kind not cleared on failure", "");
+  if (after_a(st, faults, MAY_NOTHING)) {
+    const Body *b = &m.bodies[t.slot];
+    ScBodyKind want = b->points_only ? SC_BODY_KINEMATIC_POINTS
+                      : b->shell     ? SC_BODY_SHELL
+                      : b->kinematic ? SC_BODY_KINEMATIC_MESH
+                                     : SC_BODY_SOLID;
+    if (kind != want) violation("%sthe kind differs from the model's", "");
   }
 }
 
@@ -465,7 +541,8 @@ static void op_add_contact(void) {
   if (chance(3)) { def.surface = 7; faults |= F_VALUE; }
   if (!(faults & (F_HANDLE))) {
     Body *bs = &m.bodies[s.slot], *bp = &m.bodies[p.slot];
-    if (s.slot == p.slot || (bs->kinematic && bp->kinematic) || m.pairs[s.slot][p.slot].declared)
+    if (s.slot == p.slot || (bs->kinematic && bp->kinematic) || bs->points_only ||
+        m.pairs[s.slot][p.slot].declared)
       faults |= F_VALUE;
     else if (bs->degenerate)
       faults |= F_MESH;
@@ -630,8 +707,8 @@ static void op_getters(void) {
       if (!outc) faults |= F_NULL;
       uint32_t *tris = chance(50) ? NULL : idx;
       size_t cap = 4096 / 3;
-      if (tris && chance(20)) cap = 0; /* too small: every body has a triangle */
-      if (tris && cap == 0) faults |= F_VALUE;
+      if (tris && chance(20)) cap = 0; /* too small: every body but a point set has a triangle */
+      if (tris && cap == 0 && !(t.slot >= 0 && m.bodies[t.slot].points_only)) faults |= F_VALUE;
       snprintf(what, sizeof what, "sc_body_get_surface_triangles(%s, {%u, %u}, %s, %zu) faults %u",
                world ? "A" : "NULL", t.a.index, t.a.generation, tris ? "buffer" : "NULL", cap, faults);
       st = sc_body_get_surface_triangles(world, t.a, tris, cap, outc);
@@ -773,8 +850,11 @@ int main(int argc, char **argv) {
     snapshot_a();
     uint32_t r = below(1000);
     if (r < 90) op_add_solid();
-    else if (r < 150) op_add_kinematic();
-    else if (r < 200) op_remove_body();
+    else if (r < 130) op_add_sheet(0);
+    else if (r < 145) op_add_sheet(1);
+    else if (r < 155) op_add_points();
+    else if (r < 165) op_get_kind();
+    else if (r < 205) op_remove_body();
     else if (r < 290) op_add_contact();
     else if (r < 320) op_remove_contact();
     else if (r < 480) op_step();
