@@ -6,18 +6,24 @@
 //! - `slide_384`: a 0.1 m soft cube (4 x 4 x 4 Kuhn cells, 384 tets; E 1e5, nu 0.4,
 //!   rho 1000) launched at 1 m/s along a flat kinematic plane, mu 0.5, dt 0.01, for 1 s
 //!   (it slides for v / (mu g) = 0.2 s, then rests).
+//! - `sphere_3072_smooth`, `sphere_3072_polygonal`: a soft ball of radius 0.05 m
+//!   (`ball_tets`, 8^3 Kuhn cells mapped onto the ball, 3072 tets; E 1e5, nu 0.4,
+//!   rho 1000) placed touching a flat kinematic plane at rest, mu 0.5, dt 0.01 for 2 s,
+//!   with the smooth (MLS) and the polygonal surface of the plane.
 //!
-//! Factorisations per step are not printed: the step stats do not count them (each
-//! Newton iteration factorises once, twice when the exact Hessian is indefinite).
+//! Besides criterion's time per run, one probe run per scene prints wall time per
+//! simulated second, Newton iterations, numeric factorisations and right-hand sides
+//! solved (each a forward and a backward triangular solve) per step
+//! ([`World::solver_counts`]), and for the sphere the deepest point below the plane.
 //!
 //! `cargo bench --bench scenes`
 
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use smoothcontact::contact::ContactParams;
+use smoothcontact::contact::{ContactParams, SurfaceModel};
 use smoothcontact::math::Vec3;
-use smoothcontact::mesh::generate::{box_tets, ground_grid};
+use smoothcontact::mesh::generate::{ball_tets, box_tets, ground_grid};
 use smoothcontact::{SolidParams, World, WorldSettings};
 
 /// A scene: a fresh world and the step length and count that simulate it (s).
@@ -54,6 +60,29 @@ fn slide() -> Scene {
     Scene { world: w, dt: 0.01, steps: 100 }
 }
 
+fn sphere(surface: SurfaceModel) -> Scene {
+    let mut w =
+        World::new(WorldSettings { gravity: Vec3::new(0.0, -9.81, 0.0), thread_count: 1, ..Default::default() })
+            .unwrap();
+    let r = 0.05;
+    let (gp, gt) = ground_grid(0.0, 0.0, 0.2, 0.0, 20);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let (p, t, _) = ball_tets(Vec3::new(0.0, r, 0.0), r, 8);
+    assert_eq!(t.len(), 3072);
+    let params = SolidParams { youngs_modulus: 1e5, poisson_ratio: 0.4, density: 1000.0, ..Default::default() };
+    let ball = w.add_solid(&params, p, t).unwrap();
+    w.add_contact(ground, ball, &ContactParams { friction: 0.5, surface, ..Default::default() }).unwrap();
+    Scene { world: w, dt: 0.01, steps: 200 }
+}
+
+fn sphere_smooth() -> Scene {
+    sphere(SurfaceModel::Smooth)
+}
+
+fn sphere_polygonal() -> Scene {
+    sphere(SurfaceModel::Polygonal)
+}
+
 /// Runs the scene once; returns wall seconds and the Newton iterations of every step.
 fn run(mut s: Scene) -> (f64, Vec<u32>) {
     let t0 = Instant::now();
@@ -65,20 +94,51 @@ fn run(mut s: Scene) -> (f64, Vec<u32>) {
     (t0.elapsed().as_secs_f64(), its)
 }
 
+/// The deepest vertex below y = 0 over all solids (m; 0 when none is below).
+fn depth_below_plane(w: &World) -> f64 {
+    let solids = w.body_slots().iter().flatten().filter(|b| !b.is_kinematic());
+    solids.flat_map(|b| b.positions.iter()).fold(0.0f64, |d, p| d.max(-p.y))
+}
+
 fn bench_scenes(c: &mut Criterion) {
     let mut group = c.benchmark_group("scenes");
     group.sample_size(10);
-    for (name, make) in [("pinned_bar_dt5", pinned_bar as fn() -> Scene), ("slide_384", slide)] {
-        let probe = make();
+    let scenes = [
+        ("pinned_bar_dt5", pinned_bar as fn() -> Scene),
+        ("slide_384", slide),
+        ("sphere_3072_smooth", sphere_smooth),
+        ("sphere_3072_polygonal", sphere_polygonal),
+    ];
+    // `cargo bench --bench scenes -- slide` measures the slide only
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    for (name, make) in scenes {
+        if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
+            continue;
+        }
+        let mut probe = make();
         let simulated = probe.dt * probe.steps as f64;
-        let (seconds, its) = run(probe);
+        let before = probe.world.solver_counts();
+        let t0 = Instant::now();
+        let mut its = Vec::with_capacity(probe.steps);
+        for _ in 0..probe.steps {
+            probe.world.step(probe.dt).unwrap();
+            its.push(probe.world.step_stats().newton_iterations);
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        let after = probe.world.solver_counts();
         let total: u32 = its.iter().sum();
+        let steps = its.len() as f64;
         eprintln!(
-            "{name}: {:.4} wall s per simulated s (one run), {:.2} Newton iterations per step (max {}) over {} steps",
+            "{name}: {:.4} wall s per simulated s (one run), per step {:.2} Newton iterations (max {}), {:.2} \
+             factorisations, {:.1} solves, {} symbolic analyses in all; {} steps; deepest vertex {:.2e} m below y = 0",
             seconds / simulated,
-            total as f64 / its.len() as f64,
+            total as f64 / steps,
             its.iter().max().unwrap(),
-            its.len()
+            (after.factorizations - before.factorizations) as f64 / steps,
+            (after.solves - before.solves) as f64 / steps,
+            after.symbolic_analyses - before.symbolic_analyses,
+            its.len(),
+            depth_below_plane(&probe.world),
         );
         group.bench_function(name, |b| b.iter_batched(make, run, BatchSize::PerIteration));
         eprintln!("  (criterion's time is per run of {simulated} simulated s)");

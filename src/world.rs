@@ -215,6 +215,14 @@ impl World {
         self.stepper.factor_bytes()
     }
 
+    /// The linear solver's cumulative work since the world was made (symbolic analyses,
+    /// numeric factorisations, right-hand sides solved), failed and rolled-back attempts
+    /// included; for benches and diagnostics (Rust-side only). Restarts from zero after an
+    /// internal error (the step's workspace is rebuilt).
+    pub fn solver_counts(&self) -> crate::solver::SolverCounts {
+        self.stepper.solver_counts()
+    }
+
     /// Advances the world by `dt` seconds (finite, >= [`crate::step::MIN_DT`]). On failure
     /// the world is unchanged; [`ErrorKind::Interrupted`] when the interrupt poll stopped it.
     /// Messages (substep splits, a refused or failed step) go to the process's log sink

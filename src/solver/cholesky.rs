@@ -5,6 +5,7 @@ use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -19,6 +20,35 @@ pub enum CholeskyError {
     Other(String),
 }
 
+/// Cumulative work of a [`SparseCholesky`] (for benches and diagnostics: the cost of a
+/// step is mostly its factorisations and solves).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SolverCounts {
+    /// Symbolic analyses (ordering, elimination tree): one per matrix pattern.
+    pub symbolic_analyses: u64,
+    /// Numeric factorisations attempted (a failed one costs as much as a successful one).
+    pub factorizations: u64,
+    /// Right-hand sides solved, each a forward and a backward triangular solve.
+    pub solves: u64,
+}
+
+/// Which numeric factorisation a [`SparseCholesky`] runs.
+///
+/// Supernodal is the default: on the Newton matrices of soft cubes (benches/linear.rs,
+/// one thread) it factorised 1.3x to 7x faster than simplicial and solved 1.5x to 3x
+/// faster at every size measured, 81 to 2187 unknowns (0.20 vs 0.58 ms to factorise
+/// the 375 unknowns of the 384-tet cube), while faer's automatic choice picks simplicial
+/// for the small ones. A dense factor was never faster (0.47 ms there).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FactorKind {
+    /// faer's choice by the flop count per factor entry (simplicial for small or very
+    /// sparse factors).
+    Auto,
+    Simplicial,
+    #[default]
+    Supernodal,
+}
+
 /// A sparse LL^T factorisation. The symbolic part (AMD ordering, elimination tree,
 /// supernodes) is recomputed only when the block pattern changes.
 ///
@@ -27,12 +57,20 @@ pub enum CholeskyError {
 /// thread count.
 #[derive(Default)]
 pub struct SparseCholesky {
+    /// Which numeric variant the symbolic analysis selects.
+    pub kind: FactorKind,
     symbolic: Option<(super::sparse::BlockPattern, SymbolicCholesky<u32>)>,
     values: Vec<f64>,
     factor_buf: Option<MemBuffer>,
     solve_buf: Option<MemBuffer>,
     /// How many symbolic analyses were run (to test the reuse).
     pub symbolic_count: usize,
+    /// How many numeric factorisations were attempted (failed ones included: each costs
+    /// as much as a successful one).
+    pub factorization_count: u64,
+    /// How many right-hand sides were solved (a forward and a backward triangular solve
+    /// each; a blocked solve of k columns counts k).
+    pub solve_count: u64,
     /// Whether `values` holds a valid factor of the last matrix.
     factored: bool,
 }
@@ -55,7 +93,14 @@ impl SparseCholesky {
                 Self::symbolic_mat(a),
                 Side::Upper,
                 SymmetricOrdering::Amd,
-                CholeskySymbolicParams::default(),
+                CholeskySymbolicParams {
+                    supernodal_flop_ratio_threshold: match self.kind {
+                        FactorKind::Auto => SupernodalThreshold::AUTO,
+                        FactorKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+                        FactorKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+                    },
+                    ..Default::default()
+                },
             )
             .map_err(|e| CholeskyError::Other(format!("{e:?}")))?;
             let req = sym.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
@@ -67,6 +112,7 @@ impl SparseCholesky {
             self.symbolic_count += 1;
         }
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        self.factorization_count += 1;
         let mat = SparseColMatRef::new(Self::symbolic_mat(a), &a.values);
         let stack = MemStack::new(self.factor_buf.as_mut().expect("factor workspace"));
         match sym.factorize_numeric_llt(
@@ -90,6 +136,7 @@ impl SparseCholesky {
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
         assert!(self.factored, "solve without a factorisation");
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        self.solve_count += 1;
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let n = b.len();
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
@@ -105,12 +152,22 @@ impl SparseCholesky {
             return;
         }
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        self.solve_count += k as u64;
         let n = b.len() / k;
         let req = sym.solve_in_place_scratch::<f64>(k, Par::Seq);
         let mut buf = MemBuffer::new(req);
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let rhs = MatMut::from_column_major_slice_mut(b, n, k);
         llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut buf));
+    }
+
+    /// The work done so far.
+    pub fn counts(&self) -> SolverCounts {
+        SolverCounts {
+            symbolic_analyses: self.symbolic_count as u64,
+            factorizations: self.factorization_count,
+            solves: self.solve_count,
+        }
     }
 
     /// Bytes held by the numeric factor.

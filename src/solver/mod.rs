@@ -6,5 +6,5 @@ pub mod interior_point;
 pub mod newton;
 pub mod sparse;
 
-pub use cholesky::{CholeskyError, SparseCholesky};
+pub use cholesky::{CholeskyError, SolverCounts, SparseCholesky};
 pub use sparse::{BlockPattern, BlockSparseMatrix};

@@ -187,6 +187,11 @@ impl Stepper {
         self.work.chol.factor_bytes()
     }
 
+    /// The Cholesky factor's cumulative work (since this stepper was made).
+    pub fn solver_counts(&self) -> crate::solver::SolverCounts {
+        self.work.chol.counts()
+    }
+
     /// How many symbolic analyses the Cholesky factor ran (to test their reuse).
     pub fn symbolic_count(&self) -> usize {
         self.work.chol.symbolic_count

@@ -1,0 +1,109 @@
+//! The step's linear algebra on the real Newton matrices of soft cubes (E 1e5, nu 0.4,
+//! rho 1000, h = 0.01 s, at rest): numeric factorisation simplicial vs supernodal vs dense,
+//! and solving the friction round's right-hand sides (3 per bottom-face vertex).
+//!
+//! `cargo bench --bench linear`
+
+use std::time::Instant;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
+use faer::{Mat, Par};
+use smoothcontact::math::Vec3;
+use smoothcontact::mesh::generate::box_tets;
+use smoothcontact::solver::cholesky::FactorKind;
+use smoothcontact::solver::newton::Objective;
+use smoothcontact::solver::{BlockSparseMatrix, SparseCholesky};
+use smoothcontact::system::{Assembly, IncrementalPotential, StepTerms};
+use smoothcontact::{SolidParams, World, WorldSettings};
+
+/// Median wall time of `f` over enough repetitions to fill ~0.3 s (s).
+fn median(mut f: impl FnMut()) -> f64 {
+    let t0 = Instant::now();
+    f();
+    let once = t0.elapsed().as_secs_f64().max(1e-7);
+    let reps = ((0.3 / once) as usize).clamp(5, 2000);
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t0 = Instant::now();
+            f();
+            t0.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+fn main() {
+    for n in [2usize, 3, 4, 5, 6, 8] {
+        let mut w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [n, n, n]);
+        let params = SolidParams { youngs_modulus: 1e5, poisson_ratio: 0.4, density: 1000.0, ..Default::default() };
+        w.add_solid(&params, p.clone(), t).unwrap();
+        let asm = Assembly::new(w.body_slots());
+        let x_ref: Vec<f64> = p.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
+        let terms =
+            StepTerms { h: 0.01, inertia: true, x_ref: x_ref.clone(), x0: vec![p.clone()], ..Default::default() };
+        let mut config = vec![p.clone()];
+        let mut obj = IncrementalPotential {
+            bodies: w.body_slots(),
+            asm: &asm,
+            terms: &terms,
+            config: &mut config,
+            projected: true,
+        };
+        let mut h: BlockSparseMatrix = asm.new_matrix();
+        let mut g = vec![0.0; x_ref.len()];
+        obj.gradient_hessian(&x_ref, &mut g, &mut h);
+        let dim = h.dim();
+        // right-hand sides: unit vectors on the bottom face's vertices (the friction contacts)
+        let bottom: Vec<usize> = (0..p.len()).filter(|&i| p[i].y == 0.0).collect();
+        let k = 3 * bottom.len();
+        let mut rhs = vec![0.0; dim * k];
+        for (c, &v) in bottom.iter().enumerate() {
+            for d in 0..3 {
+                rhs[(3 * c + d) * dim + 3 * v + d] = 1.0;
+            }
+        }
+        let mut line = format!("n {n}: dim {dim}, {k} rhs;");
+        for kind in [FactorKind::Simplicial, FactorKind::Supernodal] {
+            let mut chol = SparseCholesky::new();
+            chol.kind = kind;
+            chol.factorize(&h).unwrap();
+            let tf = median(|| chol.factorize(&h).unwrap());
+            let mut b = rhs.clone();
+            let ts = median(|| {
+                b.copy_from_slice(&rhs);
+                chol.solve_many_in_place(&mut b, k)
+            });
+            let mut one = rhs[..dim].to_vec();
+            let t1 = median(|| {
+                one.copy_from_slice(&rhs[..dim]);
+                chol.solve_in_place(&mut one)
+            });
+            line += &format!(
+                " {kind:?}: L {} entries, factor {:.3} ms, {k} rhs {:.3} ms, 1 rhs {:.1} us;",
+                chol.factor_bytes() / 8,
+                tf * 1e3,
+                ts * 1e3,
+                t1 * 1e6
+            );
+        }
+        let dense = Mat::<f64>::from_fn(dim, dim, |r, c| h.get(r, c));
+        let mut a = dense.clone();
+        let mut buf = MemBuffer::new(cholesky_in_place_scratch::<f64>(dim, Par::Seq, Default::default()));
+        let tf = median(|| {
+            a.copy_from(&dense);
+            cholesky_in_place(
+                a.as_mut(),
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut buf),
+                Default::default(),
+            )
+            .unwrap();
+        });
+        line += &format!(" dense factor {:.3} ms", tf * 1e3);
+        println!("{line}");
+    }
+}
