@@ -94,6 +94,14 @@ fn run(mut s: Scene) -> (f64, Vec<u32>) {
     (t0.elapsed().as_secs_f64(), its)
 }
 
+/// CPU time of the calling thread (s).
+fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: a valid timespec to write into
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}
+
 /// The deepest vertex below y = 0 over all solids (m; 0 when none is below).
 fn depth_below_plane(w: &World) -> f64 {
     let solids = w.body_slots().iter().flatten().filter(|b| !b.is_kinematic());
@@ -109,29 +117,42 @@ fn bench_scenes(c: &mut Criterion) {
         ("sphere_3072_smooth", sphere_smooth),
         ("sphere_3072_polygonal", sphere_polygonal),
     ];
-    // `cargo bench --bench scenes -- slide` measures the slide only
-    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    // `cargo bench --bench scenes -- slide` measures the slide only (criterion's filter;
+    // numbers are option values, e.g. of --profile-time)
+    let filter: Option<String> =
+        std::env::args().skip(1).filter(|a| !a.starts_with('-') && a.parse::<f64>().is_err()).last();
     for (name, make) in scenes {
         if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
             continue;
         }
+        // SC_PROBE_RUNS=k: k probe runs, the least wall and thread CPU time, no criterion
+        // (on a loaded machine CPU time varies less than wall time)
+        let runs: Option<usize> = std::env::var("SC_PROBE_RUNS").ok().and_then(|v| v.parse().ok());
+        let (mut seconds, mut cpu) = (f64::INFINITY, f64::INFINITY);
         let mut probe = make();
-        let simulated = probe.dt * probe.steps as f64;
-        let before = probe.world.solver_counts();
-        let t0 = Instant::now();
-        let mut its = Vec::with_capacity(probe.steps);
-        for _ in 0..probe.steps {
-            probe.world.step(probe.dt).unwrap();
-            its.push(probe.world.step_stats().newton_iterations);
+        let (mut before, mut after) = Default::default();
+        let mut its = Vec::new();
+        for _ in 0..runs.unwrap_or(1).max(1) {
+            probe = make();
+            before = probe.world.solver_counts();
+            its.clear();
+            let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+            for _ in 0..probe.steps {
+                probe.world.step(probe.dt).unwrap();
+                its.push(probe.world.step_stats().newton_iterations);
+            }
+            seconds = seconds.min(t0.elapsed().as_secs_f64());
+            cpu = cpu.min(thread_cpu_seconds() - c0);
+            after = probe.world.solver_counts();
         }
-        let seconds = t0.elapsed().as_secs_f64();
-        let after = probe.world.solver_counts();
+        let simulated = probe.dt * probe.steps as f64;
         let total: u32 = its.iter().sum();
         let steps = its.len() as f64;
         eprintln!(
-            "{name}: {:.4} wall s per simulated s (one run), per step {:.2} Newton iterations (max {}), {:.2} \
+            "{name}: {:.4} wall s ({:.4} CPU s) per simulated s, per step {:.2} Newton iterations (max {}), {:.2} \
              factorisations, {:.1} solves, {} symbolic analyses in all; {} steps; deepest vertex {:.2e} m below y = 0",
             seconds / simulated,
+            cpu / simulated,
             total as f64 / steps,
             its.iter().max().unwrap(),
             (after.factorizations - before.factorizations) as f64 / steps,
@@ -140,6 +161,9 @@ fn bench_scenes(c: &mut Criterion) {
             its.len(),
             depth_below_plane(&probe.world),
         );
+        if runs.is_some() {
+            continue;
+        }
         group.bench_function(name, |b| b.iter_batched(make, run, BatchSize::PerIteration));
         eprintln!("  (criterion's time is per run of {simulated} simulated s)");
     }

@@ -185,18 +185,96 @@ fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut
 /// with the solve; the lumped `J M^-1 J^T` treats contact vertices as free particles, and
 /// when `h^2 k / m` of a vertex is large (soft solids at animation time steps) the
 /// staggered scheme then pumps energy into the body (measured: a sticking block rocks with
-/// growing amplitude at dt = 0.01 s). Dense over the contacts: 3 solves per contact.
+/// growing amplitude at dt = 0.01 s). Dense over the contacts.
+///
+/// With `H = P^T L L^T P`, `W = Y^T Y / h^2` for `Y = L^-1 P J^T`: one forward
+/// triangular solve per contact direction (3 per contact, all in one blocked pass) and a
+/// product, half the triangular work of solving `H X = J^T` (the fallback, in blocks of
+/// columns, when the factor is not supernodal or `Y` would exceed [`DELASSUS_Y_MAX`]).
 pub fn delassus_through_newton_matrix(
     contacts: &[FrictionContact],
     dofs: &DofMap,
     chol: &mut SparseCholesky,
     h: f64,
 ) -> BlockSparseDelassus {
+    let m = contacts.len();
+    let n = dofs.node_count();
+    let blocks = match (9 * n * m <= DELASSUS_Y_MAX).then(|| delassus_blocks_by_forward_solves(contacts, dofs, chol, h))
+    {
+        Some(Some(blocks)) => blocks,
+        _ => delassus_blocks_by_full_solves(contacts, dofs, chol, h),
+    };
+    // symmetrise the round-off: W_ij <- (W_ij + W_ji^T) / 2
+    let rows: Vec<Vec<(usize, Mat3)>> = (0..m)
+        .map(|i| (0..m).map(|j| (j, (blocks[i * m + j] + blocks[j * m + i].transpose()) * 0.5)).collect())
+        .collect();
+    BlockSparseDelassus::from_rows(rows).expect("consistent contact indices")
+}
+
+/// The largest `Y = L^-1 P J^T` [`delassus_through_newton_matrix`] forms (f64 entries:
+/// 32 MB); beyond it the columns go through full solves in blocks.
+pub const DELASSUS_Y_MAX: usize = 1 << 22;
+
+/// The blocks `W_ij` (row-major over contacts, unsymmetrised) as `Y^T Y / h^2`, `None`
+/// when the factor has no forward solve of its own (not supernodal).
+fn delassus_blocks_by_forward_solves(
+    contacts: &[FrictionContact],
+    dofs: &DofMap,
+    chol: &mut SparseCholesky,
+    h: f64,
+) -> Option<Vec<Mat3>> {
+    let m = contacts.len();
+    let n = dofs.node_count();
+    let mut y = vec![0.0; 3 * n * 3 * m];
+    for col in 0..3 * m {
+        unit_impulse_column(contacts, dofs, col, &mut y[3 * n * col..3 * n * (col + 1)]);
+    }
+    if !chol.forward_solve_many_in_place(&mut y, 3 * m) {
+        return None;
+    }
+    // W = Y^T Y / h^2, 3m x 3m column-major
+    let yr = faer::MatRef::from_column_major_slice(&y, 3 * n, 3 * m);
+    let mut w = faer::Mat::<f64>::zeros(3 * m, 3 * m);
+    faer::linalg::matmul::matmul(w.as_mut(), faer::Accum::Replace, yr.transpose(), yr, 1.0 / (h * h), faer::Par::Seq);
+    let mut blocks = vec![Mat3::zeros(); m * m];
+    for i in 0..m {
+        for j in 0..m {
+            blocks[i * m + j] = Mat3::from_fn(|a, d| w[(3 * i + a, 3 * j + d)]);
+        }
+    }
+    Some(blocks)
+}
+
+/// `J^T e_col` over the free nodes (3 per node) into `out`: the generalised force of a
+/// unit impulse along direction `col % 3` of contact `col / 3`'s frame.
+fn unit_impulse_column(contacts: &[FrictionContact], dofs: &DofMap, col: usize, out: &mut [f64]) {
+    let (j, d) = (col / 3, col % 3);
+    out.iter_mut().for_each(|v| *v = 0.0);
+    let world = contacts[j].frame.row(d).transpose();
+    for (s, v, b) in &contacts[j].terms {
+        let node = dofs.node_of[*s as usize][*v as usize];
+        if node != NO_NODE {
+            let f = b.transpose() * world;
+            for q in 0..3 {
+                out[3 * node as usize + q] += f[q];
+            }
+        }
+    }
+}
+
+/// The blocks `W_ij` (row-major over contacts, unsymmetrised) from full solves
+/// `y = H^-1 J^T e` in blocks of columns: `W_ij` column d is `F_i sum_k B_ik y_k / h^2`.
+fn delassus_blocks_by_full_solves(
+    contacts: &[FrictionContact],
+    dofs: &DofMap,
+    chol: &mut SparseCholesky,
+    h: f64,
+) -> Vec<Mat3> {
     /// Right-hand sides per blocked solve (bounds the workspace to CHUNK x 3 x nodes).
     const CHUNK: usize = 48;
     let m = contacts.len();
     let n = dofs.node_count();
-    let mut blocks = vec![Mat3::zeros(); m * m]; // blocks[i * m + j] = W_ij
+    let mut blocks = vec![Mat3::zeros(); m * m];
     let mut cols = vec![0.0; 3 * n * CHUNK.min(3 * m)];
     // each contact's map on the free nodes only: (3 x index of the node, B_ik premultiplied by F_i)
     let maps: Vec<Vec<(usize, Mat3)>> = contacts
@@ -213,25 +291,10 @@ pub fn delassus_through_newton_matrix(
         .collect();
     for start in (0..3 * m).step_by(CHUNK) {
         let k = CHUNK.min(3 * m - start);
-        // columns: J^T e_col for the unit impulses of this chunk, then H^-1 of them
         for c in 0..k {
-            let (j, d) = ((start + c) / 3, (start + c) % 3);
-            let col = &mut cols[3 * n * c..3 * n * (c + 1)];
-            col.iter_mut().for_each(|v| *v = 0.0);
-            // J^T of the unit impulse e_d at contact j: B_jk^T F_j^T e_d on its nodes only
-            let world = contacts[j].frame.row(d).transpose();
-            for (s, v, b) in &contacts[j].terms {
-                let node = dofs.node_of[*s as usize][*v as usize];
-                if node != NO_NODE {
-                    let f = b.transpose() * world;
-                    for q in 0..3 {
-                        col[3 * node as usize + q] += f[q];
-                    }
-                }
-            }
+            unit_impulse_column(contacts, dofs, start + c, &mut cols[3 * n * c..3 * n * (c + 1)]);
         }
         chol.solve_many_in_place(&mut cols[..3 * n * k], k);
-        // column d of W_ij is F_i sum_k B_ik y_k / h^2, y = H^-1 J^T e_{3j+d}
         for c in 0..k {
             let (j, d) = ((start + c) / 3, (start + c) % 3);
             let y = &cols[3 * n * c..3 * n * (c + 1)];
@@ -244,11 +307,7 @@ pub fn delassus_through_newton_matrix(
             }
         }
     }
-    // symmetrise the round-off: W_ij <- (W_ij + W_ji^T) / 2
-    let rows: Vec<Vec<(usize, Mat3)>> = (0..m)
-        .map(|i| (0..m).map(|j| (j, (blocks[i * m + j] + blocks[j * m + i].transpose()) * 0.5)).collect())
-        .collect();
-    BlockSparseDelassus::from_rows(rows).expect("consistent contact indices")
+    blocks
 }
 
 /// The corrector through the step's Newton matrix: the position change
@@ -266,4 +325,92 @@ pub fn position_change_through_newton_matrix(
     chol.solve_in_place(&mut rhs);
     rhs.iter_mut().for_each(|v| *v /= h);
     rhs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::sparse::BlockPattern;
+    use crate::solver::BlockSparseMatrix;
+    use nalgebra::DMatrix;
+
+    /// Both ways of forming `J H^-1 J^T / h^2` (forward solves and a product; full solves)
+    /// against the dense inverse, for three contacts whose maps touch free nodes and a
+    /// vertex without a node, one contact sharing nodes with another.
+    #[test]
+    fn delassus_through_the_factor_matches_the_dense_inverse() {
+        // 6 nodes in a chain of coupled 3x3 blocks plus a diagonal shift: SPD
+        let stencils: Vec<[u32; 2]> = (0..5).map(|i| [i, i + 1]).collect();
+        let mut a = BlockSparseMatrix::new(BlockPattern::from_stencils(6, stencils.iter().map(|s| &s[..])));
+        for (k, s) in stencils.iter().enumerate() {
+            let t = 0.1 * k as f64;
+            let b = Mat3::new(2.0 + t, 0.3, -0.2, 0.3, 1.0, 0.1 + t, -0.2, 0.1 + t, 1.5);
+            a.add_block(s[0], s[0], &b);
+            a.add_block(s[1], s[1], &b);
+            a.add_block(s[0], s[1], &(-b * 0.9));
+        }
+        for i in 0..6 {
+            a.add_block(i, i, &(Mat3::identity() * 0.2));
+        }
+        let dofs =
+            DofMap { node_of: vec![vec![0, 1, 2, 3, 4, 5, NO_NODE]], vertex_of: (0..6).map(|v| (0, v)).collect() };
+        let b = |s: f64| Mat3::new(1.0, 0.2 * s, 0.0, -0.1, 1.0, 0.3 * s, 0.0, 0.1, 1.0 - 0.2 * s);
+        let contact = |normal: Vec3, terms: Vec<(u32, u32, Mat3)>| FrictionContact {
+            row: 0,
+            pair: 0,
+            point: terms[0].1,
+            frame: crate::friction::transport::contact_frame(&normal.normalize()),
+            mu: 0.5,
+            terms,
+        };
+        let contacts = vec![
+            contact(Vec3::new(0.0, 1.0, 0.0), vec![(0, 0, Mat3::identity()), (0, 6, -b(1.0))]),
+            contact(Vec3::new(0.3, 1.0, -0.2), vec![(0, 2, Mat3::identity()), (0, 3, -b(0.5)), (0, 6, -b(2.0))]),
+            contact(Vec3::new(-0.1, 0.7, 0.5), vec![(0, 5, Mat3::identity()), (0, 3, -b(-1.0))]),
+        ];
+        let h = 0.01;
+        // the known answer: J (3m x 3n over the free nodes) times the dense inverse
+        let dense = DMatrix::from_fn(18, 18, |r, c| a.get(r, c));
+        let inv = dense.try_inverse().expect("SPD");
+        let mut j = DMatrix::<f64>::zeros(9, 18);
+        for (i, c) in contacts.iter().enumerate() {
+            for (_, v, bk) in &c.terms {
+                let node = dofs.node_of[0][*v as usize];
+                if node != NO_NODE {
+                    let fb = c.frame * bk;
+                    for (r, col) in block_entries() {
+                        j[(3 * i + r, 3 * node as usize + col)] += fb[(r, col)];
+                    }
+                }
+            }
+        }
+        let w_exact = &j * inv * j.transpose() / (h * h);
+        let scale = w_exact.amax();
+        let mut chol = SparseCholesky::new();
+        chol.factorize(&a).unwrap();
+        let forward = delassus_through_newton_matrix(&contacts, &dofs, &mut chol, h);
+        let full = delassus_blocks_by_full_solves(&contacts, &dofs, &mut chol, h);
+        for i in 0..3 {
+            for k in 0..3 {
+                let wf = forward.block(i, k).expect("dense over the contacts");
+                for (r, c) in block_entries() {
+                    let exact = w_exact[(3 * i + r, 3 * k + c)];
+                    // round-off of an 18-unknown factorisation: 1e-12 of the largest entry
+                    assert!(
+                        (wf[(r, c)] - exact).abs() < 1e-12 * scale,
+                        "W[{i},{k}]({r},{c}) {} vs {exact}",
+                        wf[(r, c)]
+                    );
+                    assert!((full[3 * i + k][(r, c)] - exact).abs() < 1e-12 * scale);
+                    // exactly symmetric
+                    assert_eq!(wf[(r, c)], forward.block(k, i).unwrap()[(c, r)]);
+                }
+            }
+        }
+    }
+
+    /// The 9 index pairs of a 3x3 block.
+    fn block_entries() -> impl Iterator<Item = (usize, usize)> {
+        (0..3).flat_map(|r| (0..3).map(move |c| (r, c)))
+    }
 }

@@ -1,9 +1,10 @@
 //! Sparse Cholesky (faer) with the symbolic analysis kept for as long as the pattern holds.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -73,6 +74,20 @@ pub struct SparseCholesky {
     pub solve_count: u64,
     /// Whether `values` holds a valid factor of the last matrix.
     factored: bool,
+    /// Workspace of the many-column solves (grown, never shrunk) and a permuted column.
+    many_buf: Option<(StackReq, MemBuffer)>,
+    permuted: Vec<f64>,
+}
+
+/// Makes `buf` hold a workspace of at least `req` (reallocating only to grow) and returns it.
+fn grow(buf: &mut Option<(StackReq, MemBuffer)>, req: StackReq) -> &mut MemBuffer {
+    let fits = buf
+        .as_ref()
+        .is_some_and(|(have, _)| have.size_bytes() >= req.size_bytes() && have.align_bytes() >= req.align_bytes());
+    if !fits {
+        *buf = Some((req, MemBuffer::new(req)));
+    }
+    &mut buf.as_mut().expect("just made").1
 }
 
 impl SparseCholesky {
@@ -154,11 +169,43 @@ impl SparseCholesky {
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
         self.solve_count += k as u64;
         let n = b.len() / k;
-        let req = sym.solve_in_place_scratch::<f64>(k, Par::Seq);
-        let mut buf = MemBuffer::new(req);
+        let buf = grow(&mut self.many_buf, sym.solve_in_place_scratch::<f64>(k, Par::Seq));
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let rhs = MatMut::from_column_major_slice_mut(b, n, k);
-        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut buf));
+        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+    }
+
+    /// The forward half of a solve for `k` right-hand sides stored column by column in
+    /// `b` (length `k x dim`): `b <- L^-1 P b`, with `A = P^T L L^T P`, so that
+    /// `B^T A^-1 B = Y^T Y` for `Y = L^-1 P B` (half the triangular work of solving
+    /// `A X = B` and one product). Rows come out in the factor's (permuted) order. `false`
+    /// (and `b` unchanged) when the factor is not supernodal.
+    pub fn forward_solve_many_in_place(&mut self, b: &mut [f64], k: usize) -> bool {
+        assert!(self.factored, "solve without a factorisation");
+        let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = sym.raw() else {
+            return false;
+        };
+        if k == 0 {
+            return true;
+        }
+        self.solve_count += k as u64;
+        let n = b.len() / k;
+        if let Some(perm) = sym.perm() {
+            let fwd = perm.arrays().0;
+            self.permuted.resize(n, 0.0);
+            for col in b.chunks_exact_mut(n) {
+                for (p, &f) in self.permuted.iter_mut().zip(fwd) {
+                    *p = col[f as usize];
+                }
+                col.copy_from_slice(&self.permuted);
+            }
+        }
+        let buf = grow(&mut self.many_buf, supernodal.solve_in_place_scratch::<f64>(k, Par::Seq));
+        let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, &self.values);
+        let rhs = MatMut::from_column_major_slice_mut(b, n, k);
+        llt.l_solve_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+        true
     }
 
     /// The work done so far.
