@@ -81,11 +81,16 @@ fn main() {
                 one.copy_from_slice(&rhs[..dim]);
                 chol.solve_in_place(&mut one)
             });
+            let tfw = median(|| {
+                b.copy_from_slice(&rhs);
+                chol.forward_solve_many_in_place(&mut b, k);
+            });
             line += &format!(
-                " {kind:?}: L {} entries, factor {:.3} ms, {k} rhs {:.3} ms, 1 rhs {:.1} us;",
+                " {kind:?}: L {} entries, factor {:.3} ms, {k} rhs {:.3} ms (forward only {:.3} ms), 1 rhs {:.1} us;",
                 chol.factor_bytes() / 8,
                 tf * 1e3,
                 ts * 1e3,
+                tfw * 1e3,
                 t1 * 1e6
             );
         }

@@ -146,6 +146,9 @@ fn bench_scenes(c: &mut Criterion) {
             after = probe.world.solver_counts();
         }
         let simulated = probe.dt * probe.steps as f64;
+        if std::env::var("SC_PRINT_ITERATIONS").is_ok() {
+            eprintln!("{name}: Newton iterations per step {its:?}");
+        }
         let total: u32 = its.iter().sum();
         let steps = its.len() as f64;
         eprintln!(

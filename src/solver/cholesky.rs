@@ -2,6 +2,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
@@ -74,9 +75,11 @@ pub struct SparseCholesky {
     pub solve_count: u64,
     /// Whether `values` holds a valid factor of the last matrix.
     factored: bool,
-    /// Workspace of the many-column solves (grown, never shrunk) and a permuted column.
+    /// Workspace of the many-column solves (grown, never shrunk).
     many_buf: Option<(StackReq, MemBuffer)>,
+    /// Scratch of the forward solves: the permuted columns, a supernode's update.
     permuted: Vec<f64>,
+    update: Vec<f64>,
 }
 
 /// Makes `buf` hold a workspace of at least `req` (reallocating only to grow) and returns it.
@@ -180,6 +183,10 @@ impl SparseCholesky {
     /// `B^T A^-1 B = Y^T Y` for `Y = L^-1 P B` (half the triangular work of solving
     /// `A X = B` and one product). Rows come out in the factor's (permuted) order. `false`
     /// (and `b` unchanged) when the factor is not supernodal.
+    ///
+    /// Sparse right-hand sides are cheap: a column is zero above its first nonzero row, so
+    /// each supernode works on the columns that have started by its last row only (the
+    /// columns are processed sorted by their first nonzero row).
     pub fn forward_solve_many_in_place(&mut self, b: &mut [f64], k: usize) -> bool {
         assert!(self.factored, "solve without a factorisation");
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
@@ -191,20 +198,57 @@ impl SparseCholesky {
         }
         self.solve_count += k as u64;
         let n = b.len() / k;
-        if let Some(perm) = sym.perm() {
-            let fwd = perm.arrays().0;
-            self.permuted.resize(n, 0.0);
-            for col in b.chunks_exact_mut(n) {
-                for (p, &f) in self.permuted.iter_mut().zip(fwd) {
-                    *p = col[f as usize];
+        // permuted rows, into the scratch copy; each column's first nonzero row
+        let x = &mut self.permuted;
+        x.clear();
+        x.resize(n * k, 0.0);
+        let mut first: Vec<(usize, usize)> = Vec::with_capacity(k);
+        for (c, col) in b.chunks_exact(n).enumerate() {
+            let dst = &mut x[c * n..(c + 1) * n];
+            match sym.perm() {
+                Some(perm) => dst.iter_mut().zip(perm.arrays().0).for_each(|(d, &f)| *d = col[f as usize]),
+                None => dst.copy_from_slice(col),
+            }
+            first.push((dst.iter().position(|&v| v != 0.0).unwrap_or(n), c));
+        }
+        first.sort_unstable();
+        // columns in that order
+        for (to, &(_, from)) in first.iter().enumerate() {
+            b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
+        }
+        let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, &self.values);
+        let mut rhs = MatMut::from_column_major_slice_mut(b, n, k);
+        let mut started = 0;
+        for s in 0..supernodal.n_supernodes() {
+            let node = llt.supernode(s);
+            let (ls, begin, pattern) = (node.val(), node.start(), node.pattern());
+            let size = ls.ncols();
+            while started < k && first[started].0 < begin + size {
+                started += 1;
+            }
+            if started == 0 {
+                continue;
+            }
+            let (top, bottom) = ls.split_at_row(size);
+            let mut x_top = rhs.rb_mut().subrows_mut(begin, size).subcols_mut(0, started);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(top, x_top.rb_mut(), Par::Seq);
+            if pattern.is_empty() {
+                continue;
+            }
+            self.update.resize(pattern.len() * started, 0.0);
+            let mut tmp = MatMut::from_column_major_slice_mut(&mut self.update, pattern.len(), started);
+            faer::linalg::matmul::matmul(tmp.rb_mut(), faer::Accum::Replace, bottom, x_top.rb(), 1.0, Par::Seq);
+            for j in 0..started {
+                for (idx, &i) in pattern.iter().enumerate() {
+                    rhs[(i as usize, j)] -= tmp[(idx, j)];
                 }
-                col.copy_from_slice(&self.permuted);
             }
         }
-        let buf = grow(&mut self.many_buf, supernodal.solve_in_place_scratch::<f64>(k, Par::Seq));
-        let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, &self.values);
-        let rhs = MatMut::from_column_major_slice_mut(b, n, k);
-        llt.l_solve_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+        // back to the callers' column order
+        x[..n * k].copy_from_slice(b);
+        for (from, &(_, to)) in first.iter().enumerate() {
+            b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
+        }
         true
     }
 
