@@ -31,6 +31,8 @@ struct Scene {
     world: World,
     dt: f64,
     steps: usize,
+    /// Whether the scene has the ground plane y = 0 (its depth below it is printed).
+    plane: bool,
 }
 
 fn pinned_bar() -> Scene {
@@ -42,7 +44,7 @@ fn pinned_bar() -> Scene {
     let id = w.add_solid(&params, p.clone(), t).unwrap();
     let top: Vec<u32> = (0..p.len() as u32).filter(|&i| p[i as usize].y.abs() < 1e-12).collect();
     w.set_animated_vertices(id, &top).unwrap();
-    Scene { world: w, dt: 5.0, steps: 1 }
+    Scene { world: w, dt: 5.0, steps: 1, plane: false }
 }
 
 fn slide() -> Scene {
@@ -57,7 +59,7 @@ fn slide() -> Scene {
     w.add_contact(ground, cube, &ContactParams { friction: 0.5, ..Default::default() }).unwrap();
     let n = w.vertex_count(cube).unwrap();
     w.set_velocities(cube, &vec![Vec3::new(1.0, 0.0, 0.0); n]).unwrap();
-    Scene { world: w, dt: 0.01, steps: 100 }
+    Scene { world: w, dt: 0.01, steps: 100, plane: true }
 }
 
 fn sphere(surface: SurfaceModel) -> Scene {
@@ -72,7 +74,7 @@ fn sphere(surface: SurfaceModel) -> Scene {
     let params = SolidParams { youngs_modulus: 1e5, poisson_ratio: 0.4, density: 1000.0, ..Default::default() };
     let ball = w.add_solid(&params, p, t).unwrap();
     w.add_contact(ground, ball, &ContactParams { friction: 0.5, surface, ..Default::default() }).unwrap();
-    Scene { world: w, dt: 0.01, steps: 200 }
+    Scene { world: w, dt: 0.01, steps: 200, plane: true }
 }
 
 fn sphere_smooth() -> Scene {
@@ -153,7 +155,7 @@ fn bench_scenes(c: &mut Criterion) {
         let steps = its.len() as f64;
         eprintln!(
             "{name}: {:.4} wall s ({:.4} CPU s) per simulated s, per step {:.2} Newton iterations (max {}), {:.2} \
-             factorisations, {:.1} solves, {} symbolic analyses in all; {} steps; deepest vertex {:.2e} m below y = 0",
+             factorisations, {:.1} solves, {} symbolic analyses in all; {} steps{}",
             seconds / simulated,
             cpu / simulated,
             total as f64 / steps,
@@ -162,7 +164,11 @@ fn bench_scenes(c: &mut Criterion) {
             (after.solves - before.solves) as f64 / steps,
             after.symbolic_analyses - before.symbolic_analyses,
             its.len(),
-            depth_below_plane(&probe.world),
+            if probe.plane {
+                format!("; deepest vertex {:.2e} m below the plane", depth_below_plane(&probe.world))
+            } else {
+                String::new()
+            },
         );
         if runs.is_some() {
             continue;

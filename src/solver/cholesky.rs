@@ -30,7 +30,8 @@ pub struct SolverCounts {
     pub symbolic_analyses: u64,
     /// Numeric factorisations attempted (a failed one costs as much as a successful one).
     pub factorizations: u64,
-    /// Right-hand sides solved, each a forward and a backward triangular solve.
+    /// Right-hand sides solved, each a forward and a backward triangular solve (the
+    /// Delassus operator's are forward solves alone, of sparse columns).
     pub solves: u64,
 }
 
@@ -71,7 +72,8 @@ pub struct SparseCholesky {
     /// as much as a successful one).
     pub factorization_count: u64,
     /// How many right-hand sides were solved (a forward and a backward triangular solve
-    /// each; a blocked solve of k columns counts k).
+    /// each, or a forward one alone in [`Self::forward_solve_many_in_place`]; a blocked
+    /// solve of k columns counts k).
     pub solve_count: u64,
     /// Whether `values` holds a valid factor of the last matrix.
     factored: bool,
