@@ -330,6 +330,7 @@ pub fn position_change_through_newton_matrix(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::cholesky::FactorKind;
     use crate::solver::sparse::BlockPattern;
     use crate::solver::BlockSparseMatrix;
     use nalgebra::DMatrix;
@@ -386,24 +387,27 @@ mod tests {
         }
         let w_exact = &j * inv * j.transpose() / (h * h);
         let scale = w_exact.amax();
-        let mut chol = SparseCholesky::new();
-        chol.factorize(&a).unwrap();
-        let forward = delassus_through_newton_matrix(&contacts, &dofs, &mut chol, h);
-        let full = delassus_blocks_by_full_solves(&contacts, &dofs, &mut chol, h);
-        for i in 0..3 {
-            for k in 0..3 {
-                let wf = forward.block(i, k).expect("dense over the contacts");
-                for (r, c) in block_entries() {
-                    let exact = w_exact[(3 * i + r, 3 * k + c)];
-                    // round-off of an 18-unknown factorisation: 1e-12 of the largest entry
-                    assert!(
-                        (wf[(r, c)] - exact).abs() < 1e-12 * scale,
-                        "W[{i},{k}]({r},{c}) {} vs {exact}",
-                        wf[(r, c)]
-                    );
-                    assert!((full[3 * i + k][(r, c)] - exact).abs() < 1e-12 * scale);
-                    // exactly symmetric
-                    assert_eq!(wf[(r, c)], forward.block(k, i).unwrap()[(c, r)]);
+        // simplicial: full solves; supernodal: forward solves and Y^T Y
+        for kind in [FactorKind::Simplicial, FactorKind::Supernodal] {
+            let mut chol = SparseCholesky::new();
+            chol.kind = kind;
+            chol.factorize(&a).unwrap();
+            let mut probe = vec![1.0; 18];
+            assert_eq!(chol.forward_solve_many_in_place(&mut probe, 1), kind == FactorKind::Supernodal);
+            let w = delassus_through_newton_matrix(&contacts, &dofs, &mut chol, h);
+            let full = delassus_blocks_by_full_solves(&contacts, &dofs, &mut chol, h);
+            for i in 0..3 {
+                for k in 0..3 {
+                    let wf = w.block(i, k).expect("dense over the contacts");
+                    for (r, c) in block_entries() {
+                        let exact = w_exact[(3 * i + r, 3 * k + c)];
+                        // round-off of an 18-unknown factorisation: 1e-12 of the largest entry
+                        let err = (wf[(r, c)] - exact).abs();
+                        assert!(err < 1e-12 * scale, "{kind:?} W[{i},{k}]({r},{c}) {} vs {exact}", wf[(r, c)]);
+                        assert!((full[3 * i + k][(r, c)] - exact).abs() < 1e-12 * scale);
+                        // exactly symmetric
+                        assert_eq!(wf[(r, c)], w.block(k, i).unwrap()[(c, r)]);
+                    }
                 }
             }
         }

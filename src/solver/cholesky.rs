@@ -37,18 +37,22 @@ pub struct SolverCounts {
 
 /// Which numeric factorisation a [`SparseCholesky`] runs.
 ///
-/// Supernodal is the default: on the Newton matrices of soft cubes (benches/linear.rs,
-/// one thread) it factorised 1.3x to 7x faster than simplicial and solved 1.5x to 3x
-/// faster at every size measured, 81 to 2187 unknowns (0.20 vs 0.58 ms to factorise
-/// the 375 unknowns of the 384-tet cube), while faer's automatic choice picks simplicial
-/// for the small ones. A dense factor was never faster (0.47 ms there).
+/// Auto (faer's choice by the flop count per factor entry) is the default, and it picks
+/// the simplicial variant for small matrices although supernodal is faster at every size
+/// measured (benches/linear.rs, one thread, Newton matrices of soft cubes of 81 to 2187
+/// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise
+/// the 375 unknowns of the 384-tet cube; the 384-tet slide 2.2x faster as a whole; a
+/// dense factor was never faster). The reason is hot reload: the supernodal kernels run
+/// faer's dense matrix products, whose thread-local buffers have destructors, and a
+/// thread-local destructor keeps glibc from unmapping the shared library at `dlclose`
+/// until the thread exits (`examples_c/reload.c` fails for a 1-thread world, whose steps
+/// run on the host's thread). Scenes big enough for faer to choose supernodal pin it
+/// already (docs/known-issues.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
-    /// faer's choice by the flop count per factor entry (simplicial for small or very
-    /// sparse factors).
+    #[default]
     Auto,
     Simplicial,
-    #[default]
     Supernodal,
 }
 
