@@ -190,7 +190,7 @@ fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut
 /// With `H = P^T L L^T P`, `W = Y^T Y / h^2` for `Y = L^-1 P J^T`: one forward
 /// triangular solve per contact direction (3 per contact, all in one blocked pass) and a
 /// product, half the triangular work of solving `H X = J^T` (the fallback, in blocks of
-/// columns, when the factor is not supernodal or `Y` would exceed [`DELASSUS_Y_MAX`]).
+/// columns, when `Y` would exceed [`DELASSUS_Y_MAX`]).
 pub fn delassus_through_newton_matrix(
     contacts: &[FrictionContact],
     dofs: &DofMap,
@@ -199,10 +199,10 @@ pub fn delassus_through_newton_matrix(
 ) -> BlockSparseDelassus {
     let m = contacts.len();
     let n = dofs.node_count();
-    let blocks = match (9 * n * m <= DELASSUS_Y_MAX).then(|| delassus_blocks_by_forward_solves(contacts, dofs, chol, h))
-    {
-        Some(Some(blocks)) => blocks,
-        _ => delassus_blocks_by_full_solves(contacts, dofs, chol, h),
+    let blocks = if 9 * n * m <= DELASSUS_Y_MAX {
+        delassus_blocks_by_forward_solves(contacts, dofs, chol, h)
+    } else {
+        delassus_blocks_by_full_solves(contacts, dofs, chol, h)
     };
     // symmetrise the round-off: W_ij <- (W_ij + W_ji^T) / 2
     let rows: Vec<Vec<(usize, Mat3)>> = (0..m)
@@ -215,34 +215,49 @@ pub fn delassus_through_newton_matrix(
 /// 32 MB); beyond it the columns go through full solves in blocks.
 pub const DELASSUS_Y_MAX: usize = 1 << 22;
 
-/// The blocks `W_ij` (row-major over contacts, unsymmetrised) as `Y^T Y / h^2`, `None`
-/// when the factor has no forward solve of its own (not supernodal).
+/// The blocks `W_ij` (row-major over contacts, unsymmetrised) as `Y^T Y / h^2`.
 fn delassus_blocks_by_forward_solves(
     contacts: &[FrictionContact],
     dofs: &DofMap,
     chol: &mut SparseCholesky,
     h: f64,
-) -> Option<Vec<Mat3>> {
+) -> Vec<Mat3> {
     let m = contacts.len();
     let n = dofs.node_count();
-    let mut y = vec![0.0; 3 * n * 3 * m];
-    for col in 0..3 * m {
-        unit_impulse_column(contacts, dofs, col, &mut y[3 * n * col..3 * n * (col + 1)]);
+    let (rows, cols) = (3 * n, 3 * m);
+    let mut y = vec![0.0; rows * cols];
+    for col in 0..cols {
+        unit_impulse_column(contacts, dofs, col, &mut y[rows * col..rows * (col + 1)]);
     }
-    if !chol.forward_solve_many_in_place(&mut y, 3 * m) {
-        return None;
-    }
+    chol.forward_solve_many_in_place(&mut y, cols);
     // W = Y^T Y / h^2, 3m x 3m column-major
-    let yr = faer::MatRef::from_column_major_slice(&y, 3 * n, 3 * m);
-    let mut w = faer::Mat::<f64>::zeros(3 * m, 3 * m);
-    faer::linalg::matmul::matmul(w.as_mut(), faer::Accum::Replace, yr.transpose(), yr, 1.0 / (h * h), faer::Par::Seq);
+    let mut w = vec![0.0; cols * cols];
+    if chol.is_supernodal() {
+        // faer's product (its thread-local buffers are in use already, see FactorKind)
+        let yr = faer::MatRef::from_column_major_slice(&y, rows, cols);
+        let wm = faer::MatMut::from_column_major_slice_mut(&mut w, cols, cols);
+        faer::linalg::matmul::matmul(wm, faer::Accum::Replace, yr.transpose(), yr, 1.0 / (h * h), faer::Par::Seq);
+    } else {
+        // small factors: dot products over the rows where both columns may be nonzero
+        let first: Vec<usize> =
+            y.chunks_exact(rows).map(|c| c.iter().position(|&v| v != 0.0).unwrap_or(rows)).collect();
+        for a in 0..cols {
+            for b in a..cols {
+                let from = first[a].max(first[b]);
+                let (ya, yb) = (&y[rows * a + from..rows * (a + 1)], &y[rows * b + from..rows * (b + 1)]);
+                let dot = ya.iter().zip(yb).map(|(p, q)| p * q).sum::<f64>() / (h * h);
+                w[a * cols + b] = dot;
+                w[b * cols + a] = dot;
+            }
+        }
+    }
     let mut blocks = vec![Mat3::zeros(); m * m];
     for i in 0..m {
         for j in 0..m {
-            blocks[i * m + j] = Mat3::from_fn(|a, d| w[(3 * i + a, 3 * j + d)]);
+            blocks[i * m + j] = Mat3::from_fn(|a, d| w[(3 * j + d) * cols + 3 * i + a]);
         }
     }
-    Some(blocks)
+    blocks
 }
 
 /// `J^T e_col` over the free nodes (3 per node) into `out`: the generalised force of a
@@ -387,13 +402,12 @@ mod tests {
         }
         let w_exact = &j * inv * j.transpose() / (h * h);
         let scale = w_exact.amax();
-        // simplicial: full solves; supernodal: forward solves and Y^T Y
+        // both factor kinds' forward solves and products, and the full solves
         for kind in [FactorKind::Simplicial, FactorKind::Supernodal] {
             let mut chol = SparseCholesky::new();
             chol.kind = kind;
             chol.factorize(&a).unwrap();
-            let mut probe = vec![1.0; 18];
-            assert_eq!(chol.forward_solve_many_in_place(&mut probe, 1), kind == FactorKind::Supernodal);
+            assert_eq!(chol.is_supernodal(), kind == FactorKind::Supernodal);
             let w = delassus_through_newton_matrix(&contacts, &dofs, &mut chol, h);
             let full = delassus_blocks_by_full_solves(&contacts, &dofs, &mut chol, h);
             for i in 0..3 {

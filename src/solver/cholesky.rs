@@ -187,22 +187,50 @@ impl SparseCholesky {
     /// The forward half of a solve for `k` right-hand sides stored column by column in
     /// `b` (length `k x dim`): `b <- L^-1 P b`, with `A = P^T L L^T P`, so that
     /// `B^T A^-1 B = Y^T Y` for `Y = L^-1 P B` (half the triangular work of solving
-    /// `A X = B` and one product). Rows come out in the factor's (permuted) order. `false`
-    /// (and `b` unchanged) when the factor is not supernodal.
+    /// `A X = B` and one product). Rows come out in the factor's (permuted) order.
     ///
     /// Sparse right-hand sides are cheap: a column is zero above its first nonzero row, so
-    /// each supernode works on the columns that have started by its last row only (the
-    /// columns are processed sorted by their first nonzero row).
-    pub fn forward_solve_many_in_place(&mut self, b: &mut [f64], k: usize) -> bool {
+    /// a supernodal factor works, supernode by supernode, on the columns that have started
+    /// by its last row only (the columns processed sorted by their first nonzero row); a
+    /// simplicial one skips every zero entry.
+    pub fn forward_solve_many_in_place(&mut self, b: &mut [f64], k: usize) {
         assert!(self.factored, "solve without a factorisation");
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
-        let SymbolicCholeskyRaw::Supernodal(supernodal) = sym.raw() else {
-            return false;
-        };
         if k == 0 {
-            return true;
+            return;
         }
         self.solve_count += k as u64;
+        let supernodal = match sym.raw() {
+            SymbolicCholeskyRaw::Supernodal(supernodal) => supernodal,
+            SymbolicCholeskyRaw::Simplicial(simplicial) => {
+                // column by column, skipping the zeros of the sparse right-hand side (L is
+                // CSC with the diagonal first in each column)
+                let l = simplicial.factor();
+                let (col_ptr, row_idx) = (l.col_ptr(), l.row_idx());
+                let n = b.len() / k;
+                self.permuted.resize(n, 0.0);
+                for col in b.chunks_exact_mut(n) {
+                    let x = &mut self.permuted;
+                    match sym.perm() {
+                        Some(perm) => x.iter_mut().zip(perm.arrays().0).for_each(|(d, &f)| *d = col[f as usize]),
+                        None => x.copy_from_slice(col),
+                    }
+                    for j in 0..n {
+                        if x[j] == 0.0 {
+                            continue;
+                        }
+                        let (start, end) = (col_ptr[j] as usize, col_ptr[j + 1] as usize);
+                        let xj = x[j] / self.values[start];
+                        x[j] = xj;
+                        for (&i, &lij) in row_idx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
+                            x[i as usize] -= lij * xj;
+                        }
+                    }
+                    col.copy_from_slice(x);
+                }
+                return;
+            }
+        };
         let n = b.len() / k;
         // permuted rows, into the scratch copy; each column's first nonzero row
         let x = &mut self.permuted;
@@ -255,7 +283,11 @@ impl SparseCholesky {
         for (from, &(_, to)) in first.iter().enumerate() {
             b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
         }
-        true
+    }
+
+    /// Whether the factor is supernodal (its dense kernels are faer's matrix products).
+    pub fn is_supernodal(&self) -> bool {
+        matches!(&self.symbolic, Some((_, sym)) if matches!(sym.raw(), SymbolicCholeskyRaw::Supernodal(_)))
     }
 
     /// The work done so far.
