@@ -121,8 +121,7 @@ fn bench_scenes(c: &mut Criterion) {
     ];
     // `cargo bench --bench scenes -- slide` measures the slide only (criterion's filter;
     // numbers are option values, e.g. of --profile-time)
-    let filter: Option<String> =
-        std::env::args().skip(1).filter(|a| !a.starts_with('-') && a.parse::<f64>().is_err()).last();
+    let filter: Option<String> = std::env::args().skip(1).rfind(|a| !a.starts_with('-') && a.parse::<f64>().is_err());
     for (name, make) in scenes {
         if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
             continue;

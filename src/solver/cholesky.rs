@@ -41,13 +41,13 @@ pub struct SolverCounts {
 /// the simplicial variant for small matrices although supernodal is faster at every size
 /// measured (benches/linear.rs, one thread, Newton matrices of soft cubes of 81 to 2187
 /// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise
-/// the 375 unknowns of the 384-tet cube; the 384-tet slide 2.2x faster as a whole; a
+/// the 375 unknowns of the 384-tet cube; the 384-tet slide 1.7x to 2.2x faster; a
 /// dense factor was never faster). The reason is hot reload: the supernodal kernels run
 /// faer's dense matrix products, whose thread-local buffers have destructors, and a
 /// thread-local destructor keeps glibc from unmapping the shared library at `dlclose`
 /// until the thread exits (`examples_c/reload.c` fails for a 1-thread world, whose steps
-/// run on the host's thread). Scenes big enough for faer to choose supernodal pin it
-/// already (docs/known-issues.md).
+/// run on the host's thread). Scenes big enough for faer to choose supernodal should pin
+/// it already (not tested; docs/known-issues.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
     #[default]
