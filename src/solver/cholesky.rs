@@ -1,10 +1,13 @@
 //! Sparse Cholesky (faer) with the symbolic analysis kept for as long as the pattern holds.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -21,6 +24,40 @@ pub enum CholeskyError {
     Other(String),
 }
 
+/// Cumulative work of a [`SparseCholesky`] (for benches and diagnostics: the cost of a
+/// step is mostly its factorisations and solves).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SolverCounts {
+    /// Symbolic analyses (ordering, elimination tree): one per matrix pattern.
+    pub symbolic_analyses: u64,
+    /// Numeric factorisations attempted (a failed one costs as much as a successful one).
+    pub factorizations: u64,
+    /// Right-hand sides solved, each a forward and a backward triangular solve (the
+    /// Delassus operator's are forward solves alone, of sparse columns).
+    pub solves: u64,
+}
+
+/// Which numeric factorisation a [`SparseCholesky`] runs.
+///
+/// Auto (faer's choice by the flop count per factor entry) is the default, and it picks
+/// the simplicial variant for small matrices although supernodal is faster at every size
+/// measured (benches/linear.rs, one thread, Newton matrices of soft cubes of 81 to 2187
+/// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise
+/// the 375 unknowns of the 384-tet cube; the 384-tet slide 1.7x to 2.2x faster; a
+/// dense factor was never faster). The reason is hot reload: the supernodal kernels run
+/// faer's dense matrix products, whose thread-local buffers have destructors, and a
+/// thread-local destructor keeps glibc from unmapping the shared library at `dlclose`
+/// until the thread exits (`examples_c/reload.c` fails for a 1-thread world, whose steps
+/// run on the host's thread). Scenes big enough for faer to choose supernodal should pin
+/// it already (not tested; docs/known-issues.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FactorKind {
+    #[default]
+    Auto,
+    Simplicial,
+    Supernodal,
+}
+
 /// A sparse LL^T factorisation. The symbolic part (AMD ordering, elimination tree,
 /// supernodes) is recomputed only when the block pattern changes.
 ///
@@ -29,14 +66,39 @@ pub enum CholeskyError {
 /// thread count.
 #[derive(Default)]
 pub struct SparseCholesky {
+    /// Which numeric variant the symbolic analysis selects.
+    pub kind: FactorKind,
     symbolic: Option<(super::sparse::BlockPattern, SymbolicCholesky<u32>)>,
     values: Vec<f64>,
     factor_buf: Option<MemBuffer>,
     solve_buf: Option<MemBuffer>,
     /// How many symbolic analyses were run (to test the reuse).
     pub symbolic_count: usize,
+    /// How many numeric factorisations were attempted (failed ones included: each costs
+    /// as much as a successful one).
+    pub factorization_count: u64,
+    /// How many right-hand sides were solved (a forward and a backward triangular solve
+    /// each, or a forward one alone in [`Self::forward_solve_many_in_place`]; a blocked
+    /// solve of k columns counts k).
+    pub solve_count: u64,
     /// Whether `values` holds a valid factor of the last matrix.
     factored: bool,
+    /// Workspace of the many-column solves (grown, never shrunk).
+    many_buf: Option<(StackReq, MemBuffer)>,
+    /// Scratch of the forward solves: the permuted columns, a supernode's update.
+    permuted: Vec<f64>,
+    update: Vec<f64>,
+}
+
+/// Makes `buf` hold a workspace of at least `req` (reallocating only to grow) and returns it.
+fn grow(buf: &mut Option<(StackReq, MemBuffer)>, req: StackReq) -> &mut MemBuffer {
+    let fits = buf
+        .as_ref()
+        .is_some_and(|(have, _)| have.size_bytes() >= req.size_bytes() && have.align_bytes() >= req.align_bytes());
+    if !fits {
+        *buf = Some((req, MemBuffer::new(req)));
+    }
+    &mut buf.as_mut().expect("just made").1
 }
 
 impl SparseCholesky {
@@ -57,7 +119,14 @@ impl SparseCholesky {
                 Self::symbolic_mat(a),
                 Side::Upper,
                 SymmetricOrdering::Amd,
-                CholeskySymbolicParams::default(),
+                CholeskySymbolicParams {
+                    supernodal_flop_ratio_threshold: match self.kind {
+                        FactorKind::Auto => SupernodalThreshold::AUTO,
+                        FactorKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+                        FactorKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+                    },
+                    ..Default::default()
+                },
             )
             .map_err(|e| match e {
                 faer::sparse::FaerError::OutOfMemory => CholeskyError::OutOfMemory(None),
@@ -83,6 +152,7 @@ impl SparseCholesky {
             self.symbolic_count += 1;
         }
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        self.factorization_count += 1;
         let mat = SparseColMatRef::new(Self::symbolic_mat(a), &a.values);
         let stack = MemStack::new(self.factor_buf.as_mut().expect("factor workspace"));
         match sym.factorize_numeric_llt(
@@ -106,6 +176,7 @@ impl SparseCholesky {
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
         assert!(self.factored, "solve without a factorisation");
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        self.solve_count += 1;
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let n = b.len();
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
@@ -121,12 +192,127 @@ impl SparseCholesky {
             return;
         }
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        self.solve_count += k as u64;
         let n = b.len() / k;
-        let req = sym.solve_in_place_scratch::<f64>(k, Par::Seq);
-        let mut buf = MemBuffer::new(req);
+        let buf = grow(&mut self.many_buf, sym.solve_in_place_scratch::<f64>(k, Par::Seq));
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let rhs = MatMut::from_column_major_slice_mut(b, n, k);
-        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut buf));
+        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+    }
+
+    /// The forward half of a solve for `k` right-hand sides stored column by column in
+    /// `b` (length `k x dim`): `b <- L^-1 P b`, with `A = P^T L L^T P`, so that
+    /// `B^T A^-1 B = Y^T Y` for `Y = L^-1 P B` (half the triangular work of solving
+    /// `A X = B` and one product). Rows come out in the factor's (permuted) order.
+    ///
+    /// Sparse right-hand sides are cheap: a column is zero above its first nonzero row, so
+    /// a supernodal factor works, supernode by supernode, on the columns that have started
+    /// by its last row only (the columns processed sorted by their first nonzero row); a
+    /// simplicial one skips every zero entry.
+    pub fn forward_solve_many_in_place(&mut self, b: &mut [f64], k: usize) {
+        assert!(self.factored, "solve without a factorisation");
+        let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
+        if k == 0 {
+            return;
+        }
+        self.solve_count += k as u64;
+        let supernodal = match sym.raw() {
+            SymbolicCholeskyRaw::Supernodal(supernodal) => supernodal,
+            SymbolicCholeskyRaw::Simplicial(simplicial) => {
+                // column by column, skipping the zeros of the sparse right-hand side (L is
+                // CSC with the diagonal first in each column)
+                let l = simplicial.factor();
+                let (col_ptr, row_idx) = (l.col_ptr(), l.row_idx());
+                let n = b.len() / k;
+                self.permuted.resize(n, 0.0);
+                for col in b.chunks_exact_mut(n) {
+                    let x = &mut self.permuted;
+                    match sym.perm() {
+                        Some(perm) => x.iter_mut().zip(perm.arrays().0).for_each(|(d, &f)| *d = col[f as usize]),
+                        None => x.copy_from_slice(col),
+                    }
+                    for j in 0..n {
+                        if x[j] == 0.0 {
+                            continue;
+                        }
+                        let (start, end) = (col_ptr[j] as usize, col_ptr[j + 1] as usize);
+                        let xj = x[j] / self.values[start];
+                        x[j] = xj;
+                        for (&i, &lij) in row_idx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
+                            x[i as usize] -= lij * xj;
+                        }
+                    }
+                    col.copy_from_slice(x);
+                }
+                return;
+            }
+        };
+        let n = b.len() / k;
+        // permuted rows, into the scratch copy; each column's first nonzero row
+        let x = &mut self.permuted;
+        x.clear();
+        x.resize(n * k, 0.0);
+        let mut first: Vec<(usize, usize)> = Vec::with_capacity(k);
+        for (c, col) in b.chunks_exact(n).enumerate() {
+            let dst = &mut x[c * n..(c + 1) * n];
+            match sym.perm() {
+                Some(perm) => dst.iter_mut().zip(perm.arrays().0).for_each(|(d, &f)| *d = col[f as usize]),
+                None => dst.copy_from_slice(col),
+            }
+            first.push((dst.iter().position(|&v| v != 0.0).unwrap_or(n), c));
+        }
+        first.sort_unstable();
+        // columns in that order
+        for (to, &(_, from)) in first.iter().enumerate() {
+            b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
+        }
+        let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, &self.values);
+        let mut rhs = MatMut::from_column_major_slice_mut(b, n, k);
+        let mut started = 0;
+        for s in 0..supernodal.n_supernodes() {
+            let node = llt.supernode(s);
+            let (ls, begin, pattern) = (node.val(), node.start(), node.pattern());
+            let size = ls.ncols();
+            while started < k && first[started].0 < begin + size {
+                started += 1;
+            }
+            if started == 0 {
+                continue;
+            }
+            let (top, bottom) = ls.split_at_row(size);
+            let mut x_top = rhs.rb_mut().subrows_mut(begin, size).subcols_mut(0, started);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(top, x_top.rb_mut(), Par::Seq);
+            if pattern.is_empty() {
+                continue;
+            }
+            self.update.resize(pattern.len() * started, 0.0);
+            let mut tmp = MatMut::from_column_major_slice_mut(&mut self.update, pattern.len(), started);
+            faer::linalg::matmul::matmul(tmp.rb_mut(), faer::Accum::Replace, bottom, x_top.rb(), 1.0, Par::Seq);
+            for j in 0..started {
+                for (idx, &i) in pattern.iter().enumerate() {
+                    rhs[(i as usize, j)] -= tmp[(idx, j)];
+                }
+            }
+        }
+        // back to the callers' column order
+        x[..n * k].copy_from_slice(b);
+        for (from, &(_, to)) in first.iter().enumerate() {
+            b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
+        }
+    }
+
+    /// Whether the factor is supernodal (its dense kernels are faer's matrix products).
+    pub fn is_supernodal(&self) -> bool {
+        matches!(&self.symbolic, Some((_, sym)) if matches!(sym.raw(), SymbolicCholeskyRaw::Supernodal(_)))
+    }
+
+    /// The work done so far.
+    pub fn counts(&self) -> SolverCounts {
+        SolverCounts {
+            symbolic_analyses: self.symbolic_count as u64,
+            factorizations: self.factorization_count,
+            solves: self.solve_count,
+        }
     }
 
     /// Bytes held by the numeric factor.
