@@ -513,18 +513,21 @@ fn sharp_edge_smooth() {
 fn sharp_edge_polygonal() {
     assert_ok_or_clean("edge", SurfaceModel::Polygonal, &sharp_edge(SurfaceModel::Polygonal));
 }
-/// Known failure (documents the current behaviour): with the MLS surface the block's
-/// vertices go through the walls and the floor near the concave corner (about 0.1 mm
-/// through the walls, 0.5 mm through the floor, up to 1 mm during the run) while the
-/// max_penetration stat stays within the tolerance: the stat measures phi, and the blended
-/// potential of two planes meeting at 90 degrees is positive behind each plane near the
-/// corner, so the constraint is satisfied by points that are geometrically inside.
+/// With the MLS surface alone the block's vertices went through the walls and the floor near
+/// the concave corner (about 0.1 mm through the walls, 0.5 mm through the floor, up to 1 mm
+/// during the run) while the phi-based stat read 0.9 tol: the blended potential of two planes
+/// meeting at 90 degrees is positive behind each plane near the crease. The polygonal guard
+/// row (added where phi exceeds the mesh distance by more than the tolerance) keeps them out,
+/// and the stat now measures against the mesh. Geometric check: min x, y, z of the block's
+/// vertices >= -tol on every committed step. Like the polygonal model (one distance row per
+/// point: at the crease its closest feature switches between walls), the run now ends in a
+/// clean SolverFailed at step 3 (the points still penetrate after 5 contact passes, world
+/// unchanged) instead of leaking silently; a row per nearby wall would let it rest.
 #[test]
-#[ignore = "known failure: smooth surface lets points through a concave corner (~1 mm) while the stat reports 0.9 tol"]
 fn corner_smooth() {
     let r = corner(SurfaceModel::Smooth);
-    assert!(r.failure.is_none() && !r.nan && r.max_pen_ratio <= 1.0001, "{}", r.outcome());
-    assert!(r.max_geo_ratio > 100.0, "fixed? {}", r.outcome());
+    assert_ok_or_clean("corner", SurfaceModel::Smooth, &r);
+    assert!(r.steps_ok >= 1 && r.max_geo_ratio <= 1.0001, "{}", r.outcome());
 }
 #[test]
 fn corner_polygonal() {

@@ -307,7 +307,7 @@ fn duplicated_triangles() {
         assert!(ContactSurface::new(&p, &same, &params).is_ok());
         let e = ContactSurface::new(&p, &opposite, &params).unwrap_err();
         assert_eq!(e.kind, ErrorKind::InvalidMesh);
-        assert!(e.message.contains("triangles 5 and 12"), "{}", e.message);
+        assert!(e.message().contains("triangles 5 and 12"), "{}", e.message());
     }
 }
 

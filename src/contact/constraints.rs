@@ -17,6 +17,9 @@ pub struct ContactRow {
     pub pair: u32,
     /// The contact point: a vertex of the pair's point body.
     pub point: u32,
+    /// A guard row: the signed distance to the mesh, added where the smooth surface is not
+    /// conservative (see `ContactSurface::guard_query`); else the surface's own potential.
+    pub guard: bool,
     /// phi - offset at the linearisation point (m).
     pub value: f64,
     /// grad phi at the point (d c / d x_point).
@@ -49,6 +52,8 @@ impl ContactSet {
 /// so their motion enters each row's constant. `margin[p]` inflates pair p's search
 /// radius by how far points and surface can approach each other in the step.
 /// Rows whose Jacobian touches no unknown are dropped. Each pair's surface is moved to `at`.
+/// A point of a smooth surface where the surface is not conservative by more than `tol_len`
+/// (m) gets a second, guard row on the distance to the mesh.
 pub fn linearize(
     pairs: &mut [ContactPair],
     bodies: &[Option<Body>],
@@ -56,6 +61,7 @@ pub fn linearize(
     at: &[Vec<Vec3>],
     end: &[Vec<Vec3>],
     margin: &[f64],
+    tol_len: f64,
 ) -> ContactSet {
     let mut set = ContactSet { rows: Vec::new(), linear: LinearConstraints::new() };
     for (p, pair) in pairs.iter_mut().enumerate() {
@@ -65,24 +71,34 @@ pub fn linearize(
         let surface = &pair.surface;
         let offset = pair.params.offset;
         let m = margin[p];
-        let row = |jac: &mut Vec<(u32, Vec3)>, &v: &u32| {
+        let row = |jac: &mut Vec<(u32, Vec3)>, &v: &u32| -> [Option<ContactRow>; 2] {
             let q = at[ps][v as usize];
-            let (phi, grad) = surface.query(&q, m, jac)?;
-            Some(ContactRow {
+            let Some((phi, grad)) = surface.query(&q, m, jac) else { return [None, None] };
+            let smooth = ContactRow {
                 pair: p as u32,
                 point: v,
+                guard: false,
                 value: phi - offset,
                 normal: grad,
                 surface_jacobian: jac.clone(),
-            })
+            };
+            let guard = surface.guard_query(&q, phi, m, tol_len, jac).map(|(d, grad)| ContactRow {
+                pair: p as u32,
+                point: v,
+                guard: true,
+                value: d - offset,
+                normal: grad,
+                surface_jacobian: jac.clone(),
+            });
+            [Some(smooth), guard]
         };
-        let rows: Vec<Option<ContactRow>> = if crate::parallel::inline() {
+        let rows: Vec<[Option<ContactRow>; 2]> = if crate::parallel::inline() {
             let mut jac = Vec::new();
             pair.points.iter().map(|v| row(&mut jac, v)).collect()
         } else {
             pair.points.par_iter().map_init(Vec::new, row).collect()
         };
-        for row in rows.into_iter().flatten() {
+        for row in rows.into_iter().flatten().flatten() {
             let mut constant = row.value;
             let mut entries: Vec<(u32, Vec3, Vec3)> = Vec::with_capacity(1 + row.surface_jacobian.len());
             let mut push = |slot: usize, v: u32, j: Vec3| {
@@ -108,34 +124,60 @@ pub fn linearize(
     set
 }
 
-/// The largest penetration max(0, offset - phi) over the contact points within reach of
-/// each surface at the configuration `at` (surfaces are moved there).
-pub fn max_penetration(pairs: &mut [ContactPair], at: &[Vec<Vec3>]) -> f64 {
-    let mut worst: f64 = 0.0;
+/// What the penetration check found at a configuration.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Penetration {
+    /// m: the largest `max(0, offset - d)` over every contact point of every pair, d the
+    /// signed distance to the surface mesh (angle-weighted pseudo-normal sign), whatever
+    /// the surface model, found by an unbounded search (a point that went through a body
+    /// counts, however deep). A point whose closest feature is an open edge or vertex of
+    /// the mesh does not count (it is beside an open sheet, not through it).
+    pub depth: f64,
+    /// Contact points deeper than the tolerance by that measure.
+    pub points_inside: u32,
+    /// m: what drives the outer contact passes: `depth`, or the largest
+    /// `max(0, offset - phi)` over the points within reach of the surface if larger (a row
+    /// of the surface's own potential that the linearisation left violated).
+    pub pass_depth: f64,
+}
+
+/// The penetration at the configuration `at` (surfaces are moved there); points deeper
+/// than `tol_len` (m) count as inside.
+pub fn penetration(pairs: &mut [ContactPair], at: &[Vec<Vec3>], tol_len: f64) -> Penetration {
+    // a NaN depth counts as infinitely deep, not as clear (f64::max would drop it)
+    let clean = |d: f64| if d.is_nan() { f64::INFINITY } else { d.max(0.0) };
+    let mut out = Penetration::default();
     for pair in pairs.iter_mut() {
         let (ss, ps) = (pair.surface_body.index as usize, pair.point_body.index as usize);
         pair.surface.update(&at[ss]);
         let surface = &pair.surface;
         let offset = pair.params.offset;
-        // a NaN potential counts as infinitely deep, not as clear (f64::max would drop it)
-        let depth = |&v: &u32| {
-            surface.potential_in_range(&at[ps][v as usize]).map_or(0.0, |phi| {
-                let d = offset - phi;
-                if d.is_nan() {
-                    f64::INFINITY
-                } else {
-                    d.max(0.0)
-                }
-            })
+        let depth = |&v: &u32| -> (f64, f64) {
+            let q = at[ps][v as usize];
+            let mesh = surface.mesh();
+            let geometric = match mesh.closest_point(&q) {
+                Some(c) if !(c.distance < 0.0 && mesh.on_boundary(&c)) => clean(offset - c.distance),
+                Some(_) => 0.0,
+                // no closest point: a mesh without triangles has no inside, unless q is NaN
+                None => clean(if q.iter().all(|c| c.is_finite()) { 0.0 } else { f64::NAN }),
+            };
+            let own = surface.potential_in_range(&q).map_or(0.0, |phi| clean(offset - phi));
+            (geometric, own)
         };
-        let w = if crate::parallel::inline() {
-            pair.points.iter().map(depth).fold(0.0f64, f64::max)
+        let depths: Vec<(f64, f64)> = if crate::parallel::inline() {
+            pair.points.iter().map(depth).collect()
         } else {
-            pair.points.par_iter().map(depth).reduce(|| 0.0, f64::max)
+            pair.points.par_iter().map(depth).collect()
         };
-        worst = worst.max(w);
+        for (g, own) in depths {
+            out.depth = out.depth.max(g);
+            out.pass_depth = out.pass_depth.max(g).max(own);
+            if g > tol_len {
+                out.points_inside += 1;
+            }
+        }
     }
-    worst
+    out
 }
 
 /// The largest gap between the linearised and the true constraint values at the
@@ -150,7 +192,7 @@ pub fn linearization_error(set: &ContactSet, pairs: &mut [ContactPair], at: &[Ve
     let gap = |(row, c): (&ContactRow, &f64)| {
         let pair = &pairs[row.pair as usize];
         let q = at[pair.point_body.index as usize][row.point as usize];
-        let (phi, _) = pair.surface.potential_gradient(&q);
+        let phi = pair.surface.row_potential(&q, row.guard);
         let e = (phi - pair.params.offset - c).abs();
         // NaN is the largest error, not none (f64::max would drop it)
         if e.is_nan() {
@@ -175,5 +217,75 @@ pub fn add_impulses(set: &ContactSet, pairs: &[ContactPair], lambda: &[f64], h: 
         for &(v, j) in &row.surface_jacobian {
             impulses[pair.surface_body.index as usize][v as usize] += r * j;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::BodyId;
+    use crate::contact::{ContactParams, ContactSurface, SurfaceModel};
+
+    /// A closed unit cube [0, 1]^3 of 12 triangles, outward normals.
+    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p: Vec<Vec3> =
+            (0..8).map(|i| Vec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+        (p, t)
+    }
+
+    /// The stat is not blind: points deep inside the cube (0.3 m from the nearest face, far
+    /// beyond the kernel radius of its local sample spacing, where phi is the background
+    /// potential) report exactly their distance to the mesh, with either model; a point
+    /// outside reports nothing. Known answer: the distance to the nearest face plane.
+    #[test]
+    fn penetration_is_measured_against_the_mesh() {
+        let (sp, st) = cube();
+        for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+            let params = ContactParams { surface, ..Default::default() };
+            let mut pairs = vec![ContactPair {
+                surface_body: BodyId { index: 0, generation: 0 },
+                point_body: BodyId { index: 1, generation: 0 },
+                params,
+                surface: ContactSurface::new(&sp, &st, &params).unwrap(),
+                points: vec![0, 1, 2],
+                memory: Default::default(),
+            }];
+            let points = vec![Vec3::new(0.5, 0.3, 0.45), Vec3::new(0.4, 0.5, 0.5), Vec3::new(2.0, 0.5, 0.5)];
+            let at = vec![sp.clone(), points];
+            let pen = penetration(&mut pairs, &at, 1e-6);
+            // depths: 0.3 m (face y = 0) and 0.4 m (face x = 0); the third point is outside
+            assert!((pen.depth - 0.4).abs() < 1e-12, "{surface:?}: {pen:?}");
+            assert_eq!(pen.points_inside, 2, "{surface:?}");
+            assert!(pen.pass_depth >= pen.depth);
+        }
+    }
+
+    /// A point below an open sheet, beside its open edge, is not through it; one under its
+    /// interior is.
+    #[test]
+    fn open_edges_do_not_count() {
+        let sp = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 1.0),
+        ];
+        let st = vec![[0, 1, 2], [2, 1, 3]];
+        let params = ContactParams { surface: SurfaceModel::Polygonal, ..Default::default() };
+        let mut pairs = vec![ContactPair {
+            surface_body: BodyId { index: 0, generation: 0 },
+            point_body: BodyId { index: 1, generation: 0 },
+            params,
+            surface: ContactSurface::new(&sp, &st, &params).unwrap(),
+            points: vec![0],
+            memory: Default::default(),
+        }];
+        // beside the edge x = 1 (closest feature: the open edge), below the plane
+        let at = vec![sp.clone(), vec![Vec3::new(1.5, -0.1, 0.5)]];
+        assert_eq!(penetration(&mut pairs, &at, 1e-6).depth, 0.0);
+        let at = vec![sp.clone(), vec![Vec3::new(0.5, -0.1, 0.5)]];
+        assert!((penetration(&mut pairs, &at, 1e-6).depth - 0.1).abs() < 1e-12);
     }
 }

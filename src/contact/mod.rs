@@ -99,11 +99,38 @@ impl ContactPair {
     }
 }
 
-/// One contact point's record from the last committed substep.
+/// One contact point's record from the last committed substep: its smooth (or polygonal)
+/// row and, for a smooth surface, its guard row (see [`ContactSurface::guard_query`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PointMemory {
-    /// The constraint's multiplier (N): the next solve's warm start (0 where the point was
-    /// not constrained).
+    pub row: RowMemory,
+    pub guard: RowMemory,
+}
+
+impl PointMemory {
+    /// The record of the row of this kind (`guard`: the guard row).
+    pub fn of(&self, guard: bool) -> &RowMemory {
+        if guard {
+            &self.guard
+        } else {
+            &self.row
+        }
+    }
+
+    pub fn of_mut(&mut self, guard: bool) -> &mut RowMemory {
+        if guard {
+            &mut self.guard
+        } else {
+            &mut self.row
+        }
+    }
+}
+
+/// What one row of a contact point left.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RowMemory {
+    /// The constraint's multiplier (N): the next solve's warm start (0 where the row did
+    /// not exist).
     pub multiplier: f64,
     /// The friction it carries into the next step, if it had friction.
     pub friction: Option<CarriedFriction>,

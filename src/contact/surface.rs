@@ -12,14 +12,15 @@ use crate::math::Vec3;
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum ContactSurface {
-    Smooth(ImplicitSurface),
+    /// The MLS surface, with the signed distance to the same mesh (moved with it) as its
+    /// guard: the smooth potential is conservative at convex edges (phi <= the polygonal
+    /// distance) but not at concave creases, where the guard adds a row (see
+    /// [`ContactSurface::guard_query`]) and the penetration stat measures against the mesh.
+    Smooth { surface: ImplicitSurface, guard: PolygonalSurface },
     /// Signed distance to the mesh; `range` plays the role of the kernel radius (points
     /// farther than it from the mesh are not constrained), so both models constrain the
     /// same points.
-    Polygonal {
-        surface: PolygonalSurface,
-        range: f64,
-    },
+    Polygonal { surface: PolygonalSurface, range: f64 },
 }
 
 impl ContactSurface {
@@ -68,7 +69,10 @@ impl ContactSurface {
             tolerance: params.kernel_tolerance,
         };
         Ok(match params.surface {
-            SurfaceModel::Smooth => ContactSurface::Smooth(ImplicitSurface::new(positions, triangles, kernel)),
+            SurfaceModel::Smooth => ContactSurface::Smooth {
+                surface: ImplicitSurface::new(positions, triangles, kernel),
+                guard: PolygonalSurface::new(positions, triangles),
+            },
             SurfaceModel::Polygonal => {
                 ContactSurface::Polygonal { range: radius, surface: PolygonalSurface::new(positions, triangles) }
             }
@@ -80,14 +84,17 @@ impl ContactSurface {
         // a step moves a surface to the same positions several times (linearisation,
         // penetration check, friction frames): rebuild the search structure only on change
         let current = match self {
-            ContactSurface::Smooth(s) => s.positions(),
+            ContactSurface::Smooth { surface, .. } => surface.positions(),
             ContactSurface::Polygonal { surface, .. } => surface.positions(),
         };
         if current == positions {
             return;
         }
         match self {
-            ContactSurface::Smooth(s) => s.update(positions),
+            ContactSurface::Smooth { surface, guard } => {
+                surface.update(positions);
+                guard.update(positions);
+            }
             ContactSurface::Polygonal { surface, .. } => surface.update(positions),
         }
     }
@@ -95,7 +102,7 @@ impl ContactSurface {
     /// The largest sample radius max R_s (m), or the polygonal range.
     pub fn radius(&self) -> f64 {
         match self {
-            ContactSurface::Smooth(s) => s.radius(),
+            ContactSurface::Smooth { surface, .. } => surface.radius(),
             ContactSurface::Polygonal { range, .. } => *range,
         }
     }
@@ -104,7 +111,7 @@ impl ContactSurface {
     /// d phi / d x_v of the surface vertices it depends on. Otherwise `None`.
     pub fn query(&self, q: &Vec3, margin: f64, jac: &mut Vec<(u32, Vec3)>) -> Option<(f64, Vec3)> {
         match self {
-            ContactSurface::Smooth(s) => {
+            ContactSurface::Smooth { surface: s, .. } => {
                 if !s.has_neighbours_within(q, margin) {
                     return None;
                 }
@@ -123,7 +130,7 @@ impl ContactSurface {
     /// is the signed distance to the mesh everywhere.
     pub fn potential_gradient(&self, q: &Vec3) -> (f64, Vec3) {
         match self {
-            ContactSurface::Smooth(s) => s.potential_gradient(q),
+            ContactSurface::Smooth { surface, .. } => surface.potential_gradient(q),
             ContactSurface::Polygonal { surface, .. } => surface.signed_distance_gradient(q),
         }
     }
@@ -131,8 +138,50 @@ impl ContactSurface {
     /// phi at q when q is within R of the surface (the points whose penetration counts).
     pub fn potential_in_range(&self, q: &Vec3) -> Option<f64> {
         match self {
-            ContactSurface::Smooth(s) => s.has_neighbours(q).then(|| s.potential(q)),
+            ContactSurface::Smooth { surface: s, .. } => s.has_neighbours(q).then(|| s.potential(q)),
             ContactSurface::Polygonal { surface, range } => surface.closest_point_within(q, *range).map(|c| c.distance),
+        }
+    }
+
+    /// The signed distance to the mesh, whatever the model (the polygonal surface itself,
+    /// or the smooth surface's guard).
+    pub fn mesh(&self) -> &PolygonalSurface {
+        match self {
+            ContactSurface::Smooth { guard, .. } => guard,
+            ContactSurface::Polygonal { surface, .. } => surface,
+        }
+    }
+
+    /// The guard row of a smooth surface at q, given the smooth potential `phi` there: when
+    /// the mesh's signed distance d is within reach (d < R + `margin`, searched within
+    /// R + `margin` of q) and the smooth surface is not conservative there
+    /// (phi - d > `tol_len`, a concave crease), (d, grad d) with `jac` set to d d / d x_v.
+    /// `None` otherwise, and always for the polygonal model (its row is the distance).
+    pub fn guard_query(
+        &self,
+        q: &Vec3,
+        phi: f64,
+        margin: f64,
+        tol_len: f64,
+        jac: &mut Vec<(u32, Vec3)>,
+    ) -> Option<(f64, Vec3)> {
+        let ContactSurface::Smooth { surface, guard } = self else { return None };
+        let c = guard.closest_point_within(q, surface.radius() + margin.max(0.0))?;
+        // a NaN phi adds the guard (the mesh distance is then the only sound row)
+        if phi - c.distance <= tol_len {
+            return None;
+        }
+        guard.closest_jacobian(&c, jac);
+        Some((c.distance, c.gradient))
+    }
+
+    /// The value of a row's potential at q: the smooth (or polygonal) phi, or for a guard
+    /// row the distance to the mesh.
+    pub fn row_potential(&self, q: &Vec3, guard: bool) -> f64 {
+        if guard {
+            self.mesh().signed_distance(q)
+        } else {
+            self.potential_gradient(q).0
         }
     }
 }

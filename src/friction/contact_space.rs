@@ -28,6 +28,8 @@ pub struct FrictionContact {
     pub pair: u32,
     /// The contact point (a vertex of the pair's point body).
     pub point: u32,
+    /// Of a guard row (the velocity map of the mesh's closest point).
+    pub guard: bool,
     /// Rows (n, t1, t2): world -> contact frame.
     pub frame: Mat3,
     /// Coulomb coefficient of its pair.
@@ -59,18 +61,19 @@ pub fn friction_contacts(
         if l <= threshold || pair.params.friction <= 0.0 {
             continue;
         }
-        if let Some(c) = velocity_map(pair, row.point, at, &mut weights) {
+        if let Some(c) = velocity_map(pair, row.point, row.guard, at, &mut weights) {
             out.push(FrictionContact { row: i as u32, pair: row.pair, mu: pair.params.friction, ..c });
         }
     }
     out
 }
 
-/// The frame and velocity map of contact point `point` of `pair` at `at`; `None` where
-/// the normal is undefined.
+/// The frame and velocity map of contact point `point` of `pair` at `at` (of its guard row:
+/// the polygonal map on the mesh); `None` where the normal is undefined.
 pub fn velocity_map(
     pair: &ContactPair,
     point: u32,
+    guard: bool,
     at: &[Vec<Vec3>],
     weights: &mut Vec<(u32, f64)>,
 ) -> Option<FrictionContact> {
@@ -78,7 +81,7 @@ pub fn velocity_map(
     let q = at[ps as usize][point as usize];
     let mut terms = vec![(ps, point, Mat3::identity())];
     let normal = match &pair.surface {
-        ContactSurface::Smooth(s) => {
+        ContactSurface::Smooth { surface: s, .. } if !guard => {
             let (_, g) = s.potential_gradient(&q);
             let n = g.try_normalize(1e-300)?;
             s.weights(&q, weights);
@@ -93,7 +96,8 @@ pub fn velocity_map(
             }
             n
         }
-        ContactSurface::Polygonal { surface, .. } => {
+        _ => {
+            let surface = pair.surface.mesh();
             let c = surface.closest_point(&q)?;
             terms.extend(surface.closest_weights(&c).map(|(v, beta)| (ss, v, Mat3::identity() * -beta)));
             c.gradient.try_normalize(1e-300)?
@@ -108,7 +112,7 @@ pub fn velocity_map(
             _ => merged.push(t),
         }
     }
-    Some(FrictionContact { row: 0, pair: 0, point, frame: contact_frame(&normal), mu: 0.0, terms: merged })
+    Some(FrictionContact { row: 0, pair: 0, point, guard, frame: contact_frame(&normal), mu: 0.0, terms: merged })
 }
 
 /// Relative velocities in the contact frames (3 per contact) from per-slot vertex velocities.

@@ -25,8 +25,8 @@ pub fn transported_forces(
     let mut weights = Vec::new();
     for (i, row) in set.rows.iter().enumerate() {
         let pair = &pairs[row.pair as usize];
-        let Some(carried) = pair.memory.get(&row.point).and_then(|m| m.friction) else { continue };
-        let Some(map) = velocity_map(pair, row.point, at, &mut weights) else { continue };
+        let Some(carried) = pair.memory.get(&row.point).and_then(|m| m.of(row.guard).friction) else { continue };
+        let Some(map) = velocity_map(pair, row.point, row.guard, at, &mut weights) else { continue };
         let n = map.frame.row(0).transpose();
         let mut f = minimal_rotation(&carried.normal, &n) * carried.force;
         f -= n * n.dot(&f); // round-off: keep it tangential

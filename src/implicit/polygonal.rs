@@ -119,6 +119,10 @@ pub struct PolygonalSurface {
     /// Per triangle: the edge index of edge k (corners k, k + 1).
     tri_edges: Vec<[u32; 3]>,
     edge_count: usize,
+    /// Per edge: shared by exactly one triangle (an open edge of the mesh).
+    boundary_edges: Vec<bool>,
+    /// Per vertex: on an open edge.
+    boundary_vertices: Vec<bool>,
     face_normals: Vec<Vec3>,
     edge_normals: Vec<Vec3>,
     vertex_normals: Vec<Vec3>,
@@ -141,12 +145,28 @@ impl PolygonalSurface {
                     *edges.entry(key).or_insert(next)
                 })
             })
-            .collect();
+            .collect::<Vec<[u32; 3]>>();
+        let mut uses = vec![0u32; edges.len()];
+        for e in tri_edges.iter().flatten() {
+            uses[*e as usize] += 1;
+        }
+        let boundary_edges: Vec<bool> = uses.iter().map(|&u| u == 1).collect();
+        let mut boundary_vertices = vec![false; positions.len()];
+        for (t, tri) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                if boundary_edges[tri_edges[t][k] as usize] {
+                    boundary_vertices[tri[k] as usize] = true;
+                    boundary_vertices[tri[(k + 1) % 3] as usize] = true;
+                }
+            }
+        }
         let mut me = PolygonalSurface {
             triangles: triangles.to_vec(),
             positions: Vec::new(),
             tri_edges,
             edge_count: edges.len(),
+            boundary_edges,
+            boundary_vertices,
             face_normals: Vec::new(),
             edge_normals: Vec::new(),
             vertex_normals: Vec::new(),
@@ -260,6 +280,17 @@ impl PolygonalSurface {
             }
         };
         Some(ClosestPoint { triangle: t, point, barycentric, feature, distance: sign * dist, gradient })
+    }
+
+    /// Whether a closest point lies on an open edge or vertex of the mesh (one shared by
+    /// a single triangle): a point there is beside an open sheet, not through it, so the
+    /// sign of its distance says nothing about an inside.
+    pub fn on_boundary(&self, c: &ClosestPoint) -> bool {
+        match c.feature {
+            Feature::Face => false,
+            Feature::Edge(k) => self.boundary_edges[self.tri_edges[c.triangle as usize][k as usize] as usize],
+            Feature::Vertex(k) => self.boundary_vertices[self.triangles[c.triangle as usize][k as usize] as usize],
+        }
     }
 
     /// The closest point of the mesh to q (unbounded search).

@@ -102,7 +102,7 @@ impl Substep<'_> {
         let mut r_old = vec![0.0; 3 * fc.len()];
         for (i, c) in fc.iter().enumerate() {
             r_old[3 * i] = h * self.lambda[c.row as usize];
-            if let Some(f) = self.forwarded.get(&(c.pair, c.point)) {
+            if let Some(f) = self.forwarded.get(&(c.pair, c.point, c.guard)) {
                 let local = c.frame * (f * h);
                 r_old[3 * i + 1] = local.y;
                 r_old[3 * i + 2] = local.z;
@@ -115,7 +115,8 @@ impl Substep<'_> {
         }
         let mu: Vec<f64> = fc.iter().map(|c| c.mu).collect();
         let settings = FrictionSettings { cone: self.frame.settings.friction_cone, ..Default::default() };
-        let r_new = crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message())?.impulses;
+        let r_new =
+            crate::friction::solve_tangential(&w, &b, &mu, &r_old, &settings).map_err(|e| e.message())?.impulses;
         Ok(FrictionOutcome { contacts: fc, r_old, r_new })
     }
 
@@ -137,16 +138,17 @@ impl Substep<'_> {
         for (node, &(s, v)) in dofs.vertex_of.iter().enumerate() {
             corrected[s as usize][v as usize] += Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
         }
-        let penetration = contact::constraints::max_penetration(self.contacts, &corrected);
+        let penetration = contact::constraints::penetration(self.contacts, &corrected, self.tol_len);
         self.report.friction_seconds += started.elapsed().as_secs_f64();
-        if penetration > self.tol_len {
+        if penetration.pass_depth > self.tol_len {
             return false;
         }
         self.config = corrected;
         for (node, &(s, v)) in dofs.vertex_of.iter().enumerate() {
             self.x[3 * node..3 * node + 3].copy_from_slice(self.config[s as usize][v as usize].as_slice());
         }
-        self.report.max_penetration = penetration;
+        self.report.max_penetration = penetration.depth;
+        self.report.points_inside = penetration.points_inside;
         true
     }
 
@@ -161,8 +163,12 @@ impl Substep<'_> {
 
 impl FrictionOutcome {
     /// The new friction as forces (world axes) by (pair, point).
-    fn forwarded(&self, h: f64) -> HashMap<(u32, u32), Vec3> {
-        self.contacts.iter().enumerate().map(|(i, c)| ((c.pair, c.point), self.tangential_force(i, h))).collect()
+    fn forwarded(&self, h: f64) -> HashMap<(u32, u32, bool), Vec3> {
+        self.contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| ((c.pair, c.point, c.guard), self.tangential_force(i, h)))
+            .collect()
     }
 
     /// Contact `i`'s new friction as a world-frame force (N): `F^T (0, r_T) / h`.
@@ -196,7 +202,7 @@ impl FrictionOutcome {
         contact_space::add_impulses(&self.contacts, &tangential, impulses);
         for (i, c) in self.contacts.iter().enumerate() {
             let carried = CarriedFriction { force: self.tangential_force(i, h), normal: c.frame.row(0).transpose() };
-            contacts[c.pair as usize].memory.entry(c.point).or_default().friction = Some(carried);
+            contacts[c.pair as usize].memory.entry(c.point).or_default().of_mut(c.guard).friction = Some(carried);
         }
     }
 }

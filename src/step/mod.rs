@@ -82,8 +82,13 @@ pub struct StepStats {
     /// bounding-box diagonal; converged means newton_step <= tolerance. (The C field
     /// `ScStepStats.residual`.)
     pub newton_step: f64,
-    /// m: max over constrained points of max(0, offset - phi), committed positions.
+    /// m: max over every contact point of every pair of max(0, offset - d), d the signed
+    /// distance to the surface mesh (pseudo-normal sign), committed positions, whatever
+    /// the surface model; points beside an open edge of a mesh do not count.
     pub max_penetration: f64,
+    /// Contact points deeper than the length tolerance by that measure, committed
+    /// positions (non-zero only when a step could not push every point out). Rust-side only.
+    pub points_inside: u32,
     /// Wall time of the last step, all attempts (s).
     pub seconds: f64,
     /// Of which the friction round (frames, Delassus, projections, corrector), committed
@@ -236,6 +241,7 @@ impl Stepper {
                 stats.newton_step = report.last_step / frame.scale;
                 stats.active_contacts = report.active_contacts;
                 stats.max_penetration = report.max_penetration;
+                stats.points_inside = report.points_inside;
                 stats.friction_seconds += report.friction_seconds;
                 Ok(())
             }

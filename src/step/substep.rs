@@ -22,8 +22,10 @@ pub(super) struct SubstepReport {
     /// Largest component of the last Newton step (m).
     pub last_step: f64,
     pub active_contacts: u32,
-    /// m, committed positions.
+    /// m, committed positions, against the mesh (see `contact::constraints::Penetration`).
     pub max_penetration: f64,
+    /// Contact points deeper than the tolerance, committed positions.
+    pub points_inside: u32,
     /// Wall time of the friction rounds and the corrector (s).
     pub friction_seconds: f64,
 }
@@ -94,7 +96,7 @@ pub(super) struct Substep<'a> {
     /// Whether any pair has friction.
     pub(super) has_friction: bool,
     /// Friction acting as a force in the solve (world axes, N) by (pair, point).
-    pub(super) forwarded: HashMap<(u32, u32), Vec3>,
+    pub(super) forwarded: HashMap<(u32, u32, bool), Vec3>,
     /// The unknowns: 3 per free node (m).
     pub(super) x: Vec<f64>,
     pub(super) report: SubstepReport,
@@ -182,6 +184,7 @@ impl<'a> Substep<'a> {
             &self.terms.x0,
             &self.config,
             &self.margins,
+            self.tol_len,
         );
         if asm.set_extra_stencils(self.set.stencils()) {
             self.work.matrix = asm.new_matrix();
@@ -194,7 +197,7 @@ impl<'a> Substep<'a> {
                 forwarding::transported_forces(&self.set, self.contacts, &self.terms.x0, &asm.dofs);
             for (row, f) in self.set.rows.iter().zip(per_row) {
                 if let Some(f) = f {
-                    self.forwarded.insert((row.pair, row.point), f);
+                    self.forwarded.insert((row.pair, row.point, row.guard), f);
                 }
             }
             add_node_forces(&mut self.terms.x_ref, &self.base_x_ref, &node_force, &asm.node_mass, h);
@@ -222,7 +225,7 @@ impl<'a> Substep<'a> {
             .set
             .rows
             .iter()
-            .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.multiplier))
+            .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.of(r.guard).multiplier))
             .collect();
     }
 
@@ -243,8 +246,10 @@ impl<'a> Substep<'a> {
                 break;
             }
             let tol_len = self.tol_len;
-            self.report.max_penetration = contact::constraints::max_penetration(self.contacts, &self.config);
-            let settled = self.report.max_penetration <= tol_len
+            let pen = contact::constraints::penetration(self.contacts, &self.config, tol_len);
+            self.report.max_penetration = pen.depth;
+            self.report.points_inside = pen.points_inside;
+            let settled = pen.pass_depth <= tol_len
                 && (!self.frame.settings.nonlinear_contact
                     || contact::constraints::linearization_error(&self.set, self.contacts, &self.config, &self.x)
                         <= tol_len);
@@ -252,14 +257,14 @@ impl<'a> Substep<'a> {
                 break;
             }
             if pass + 1 == MAX_CONTACT_PASSES {
-                if self.report.max_penetration > tol_len {
-                    let (depth, iterations) = (self.report.max_penetration, self.report.newton_iterations);
+                if pen.pass_depth > tol_len {
+                    let (depth, iterations) = (pen.pass_depth, self.report.newton_iterations);
                     return Err(SubstepFailure::Penetration { depth, iterations });
                 }
                 break; // feasible; the nonlinear variant's linearisation is as good as it gets
             }
-            let previous: HashMap<(u32, u32), f64> =
-                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point), l)).collect();
+            let previous: HashMap<(u32, u32, bool), f64> =
+                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point, r.guard), l)).collect();
             let asm = &mut self.work.assembly;
             self.set = contact::constraints::linearize(
                 self.contacts,
@@ -268,9 +273,14 @@ impl<'a> Substep<'a> {
                 &self.config,
                 &self.config,
                 &self.margins,
+                self.tol_len,
             );
-            self.lambda =
-                self.set.rows.iter().map(|r| previous.get(&(r.pair, r.point)).copied().unwrap_or(0.0)).collect();
+            self.lambda = self
+                .set
+                .rows
+                .iter()
+                .map(|r| previous.get(&(r.pair, r.point, r.guard)).copied().unwrap_or(0.0))
+                .collect();
             if asm.set_extra_stencils(self.set.stencils()) {
                 self.work.matrix = asm.new_matrix();
             }
@@ -328,7 +338,7 @@ impl<'a> Substep<'a> {
             c.forget();
         }
         for (r, &l) in set.rows.iter().zip(&lambda) {
-            contacts[r.pair as usize].memory.entry(r.point).or_default().multiplier = l;
+            contacts[r.pair as usize].memory.entry(r.point).or_default().of_mut(r.guard).multiplier = l;
         }
         // impulses: the normal ones of the solve, plus friction (the tangential projection
         // keeps the normal impulses, so friction adds tangential ones only)
