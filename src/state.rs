@@ -14,7 +14,7 @@
 //! | 4 + 4 | body slots, contact pairs |
 //! | 8 | payload bytes |
 //! | 8 | FNV-1a 64 checksum of the header bytes before it and the payload |
-//! | payload | gravity; step stats; per live body: positions, velocities, contact impulses, external forces, animated list and targets; per pair: the contact memory by ascending point (warm-start multiplier, carried friction) |
+//! | payload | gravity; step stats (with the points inside); per live body: positions, velocities, contact impulses, external forces, animated list and targets; per pair: the contact memory by ascending point, each point's own row, then its `GUARD_SLOTS` guard rows: warm-start multiplier, carried friction |
 //!
 //! What is not state and not saved: the mesh, materials and contact parameters (fixed by
 //! the calls that built the world, which the fingerprint identifies) and the step's scratch
@@ -23,7 +23,7 @@
 use std::collections::HashMap;
 
 use crate::body::{Animated, BodyKind};
-use crate::contact::{CarriedFriction, PointMemory};
+use crate::contact::{CarriedFriction, PointMemory, RowMemory, GUARD_SLOTS};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::step::StepStats;
@@ -31,8 +31,9 @@ use crate::world::World;
 
 /// The first 8 bytes of every state buffer.
 pub const MAGIC: [u8; 8] = *b"SCSTATE\0";
-/// The version of the byte layout below; bumped whenever it changes.
-pub const FORMAT_VERSION: u32 = 1;
+/// The version of the byte layout below; bumped whenever it changes (2: each contact point
+/// carries its guard rows and the stats the points inside).
+pub const FORMAT_VERSION: u32 = 2;
 /// Bytes of the header (everything before the payload).
 pub const HEADER_BYTES: usize = 8 + 4 + 8 + 8 + 4 + 4 + 8 + 8;
 /// Offset of the checksum in the header (it covers every byte except its own 8).
@@ -135,6 +136,7 @@ pub fn save(world: &World) -> Vec<u8> {
     p.u32(s.newton_iterations);
     p.u32(s.substeps);
     p.u32(s.active_contacts);
+    p.u32(s.points_inside);
     for v in [s.newton_step, s.max_penetration, s.seconds, s.friction_seconds] {
         p.f64(v);
     }
@@ -160,13 +162,15 @@ pub fn save(world: &World) -> Vec<u8> {
         p.u32(points.len() as u32);
         for (&point, m) in points {
             p.u32(point);
-            p.f64(m.multiplier);
-            match &m.friction {
-                None => p.u8(0),
-                Some(f) => {
-                    p.u8(1);
-                    p.vec3(&f.force);
-                    p.vec3(&f.normal);
+            for row in m.rows() {
+                p.f64(row.multiplier);
+                match &row.friction {
+                    None => p.u8(0),
+                    Some(f) => {
+                        p.u8(1);
+                        p.vec3(&f.force);
+                        p.vec3(&f.normal);
+                    }
                 }
             }
         }
@@ -338,6 +342,7 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
         newton_iterations: r.u32()?,
         substeps: r.u32()?,
         active_contacts: r.u32()?,
+        points_inside: r.u32()?,
         newton_step: r.f64()?,
         max_penetration: r.f64()?,
         seconds: r.f64()?,
@@ -381,17 +386,22 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
                 return Err(corrupted(format!("contact pair {i}: point {point} out of order or range")));
             }
             last = Some(point);
-            let multiplier = r.f64()?;
-            if !multiplier.is_finite() {
-                return Err(corrupted(format!("contact pair {i}: multiplier {multiplier} at point {point}")));
+            let mut rows = [RowMemory::default(); 1 + GUARD_SLOTS];
+            for (slot, row) in rows.iter_mut().enumerate() {
+                let kind = if slot == 0 { String::new() } else { format!("guard {slot} ") };
+                let multiplier = r.f64()?;
+                if !multiplier.is_finite() {
+                    return Err(corrupted(format!("contact pair {i}: {kind}multiplier {multiplier} at point {point}")));
+                }
+                let friction = if r.flag("friction")? {
+                    let f = r.points(2, &format!("contact pair {i} point {point} {kind}friction"))?;
+                    Some(CarriedFriction { force: f[0], normal: f[1] })
+                } else {
+                    None
+                };
+                *row = RowMemory { multiplier, friction };
             }
-            let friction = if r.flag("friction")? {
-                let f = r.points(2, &format!("contact pair {i} point {point} friction"))?;
-                Some(CarriedFriction { force: f[0], normal: f[1] })
-            } else {
-                None
-            };
-            m.insert(point, PointMemory { multiplier, friction });
+            m.insert(point, PointMemory { row: rows[0], guards: [rows[1], rows[2], rows[3]] });
         }
         memory.push(m);
     }

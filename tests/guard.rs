@@ -1,7 +1,10 @@
 //! Issue 9 phase 2: no contact point goes through the geometry, whichever surface model, and
 //! the `max_penetration` stat measures depth against the mesh (not phi, which is blind beyond
-//! the kernel radius). Scenes: stacks of coarse boxes at four stiffnesses, a non-manifold
-//! ground (fin + duplicated triangle), and a point placed deep inside a body.
+//! the kernel radius). Scenes: stacks of coarse boxes at E 1e5..1e9 (on old main a box was
+//! launched and fell through the stack within 0.5 s with the smooth surface), and a
+//! non-manifold ground (a vertical fin on a shared edge and a duplicated triangle: on old
+//! main a resting box sank 9 cm into it). Each test runs in a few seconds in release; the
+//! 1000-step stack runs are `#[ignore]`d (`cargo test --release --test guard -- --ignored`).
 
 mod common;
 use smoothcontact::contact::{ContactParams, SurfaceModel};
@@ -94,10 +97,14 @@ struct StackRun {
     steps: usize,
     /// Largest interface penetration over tol_len (barycentric check, both directions).
     depth_ratio: f64,
-    /// Largest gap at an interface (m).
+    /// Largest interface penetration (m).
+    depth: f64,
+    /// Largest gap at an interface (m) over the last `settle` steps: all points, and only
+    /// the points off the lower box's edges (interior vertices of the faces).
     gap: f64,
-    /// Largest vertex speed (m/s).
-    speed: f64,
+    gap_interior: f64,
+    /// Largest vertex speed (m/s) over the last step.
+    final_speed: f64,
     /// Lowest vertex y (m).
     min_y: f64,
     /// Largest max_penetration stat over tol_len.
@@ -105,14 +112,23 @@ struct StackRun {
     error: Option<String>,
 }
 
-fn run_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize) -> StackRun {
+/// Steps the stack `steps` times at `dt`; gaps are judged over the last `settle` steps (the
+/// boxes start in touch, at their rest shapes, and sag by their weight first).
+fn run_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize, dt: f64, settle: usize) -> StackRun {
     let (mut w, ground, b) = stack(surface, youngs_modulus);
     let bottoms: Vec<Vec<usize>> = (0..3).map(|k| vertices_at_y(&w, b[k], k as f64 * BOX)).collect();
     let tops: Vec<Vec<usize>> = (0..3).map(|k| vertices_at_y(&w, b[k], (k + 1) as f64 * BOX)).collect();
+    // the bottom face's middle vertex (x = z = BOX / 2): over the interior of the face
+    // below, more than a local spacing from its edges
+    let middle = |w: &World, id: BodyId, pts: &[usize]| -> Vec<usize> {
+        let p = w.positions(id).unwrap();
+        pts.iter().copied().filter(|&i| (p[i].x - BOX / 2.0).abs() < 1e-9 && (p[i].z - BOX / 2.0).abs() < 1e-9).collect()
+    };
+    let mids: Vec<Vec<usize>> = (0..3).map(|k| middle(&w, b[k], &bottoms[k])).collect();
     let mut r = StackRun { min_y: f64::INFINITY, ..Default::default() };
-    for _ in 0..steps {
+    for step in 0..steps {
         let tol = tol_len(&w, &b);
-        if let Err(e) = w.step(1.0 / 60.0) {
+        if let Err(e) = w.step(dt) {
             r.error = Some(e.message());
             break;
         }
@@ -122,66 +138,180 @@ fn run_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize) -> StackR
         // (upper points below the lower's upward faces) and each box's bottom over the
         // lower's top vertices (lower points above the upper's downward faces)
         let (mut depth, mut gap) = depth_and_gap(&w, ground, 1.0, b[0], &bottoms[0]);
+        let mut gap_interior = depth_and_gap(&w, ground, 1.0, b[0], &mids[0]).1;
         for k in 0..2 {
             let (d, g) = depth_and_gap(&w, b[k], 1.0, b[k + 1], &bottoms[k + 1]);
             let (d2, _) = depth_and_gap(&w, b[k + 1], -1.0, b[k], &tops[k]);
             depth = depth.max(d).max(d2);
             gap = gap.max(g);
+            gap_interior = gap_interior.max(depth_and_gap(&w, b[k], 1.0, b[k + 1], &mids[k + 1]).1);
         }
+        r.depth = r.depth.max(depth);
         r.depth_ratio = r.depth_ratio.max(depth / tol);
-        r.gap = r.gap.max(gap);
+        if step + settle >= steps {
+            r.gap = r.gap.max(gap);
+            r.gap_interior = r.gap_interior.max(gap_interior);
+        }
+        r.final_speed = 0.0;
         for &id in &b {
             for (p, v) in w.positions(id).unwrap().iter().zip(w.velocities(id).unwrap()) {
                 r.min_y = r.min_y.min(p.y);
-                r.speed = r.speed.max(if v.norm().is_nan() { f64::INFINITY } else { v.norm() });
+                r.final_speed = r.final_speed.max(if v.norm().is_nan() { f64::INFINITY } else { v.norm() });
             }
         }
     }
-    eprintln!("GUARD | stack {surface:?} E {youngs_modulus:.0e} | {r:?}");
+    eprintln!("GUARD | stack {surface:?} E {youngs_modulus:.0e} | {steps} steps of {dt} s | {r:?}");
     r
 }
 
-/// The judgement of a stack run. Interfaces: the barycentric depth within the length
-/// tolerance (1.0001: the stat's own rounding). Gap: the smooth surface rounds a convex edge
-/// within about one local sample spacing, so the top box's corner and edge vertices, which
-/// sit over the lower box's rounded edges, may be held off by up to the rounding depth; the
-/// bound is a quarter of a cell (cells are BOX / 2), far below the issue's 6 mm report
-/// and far above the polygonal model's tolerance-sized gaps. Speed: resting boxes move by
-/// settling only; 0.05 m/s is about the speed of a free fall of 0.1 mm, far below a launch.
-/// No vertex below the ground by more than the tolerance.
-fn assert_stack(surface: SurfaceModel, youngs_modulus: f64) {
-    let steps = 1000;
-    let r = run_stack(surface, youngs_modulus, steps);
+/// The judgement of a stack run, for `steps` steps of dt 0.01 s (gaps over the last half).
+/// - Every step Ok.
+/// - Interfaces: no vertex of a box through the face of its neighbour by more than the
+///   length tolerance (tol x the stack's diagonal, 3.3e-7 m; 1.0001: the ratio's rounding),
+///   by the barycentric check against the deformed faces, not the solver's own measure;
+///   and the penetration stat within the same bound.
+/// - Gaps, settled: the middle vertex of each bottom face (over the interior of the face
+///   below, where the smooth surface is exact) within 1e-4 m of it (the barrier's rest
+///   gap is at the tolerance scale; on old main E 1e5 rested with a 6 mm gap). Every
+///   vertex, including the edges and corners that sit over the lower box's rounded convex
+///   edges, within 1 mm: the smooth surface rounds a convex edge within about one local
+///   spacing (here the spacing cap, a box's diagonal / 32 = 5.4 mm), and the rounding's
+///   depth is a fraction of it.
+/// - Speed at the end below 0.01 m/s (a launch is metres per second; a free fall of 5 um
+///   reaches 0.01 m/s).
+/// - No vertex below the ground by more than the tolerance (a box that fell through the
+///   stack ends metres down).
+fn assert_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize) {
+    let r = run_stack(surface, youngs_modulus, steps, 0.01, steps / 2);
     let label = format!("{surface:?} E {youngs_modulus:e}: {r:?}");
     assert!(r.error.is_none() && r.steps == steps, "{label}");
     assert!(r.depth_ratio <= 1.0001, "interface penetration {label}");
     assert!(r.stat_ratio <= 1.0001, "stat {label}");
-    assert!(r.gap <= 0.25 * BOX / 2.0, "gap {label}");
-    assert!(r.speed <= 0.05, "launched {label}");
-    assert!(r.min_y >= -0.01 * BOX, "fell through {label}");
+    assert!(r.gap_interior <= 1e-4, "interior gap {label}");
+    assert!(r.gap <= 1e-3, "gap {label}");
+    assert!(r.final_speed <= 0.01, "still moving {label}");
+    assert!(r.min_y >= -1e-6, "fell through {label}");
 }
+
+/// 150 steps of 0.01 s: 1.5 s, three times as long as old main needed to launch a box and
+/// let it fall through the stack.
+const STACK_STEPS: usize = 150;
 
 #[test]
 fn stack_smooth_e1e5() {
-    assert_stack(SurfaceModel::Smooth, 1e5);
+    assert_stack(SurfaceModel::Smooth, 1e5, STACK_STEPS);
 }
 #[test]
 fn stack_smooth_e1e6() {
-    assert_stack(SurfaceModel::Smooth, 1e6);
+    assert_stack(SurfaceModel::Smooth, 1e6, STACK_STEPS);
+}
+#[test]
+fn stack_smooth_e1e7() {
+    assert_stack(SurfaceModel::Smooth, 1e7, STACK_STEPS);
 }
 #[test]
 fn stack_smooth_e1e8() {
-    assert_stack(SurfaceModel::Smooth, 1e8);
+    assert_stack(SurfaceModel::Smooth, 1e8, STACK_STEPS);
 }
 #[test]
 fn stack_smooth_e1e9() {
-    assert_stack(SurfaceModel::Smooth, 1e9);
+    assert_stack(SurfaceModel::Smooth, 1e9, STACK_STEPS);
 }
 #[test]
-fn stack_polygonal_e1e6() {
-    assert_stack(SurfaceModel::Polygonal, 1e6);
+fn stack_polygonal_e1e5() {
+    assert_stack(SurfaceModel::Polygonal, 1e5, STACK_STEPS);
 }
 #[test]
 fn stack_polygonal_e1e9() {
-    assert_stack(SurfaceModel::Polygonal, 1e9);
+    assert_stack(SurfaceModel::Polygonal, 1e9, STACK_STEPS);
+}
+
+/// The issue's "stay there for 1000 steps", at its stiffness extremes and both models.
+/// Slow (about a minute each in release):
+/// `cargo test --release --test guard -- --ignored --nocapture`.
+#[test]
+#[ignore = "slow: 1000 steps per stiffness; run with --ignored"]
+fn stack_1000_steps() {
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        for e in [1e5, 1e9] {
+            assert_stack(surface, e, 1000);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// A non-manifold ground
+
+/// A 1 m ground of 2 triangles (y = 0, normal +y, the diagonal from (-0.5, -0.5) to
+/// (0.5, 0.5) in x-z shared), a vertical fin standing on that diagonal (a third triangle on
+/// the same edge: a non-manifold edge; apex 0.2 m up; its front faces z > x) and triangle 0
+/// given a second time (same vertices, same order, as exports that merge meshes leave
+/// them). Returns (positions, triangles).
+fn fin_ground() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let p = vec![
+        Vec3::new(-0.5, 0.0, -0.5),
+        Vec3::new(0.5, 0.0, -0.5),
+        Vec3::new(0.5, 0.0, 0.5),
+        Vec3::new(-0.5, 0.0, 0.5),
+        Vec3::new(0.0, 0.2, 0.0),
+    ];
+    // [0, 2, 1] covers x > z, [0, 3, 2] covers z > x; both (v - v0) x (w - v0) = +y
+    (p, vec![[0, 2, 1], [0, 3, 2], [0, 2, 4], [0, 2, 1]])
+}
+
+/// Two 0.1 m boxes (3x3x3 cells, E 1e5) resting on the fin ground, one on each side of the
+/// fin with its nearest corner 3.5 cm from it (within the fin's kernel reach): the one at
+/// x > z behind the fin and over the duplicated triangle, the other in front of it. 100 steps
+/// of 0.01 s from rest at y = 0. Judged geometrically: every bottom vertex within the
+/// length tolerance of the plane y = 0 from below (no sinking; the tolerance is 1e-6 x the
+/// boxes' diagonal) and within 1e-4 m above it (resting, not held off; the ground is a plane
+/// under the boxes, where the smooth surface is exact), and the boxes not pushed sideways
+/// by the fin (mean x, z drift below 1e-4 m).
+fn fin_ground_rest(surface: SurfaceModel) {
+    let mut w = World::new(settings()).unwrap();
+    let (gp, gt) = fin_ground();
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let mut boxes = Vec::new();
+    for lo in [Vec3::new(0.05, 0.0, -0.1), Vec3::new(-0.1, 0.0, 0.05)] {
+        let (p, t) = box_tets(lo, lo + Vec3::new(BOX, BOX, BOX), [3, 3, 3]);
+        let id = w.add_solid(&SolidParams::default(), p, t).unwrap();
+        w.add_contact(ground, id, &ContactParams { surface, ..Default::default() }).unwrap();
+        boxes.push(id);
+    }
+    let mean_xz = |w: &World, id: BodyId| {
+        let p = w.positions(id).unwrap();
+        p.iter().fold(Vec3::zeros(), |a, q| a + Vec3::new(q.x, 0.0, q.z)) / p.len() as f64
+    };
+    let start: Vec<Vec3> = boxes.iter().map(|&id| mean_xz(&w, id)).collect();
+    let bottoms: Vec<Vec<usize>> = boxes.iter().map(|&id| vertices_at_y(&w, id, 0.0)).collect();
+    let tol = tol_len(&w, &boxes);
+    let (mut sink, mut lift, mut drift, mut stat): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0);
+    for step in 0..100 {
+        if let Err(e) = w.step(0.01) {
+            panic!("{surface:?}: step {step}: {}", e.message());
+        }
+        stat = stat.max(w.step_stats().max_penetration);
+        for (k, &id) in boxes.iter().enumerate() {
+            let p = w.positions(id).unwrap();
+            for &i in &bottoms[k] {
+                sink = sink.max(-p[i].y);
+                lift = lift.max(p[i].y);
+            }
+            drift = drift.max((mean_xz(&w, id) - start[k]).norm());
+        }
+    }
+    eprintln!("GUARD | fin ground {surface:?} | sink {sink:.2e} m (tol {tol:.2e}), lift {lift:.2e} m, drift {drift:.2e} m, stat {stat:.2e} m");
+    assert!(sink <= 1.0001 * tol, "{surface:?}: a box sank {sink:e} m");
+    assert!(stat <= 1.0001 * tol, "{surface:?}: max_penetration {stat:e} m");
+    assert!(lift <= 1e-4, "{surface:?}: a box is held {lift:e} m above the ground");
+    assert!(drift <= 1e-4, "{surface:?}: a box was pushed {drift:e} m sideways");
+}
+
+#[test]
+fn fin_ground_smooth() {
+    fin_ground_rest(SurfaceModel::Smooth);
+}
+#[test]
+fn fin_ground_polygonal() {
+    fin_ground_rest(SurfaceModel::Polygonal);
 }

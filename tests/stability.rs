@@ -516,18 +516,17 @@ fn sharp_edge_polygonal() {
 /// With the MLS surface alone the block's vertices went through the walls and the floor near
 /// the concave corner (about 0.1 mm through the walls, 0.5 mm through the floor, up to 1 mm
 /// during the run) while the phi-based stat read 0.9 tol: the blended potential of two planes
-/// meeting at 90 degrees is positive behind each plane near the crease. The polygonal guard
-/// row (added where phi exceeds the mesh distance by more than the tolerance) keeps them out,
-/// and the stat now measures against the mesh. Geometric check: min x, y, z of the block's
-/// vertices >= -tol on every committed step. Like the polygonal model (one distance row per
-/// point: at the crease its closest feature switches between walls), the run now ends in a
-/// clean SolverFailed at step 3 (the points still penetrate after 5 contact passes, world
-/// unchanged) instead of leaking silently; a row per nearby wall would let it rest.
+/// meeting at 90 degrees is positive behind each plane near the crease. The guard rows
+/// (`ContactSurface::guard_rows`: the distance to the mesh, and to each further face group
+/// within reach, where phi exceeds it) keep every wall's constraint at once, and the stat
+/// measures against the mesh. With a single closest-feature guard row the run ended in a
+/// clean SolverFailed at step 3 (the closest wall switched between contact passes). Judged:
+/// all 40 steps ok, geometric min x, y, z of the block's vertices >= -tol on every step
+/// (measured: 0 below, final gap to the walls 4e-8 m).
 #[test]
 fn corner_smooth() {
     let r = corner(SurfaceModel::Smooth);
-    assert_ok_or_clean("corner", SurfaceModel::Smooth, &r);
-    assert!(r.steps_ok >= 1 && r.max_geo_ratio <= 1.0001, "{}", r.outcome());
+    assert_ok("corner", SurfaceModel::Smooth, &r, 40);
 }
 #[test]
 fn corner_polygonal() {

@@ -2,9 +2,12 @@
 //! within reach of the surface, `c_i = phi(x_lin) - offset + J_i (x - x_lin) >= 0`, with
 //! J_i coupling the point's node and the nodes of the surface vertices around it.
 
+use std::collections::HashSet;
+
 use rayon::prelude::*;
 
-use super::ContactPair;
+use super::surface::GuardRow;
+use super::{ContactPair, RowKind};
 use crate::body::Body;
 use crate::math::Vec3;
 use crate::solver::interior_point::LinearConstraints;
@@ -17,9 +20,10 @@ pub struct ContactRow {
     pub pair: u32,
     /// The contact point: a vertex of the pair's point body.
     pub point: u32,
-    /// A guard row: the signed distance to the mesh, added where the smooth surface is not
-    /// conservative (see `ContactSurface::guard_query`); else the surface's own potential.
-    pub guard: bool,
+    /// The surface's own potential, or a guard row on the distance to the mesh (or to one
+    /// of its face groups), added where the smooth surface is not conservative (see
+    /// `ContactSurface::guard_rows`).
+    pub kind: RowKind,
     /// phi - offset at the linearisation point (m).
     pub value: f64,
     /// grad phi at the point (d c / d x_point).
@@ -53,7 +57,11 @@ impl ContactSet {
 /// radius by how far points and surface can approach each other in the step.
 /// Rows whose Jacobian touches no unknown are dropped. Each pair's surface is moved to `at`.
 /// A point of a smooth surface where the surface is not conservative by more than `tol_len`
-/// (m) gets a second, guard row on the distance to the mesh.
+/// (m) gets guard rows on the distance to the mesh (`ContactSurface::guard_rows`); so does,
+/// within reach, a point that had guard rows before: in `guarded` (pair, point), the previous
+/// pass's, or with a guard multiplier in the pair's memory, the previous step's. (Otherwise
+/// a row added at one pass, which moved its point out to where phi reads conservative,
+/// would be dropped at the next and let the point back in.)
 pub fn linearize(
     pairs: &mut [ContactPair],
     bodies: &[Option<Body>],
@@ -62,6 +70,7 @@ pub fn linearize(
     end: &[Vec<Vec3>],
     margin: &[f64],
     tol_len: f64,
+    guarded: &HashSet<(u32, u32)>,
 ) -> ContactSet {
     let mut set = ContactSet { rows: Vec::new(), linear: LinearConstraints::new() };
     for (p, pair) in pairs.iter_mut().enumerate() {
@@ -69,36 +78,41 @@ pub fn linearize(
         debug_assert!(bodies[ss].is_some() && bodies[ps].is_some());
         pair.surface.update(&at[ss]);
         let surface = &pair.surface;
+        let memory = &pair.memory;
         let offset = pair.params.offset;
         let m = margin[p];
-        let row = |jac: &mut Vec<(u32, Vec3)>, &v: &u32| -> [Option<ContactRow>; 2] {
+        let rows_of = |(jac, guards): &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), &v: &u32| -> Vec<ContactRow> {
             let q = at[ps][v as usize];
-            let Some((phi, grad)) = surface.query(&q, m, jac) else { return [None, None] };
-            let smooth = ContactRow {
+            let Some((phi, grad)) = surface.query(&q, m, jac) else { return Vec::new() };
+            let mut rows = vec![ContactRow {
                 pair: p as u32,
                 point: v,
-                guard: false,
+                kind: RowKind::Own,
                 value: phi - offset,
                 normal: grad,
                 surface_jacobian: jac.clone(),
-            };
-            let guard = surface.guard_query(&q, phi, m, tol_len, jac).map(|(d, grad)| ContactRow {
+            }];
+            guards.clear();
+            let sticky = guarded.contains(&(p as u32, v))
+                || memory.get(&v).is_some_and(|m| m.guards.iter().any(|g| g.multiplier > 0.0));
+            surface.guard_rows(&q, phi, m, tol_len, sticky, guards);
+            rows.extend(guards.drain(..).map(|g| ContactRow {
                 pair: p as u32,
                 point: v,
-                guard: true,
-                value: d - offset,
-                normal: grad,
-                surface_jacobian: jac.clone(),
-            });
-            [Some(smooth), guard]
+                kind: g.kind,
+                value: g.distance - offset,
+                normal: g.gradient,
+                surface_jacobian: g.jacobian,
+            }));
+            rows
         };
-        let rows: Vec<[Option<ContactRow>; 2]> = if crate::parallel::inline() {
-            let mut jac = Vec::new();
-            pair.points.iter().map(|v| row(&mut jac, v)).collect()
+        let rows: Vec<Vec<ContactRow>> = if crate::parallel::inline() {
+            let mut scratch = (Vec::new(), Vec::new());
+            pair.points.iter().map(|v| rows_of(&mut scratch, v)).collect()
         } else {
-            pair.points.par_iter().map_init(Vec::new, row).collect()
+            pair.points.par_iter().map_init(|| (Vec::new(), Vec::new()), rows_of).collect()
         };
-        for row in rows.into_iter().flatten().flatten() {
+        for row in rows.into_iter().flatten() {
             let mut constant = row.value;
             let mut entries: Vec<(u32, Vec3, Vec3)> = Vec::with_capacity(1 + row.surface_jacobian.len());
             let mut push = |slot: usize, v: u32, j: Vec3| {
@@ -192,7 +206,7 @@ pub fn linearization_error(set: &ContactSet, pairs: &mut [ContactPair], at: &[Ve
     let gap = |(row, c): (&ContactRow, &f64)| {
         let pair = &pairs[row.pair as usize];
         let q = at[pair.point_body.index as usize][row.point as usize];
-        let phi = pair.surface.row_potential(&q, row.guard);
+        let phi = pair.surface.row_potential(&q, row.kind);
         let e = (phi - pair.params.offset - c).abs();
         // NaN is the largest error, not none (f64::max would drop it)
         if e.is_nan() {

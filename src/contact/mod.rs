@@ -7,7 +7,7 @@ pub mod constraints;
 pub mod surface;
 
 pub use constraints::{ContactRow, ContactSet};
-pub use surface::ContactSurface;
+pub use surface::{ContactSurface, GuardRow, GROUP_COS};
 
 use std::collections::HashMap;
 
@@ -99,30 +99,61 @@ impl ContactPair {
     }
 }
 
-/// One contact point's record from the last committed substep: its smooth (or polygonal)
-/// row and, for a smooth surface, its guard row (see [`ContactSurface::guard_query`]).
+/// Guard rows a contact point of a smooth surface can have: one on the distance to the
+/// whole mesh and one per further face group (see [`ContactSurface::guard_rows`]).
+pub const GUARD_SLOTS: usize = 3;
+
+/// Which function a contact row constrains to `>= offset`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RowKind {
+    /// The pair surface's own potential (the smooth phi, or the polygonal distance).
+    Own,
+    /// A guard of a smooth surface: the signed distance to the whole mesh (closest feature).
+    Guard,
+    /// A guard of a smooth surface: the signed distance to the mesh's triangles whose unit
+    /// normal is within the group angle of `normal` (their closest point; `slot` 1 or 2
+    /// in the order the groups were found, nearest first).
+    Group { slot: u8, normal: Vec3 },
+}
+
+impl RowKind {
+    /// 0 for the own row, 1 + the guard slot for a guard row: the row's memory slot.
+    pub fn slot(&self) -> u8 {
+        match self {
+            RowKind::Own => 0,
+            RowKind::Guard => 1,
+            RowKind::Group { slot, .. } => 1 + slot,
+        }
+    }
+}
+
+/// One contact point's record from the last committed substep: its own row and, for a
+/// smooth surface, its guard rows (see [`ContactSurface::guard_rows`]), by slot.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PointMemory {
     pub row: RowMemory,
-    pub guard: RowMemory,
+    pub guards: [RowMemory; GUARD_SLOTS],
 }
 
 impl PointMemory {
-    /// The record of the row of this kind (`guard`: the guard row).
-    pub fn of(&self, guard: bool) -> &RowMemory {
-        if guard {
-            &self.guard
-        } else {
-            &self.row
+    /// The record of the row of this kind (by its slot).
+    pub fn of(&self, kind: RowKind) -> &RowMemory {
+        match kind.slot() {
+            0 => &self.row,
+            s => &self.guards[s as usize - 1],
         }
     }
 
-    pub fn of_mut(&mut self, guard: bool) -> &mut RowMemory {
-        if guard {
-            &mut self.guard
-        } else {
-            &mut self.row
+    pub fn of_mut(&mut self, kind: RowKind) -> &mut RowMemory {
+        match kind.slot() {
+            0 => &mut self.row,
+            s => &mut self.guards[s as usize - 1],
         }
+    }
+
+    /// Every row's record: the own row first, then the guard slots.
+    pub fn rows(&self) -> impl Iterator<Item = &RowMemory> {
+        std::iter::once(&self.row).chain(self.guards.iter())
     }
 }
 

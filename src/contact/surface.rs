@@ -1,8 +1,9 @@
 //! The potential of one contact pair's surface: smooth (MLS) or polygonal, behind one
 //! interface that the constraint assembly uses.
 
-use super::{ContactParams, SurfaceModel};
+use super::{ContactParams, RowKind, SurfaceModel, GUARD_SLOTS};
 use crate::error::{Error, Result};
+use crate::implicit::polygonal::ClosestPoint;
 use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface};
 use crate::math::Vec3;
 
@@ -15,7 +16,7 @@ pub enum ContactSurface {
     /// The MLS surface, with the signed distance to the same mesh (moved with it) as its
     /// guard: the smooth potential is conservative at convex edges (phi <= the polygonal
     /// distance) but not at concave creases, where the guard adds a row (see
-    /// [`ContactSurface::guard_query`]) and the penetration stat measures against the mesh.
+    /// [`ContactSurface::guard_rows`]) and the penetration stat measures against the mesh.
     Smooth { surface: ImplicitSurface, guard: PolygonalSurface },
     /// Signed distance to the mesh; `range` plays the role of the kernel radius (points
     /// farther than it from the mesh are not constrained), so both models constrain the
@@ -152,36 +153,100 @@ impl ContactSurface {
         }
     }
 
-    /// The guard row of a smooth surface at q, given the smooth potential `phi` there: when
-    /// the mesh's signed distance d is within reach (d < R + `margin`, searched within
-    /// R + `margin` of q) and the smooth surface is not conservative there
-    /// (phi - d > `tol_len`, a concave crease), (d, grad d) with `jac` set to d d / d x_v.
-    /// `None` otherwise, and always for the polygonal model (its row is the distance).
-    pub fn guard_query(
-        &self,
-        q: &Vec3,
-        phi: f64,
-        margin: f64,
-        tol_len: f64,
-        jac: &mut Vec<(u32, Vec3)>,
-    ) -> Option<(f64, Vec3)> {
-        let ContactSurface::Smooth { surface, guard } = self else { return None };
-        let c = guard.closest_point_within(q, surface.radius() + margin.max(0.0))?;
+    /// The guard rows of a smooth surface at q, given the smooth potential `phi` there,
+    /// appended to `out`. The MLS blend is conservative at convex edges (phi <= the mesh
+    /// distance) but not at concave creases and corners, where phi stays positive behind
+    /// each face near the crease. So, within reach of q (R + `margin`):
+    /// - the distance d to the whole mesh (closest feature, pseudo-normal sign) where
+    ///   phi - d > `tol_len` ([`RowKind::Guard`]);
+    /// - then, up to [`GUARD_SLOTS`] - 1 times, the closest triangle whose normal is farther
+    ///   than the group angle from every group found so far starts a group (its normal);
+    ///   the distance to the group's triangles (normal within the group angle of it) is a
+    ///   row where phi exceeds it by more than `tol_len` and the group's closest feature is
+    ///   surrounded by the group's triangles (not its border or an open edge, where its
+    ///   sign would say nothing) ([`RowKind::Group`]).
+    ///
+    /// At a concave corner every wall gets its row, whichever is closest. `sticky`: add
+    /// every row whose feature qualifies, conservative or not (a point that had guard rows).
+    /// Nothing for the polygonal model (its own row is the distance).
+    pub fn guard_rows(&self, q: &Vec3, phi: f64, margin: f64, tol_len: f64, sticky: bool, out: &mut Vec<GuardRow>) {
+        let ContactSurface::Smooth { surface, guard } = self else { return };
+        let reach = surface.radius() + margin.max(0.0);
+        let Some(c0) = guard.closest_point_within(q, reach) else { return };
         // a NaN phi adds the guard (the mesh distance is then the only sound row)
-        if phi - c.distance <= tol_len {
-            return None;
+        let not_conservative = |d: f64| sticky || !(phi - d <= tol_len);
+        if not_conservative(c0.distance) {
+            out.push(GuardRow::new(guard, RowKind::Guard, &c0));
         }
-        guard.closest_jacobian(&c, jac);
-        Some((c.distance, c.gradient))
+        let mut normals = [Vec3::zeros(); GUARD_SLOTS];
+        normals[0] = guard.face_normal(c0.triangle);
+        for slot in 1..GUARD_SLOTS {
+            let known = &normals[..slot];
+            let new_group = |t: u32| {
+                let n = guard.face_normal(t);
+                n != Vec3::zeros() && known.iter().all(|m| n.dot(m) < GROUP_COS)
+            };
+            let Some(first) = guard.closest_point_where(q, reach, new_group) else { break };
+            let normal = guard.face_normal(first.triangle);
+            normals[slot] = normal;
+            let kind = RowKind::Group { slot: slot as u8, normal };
+            let Some(c) = self.group_closest(q, reach, &normal) else { continue };
+            if guard.feature_among(&c, |t| in_group(guard, t, &normal)) && not_conservative(c.distance) {
+                out.push(GuardRow::new(guard, kind, &c));
+            }
+        }
+    }
+
+    /// The closest point of the group of triangles within the group angle of `normal`.
+    fn group_closest(&self, q: &Vec3, reach: f64, normal: &Vec3) -> Option<ClosestPoint> {
+        let mesh = self.mesh();
+        mesh.closest_point_where(q, reach, |t| in_group(mesh, t, normal))
+    }
+
+    /// The closest point that a guard row of this kind measures from (unbounded search);
+    /// `None` for an own row or an empty mesh.
+    pub fn row_closest(&self, q: &Vec3, kind: RowKind) -> Option<ClosestPoint> {
+        match kind {
+            RowKind::Own => None,
+            RowKind::Guard => self.mesh().closest_point(q),
+            RowKind::Group { normal, .. } => self.group_closest(q, f64::INFINITY, &normal),
+        }
     }
 
     /// The value of a row's potential at q: the smooth (or polygonal) phi, or for a guard
-    /// row the distance to the mesh.
-    pub fn row_potential(&self, q: &Vec3, guard: bool) -> f64 {
-        if guard {
-            self.mesh().signed_distance(q)
-        } else {
-            self.potential_gradient(q).0
+    /// row its distance to the mesh (or to its group).
+    pub fn row_potential(&self, q: &Vec3, kind: RowKind) -> f64 {
+        match kind {
+            RowKind::Own => self.potential_gradient(q).0,
+            _ => self.row_closest(q, kind).map_or(f64::INFINITY, |c| c.distance),
         }
+    }
+}
+
+/// Triangles whose normals are within this cosine (30 degrees) of each other belong to one
+/// face group of the guard: the walls of a concave corner are separate groups; the facets of
+/// a finely tessellated curve next to each other are one.
+pub const GROUP_COS: f64 = 0.866;
+
+fn in_group(mesh: &PolygonalSurface, t: u32, normal: &Vec3) -> bool {
+    mesh.face_normal(t).dot(normal) >= GROUP_COS
+}
+
+/// One guard row at the linearisation point.
+#[derive(Clone, Debug)]
+pub struct GuardRow {
+    pub kind: RowKind,
+    /// Signed distance (m) and its unit gradient in q.
+    pub distance: f64,
+    pub gradient: Vec3,
+    /// d distance / d x_v of the mesh vertices, sorted by vertex.
+    pub jacobian: Vec<(u32, Vec3)>,
+}
+
+impl GuardRow {
+    fn new(mesh: &PolygonalSurface, kind: RowKind, c: &ClosestPoint) -> GuardRow {
+        let mut jacobian = Vec::with_capacity(3);
+        mesh.closest_jacobian(c, &mut jacobian);
+        GuardRow { kind, distance: c.distance, gradient: c.gradient, jacobian }
     }
 }

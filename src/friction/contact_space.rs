@@ -12,7 +12,7 @@
 //! the relative velocity is `v_rel = v_point - u(x)`. For the polygonal baseline,
 //! u is the barycentric interpolation on the closest triangle.
 
-use crate::contact::{ContactPair, ContactSet, ContactSurface};
+use crate::contact::{ContactPair, ContactSet, ContactSurface, RowKind};
 use crate::math::{Mat3, Vec3};
 use crate::system::{DofMap, NO_NODE};
 
@@ -28,8 +28,8 @@ pub struct FrictionContact {
     pub pair: u32,
     /// The contact point (a vertex of the pair's point body).
     pub point: u32,
-    /// Of a guard row (the velocity map of the mesh's closest point).
-    pub guard: bool,
+    /// The kind of its row (a guard row: the velocity map of the mesh's closest point).
+    pub kind: RowKind,
     /// Rows (n, t1, t2): world -> contact frame.
     pub frame: Mat3,
     /// Coulomb coefficient of its pair.
@@ -61,7 +61,7 @@ pub fn friction_contacts(
         if l <= threshold || pair.params.friction <= 0.0 {
             continue;
         }
-        if let Some(c) = velocity_map(pair, row.point, row.guard, at, &mut weights) {
+        if let Some(c) = velocity_map(pair, row.point, row.kind, at, &mut weights) {
             out.push(FrictionContact { row: i as u32, pair: row.pair, mu: pair.params.friction, ..c });
         }
     }
@@ -73,7 +73,7 @@ pub fn friction_contacts(
 pub fn velocity_map(
     pair: &ContactPair,
     point: u32,
-    guard: bool,
+    kind: RowKind,
     at: &[Vec<Vec3>],
     weights: &mut Vec<(u32, f64)>,
 ) -> Option<FrictionContact> {
@@ -81,7 +81,7 @@ pub fn velocity_map(
     let q = at[ps as usize][point as usize];
     let mut terms = vec![(ps, point, Mat3::identity())];
     let normal = match &pair.surface {
-        ContactSurface::Smooth { surface: s, .. } if !guard => {
+        ContactSurface::Smooth { surface: s, .. } if kind == RowKind::Own => {
             let (_, g) = s.potential_gradient(&q);
             let n = g.try_normalize(1e-300)?;
             s.weights(&q, weights);
@@ -98,7 +98,10 @@ pub fn velocity_map(
         }
         _ => {
             let surface = pair.surface.mesh();
-            let c = surface.closest_point(&q)?;
+            let c = match kind {
+                RowKind::Own => surface.closest_point(&q)?,
+                _ => pair.surface.row_closest(&q, kind)?,
+            };
             terms.extend(surface.closest_weights(&c).map(|(v, beta)| (ss, v, Mat3::identity() * -beta)));
             c.gradient.try_normalize(1e-300)?
         }
@@ -112,7 +115,7 @@ pub fn velocity_map(
             _ => merged.push(t),
         }
     }
-    Some(FrictionContact { row: 0, pair: 0, point, guard, frame: contact_frame(&normal), mu: 0.0, terms: merged })
+    Some(FrictionContact { row: 0, pair: 0, point, kind, frame: contact_frame(&normal), mu: 0.0, terms: merged })
 }
 
 /// Relative velocities in the contact frames (3 per contact) from per-slot vertex velocities.

@@ -4,7 +4,7 @@
 //! friction round then removes it again (`b = v - W r_fwd`) and the corrector applies the
 //! difference, so the net friction impulse of a step is exactly the one it solved for.
 
-use crate::contact::{ContactPair, ContactSet};
+use crate::contact::{ContactPair, ContactSet, RowKind, GROUP_COS};
 use crate::math::Vec3;
 use crate::system::{DofMap, NO_NODE};
 
@@ -25,9 +25,13 @@ pub fn transported_forces(
     let mut weights = Vec::new();
     for (i, row) in set.rows.iter().enumerate() {
         let pair = &pairs[row.pair as usize];
-        let Some(carried) = pair.memory.get(&row.point).and_then(|m| m.of(row.guard).friction) else { continue };
-        let Some(map) = velocity_map(pair, row.point, row.guard, at, &mut weights) else { continue };
+        let Some(carried) = pair.memory.get(&row.point).and_then(|m| m.of(row.kind).friction) else { continue };
+        let Some(map) = velocity_map(pair, row.point, row.kind, at, &mut weights) else { continue };
         let n = map.frame.row(0).transpose();
+        // a guard slot may now hold another face group than the one its friction came from
+        if row.kind != RowKind::Own && carried.normal.dot(&n) < GROUP_COS {
+            continue;
+        }
         let mut f = minimal_rotation(&carried.normal, &n) * carried.force;
         f -= n * n.dot(&f); // round-off: keep it tangential
         per_row[i] = Some(f);

@@ -97,6 +97,25 @@ pub fn closest_point_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec
     (pt, bary, f)
 }
 
+/// Incidence lists in compressed rows: for `count` items and (item, triangle) pairs,
+/// (start, triangles) with item i's triangles at `triangles[start[i]..start[i + 1]]`.
+fn incidence(count: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; count + 1];
+    for (i, _) in pairs.clone() {
+        start[i as usize + 1] += 1;
+    }
+    for i in 0..count {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut tris = vec![0u32; start[count] as usize];
+    for (i, t) in pairs {
+        tris[fill[i as usize] as usize] = t;
+        fill[i as usize] += 1;
+    }
+    (start, tris)
+}
+
 /// The result of a closest-point query.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosestPoint {
@@ -123,6 +142,12 @@ pub struct PolygonalSurface {
     boundary_edges: Vec<bool>,
     /// Per vertex: on an open edge.
     boundary_vertices: Vec<bool>,
+    /// The triangles of edge e are `edge_tris[edge_start[e]..edge_start[e + 1]]`.
+    edge_start: Vec<u32>,
+    edge_tris: Vec<u32>,
+    /// The triangles of vertex v are `vertex_tris[vertex_start[v]..vertex_start[v + 1]]`.
+    vertex_start: Vec<u32>,
+    vertex_tris: Vec<u32>,
     face_normals: Vec<Vec3>,
     edge_normals: Vec<Vec3>,
     vertex_normals: Vec<Vec3>,
@@ -160,6 +185,9 @@ impl PolygonalSurface {
                 }
             }
         }
+        let (edge_start, edge_tris) = incidence(edges.len(), tri_edges.iter().enumerate().flat_map(|(t, es)| es.map(|e| (e, t as u32))));
+        let (vertex_start, vertex_tris) =
+            incidence(positions.len(), triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))));
         let mut me = PolygonalSurface {
             triangles: triangles.to_vec(),
             positions: Vec::new(),
@@ -167,6 +195,10 @@ impl PolygonalSurface {
             edge_count: edges.len(),
             boundary_edges,
             boundary_vertices,
+            edge_start,
+            edge_tris,
+            vertex_start,
+            vertex_tris,
             face_normals: Vec::new(),
             edge_normals: Vec::new(),
             vertex_normals: Vec::new(),
@@ -255,10 +287,20 @@ impl PolygonalSurface {
     /// than `max_distance` (pass `f64::INFINITY` for an unbounded search). `None` when there
     /// is none (or the mesh has no triangles).
     pub fn closest_point_within(&self, q: &Vec3, max_distance: f64) -> Option<ClosestPoint> {
+        self.closest_point_where(q, max_distance, |_| true)
+    }
+
+    /// As [`closest_point_within`](Self::closest_point_within), among the triangles `t` with
+    /// `keep(t)` only (the sign still from the whole mesh's pseudo-normal of the feature).
+    pub fn closest_point_where(&self, q: &Vec3, max_distance: f64, keep: impl Fn(u32) -> bool) -> Option<ClosestPoint> {
         let corners = |t: u32| self.triangles[t as usize].map(|i| self.positions[i as usize]);
         let bound2 = if max_distance.is_finite() { max_distance * max_distance } else { f64::INFINITY };
         let leaf = &self.leaf_corners[..];
+        let prims = self.bvh.prims();
         let (slot, _) = self.bvh.nearest_slot(q, bound2, |slot| {
+            if !keep(prims[slot]) {
+                return f64::INFINITY;
+            }
             let [a, b, c] = &leaf[slot];
             (q - closest_point_on_triangle(q, a, b, c).0).norm_squared()
         })?;
@@ -291,6 +333,30 @@ impl PolygonalSurface {
             Feature::Edge(k) => self.boundary_edges[self.tri_edges[c.triangle as usize][k as usize] as usize],
             Feature::Vertex(k) => self.boundary_vertices[self.triangles[c.triangle as usize][k as usize] as usize],
         }
+    }
+
+    /// Whether every triangle around a closest point's feature passes `keep` and the feature
+    /// is not on an open edge: then its pseudo-normal, so the distance's sign, is that of the
+    /// kept triangles alone. (A face: its own triangle.)
+    pub fn feature_among(&self, c: &ClosestPoint, keep: impl Fn(u32) -> bool) -> bool {
+        let t = c.triangle as usize;
+        let around = match c.feature {
+            Feature::Face => return keep(c.triangle),
+            Feature::Edge(k) => {
+                let e = self.tri_edges[t][k as usize] as usize;
+                &self.edge_tris[self.edge_start[e] as usize..self.edge_start[e + 1] as usize]
+            }
+            Feature::Vertex(k) => {
+                let v = self.triangles[t][k as usize] as usize;
+                &self.vertex_tris[self.vertex_start[v] as usize..self.vertex_start[v + 1] as usize]
+            }
+        };
+        !self.on_boundary(c) && around.iter().all(|&u| keep(u))
+    }
+
+    /// The unit normal of triangle t (zero for a triangle without area).
+    pub fn face_normal(&self, t: u32) -> Vec3 {
+        self.face_normals[t as usize]
     }
 
     /// The closest point of the mesh to q (unbounded search).

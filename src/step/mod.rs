@@ -396,14 +396,17 @@ fn check_representable(bodies: &[Option<Body>], contacts: &[ContactPair], dt: f6
     }
     for (p, pair) in contacts.iter().enumerate() {
         for (point, m) in &pair.memory {
-            let force = m.friction.map_or(Vec3::zeros(), |f| f.force);
-            if !(fits(m.multiplier) && force.iter().all(|&c| fits(c))) {
-                return Err(Error::solver_failed(format!(
-                    "the step of dt = {dt:e} s would leave contact pair {p} point {point} with multiplier {:e} N and \
-                     friction force {:e} N, beyond float range; the world is unchanged",
-                    m.multiplier,
-                    force.norm()
-                )));
+            for (slot, row) in m.rows().enumerate() {
+                let kind = if slot == 0 { String::new() } else { format!("guard {slot} ") };
+                let force = row.friction.map_or(Vec3::zeros(), |f| f.force);
+                if !(fits(row.multiplier) && force.iter().all(|&c| fits(c))) {
+                    return Err(Error::solver_failed(format!(
+                        "the step of dt = {dt:e} s would leave contact pair {p} point {point} with {kind}multiplier \
+                         {:e} N and {kind}friction force {:e} N, beyond float range; the world is unchanged",
+                        row.multiplier,
+                        force.norm()
+                    )));
+                }
             }
         }
     }

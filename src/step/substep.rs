@@ -2,14 +2,14 @@
 //! prescribe, inertial target, linearise contacts, solve with contact passes, friction
 //! rounds (`friction_round.rs`), commit.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 use super::friction_round::{FrictionOutcome, FrictionRound};
 use super::start;
 use super::{describe, Scene, Snapshot, Span, StepFrame, Workspace, MAX_CONTACT_PASSES, NEGLIGIBLE_MULTIPLIER};
 use crate::body::{Body, BodyKind};
-use crate::contact::{self, ContactPair, ContactSet};
+use crate::contact::{self, ContactPair, ContactSet, RowKind};
 use crate::friction::forwarding;
 use crate::math::Vec3;
 use crate::solver::interior_point::{minimize_constrained, Constraints, InteriorPointSettings};
@@ -104,7 +104,7 @@ pub(super) struct Substep<'a> {
     /// Whether any pair has friction.
     pub(super) has_friction: bool,
     /// Friction acting as a force in the solve (world axes, N) by (pair, point).
-    pub(super) forwarded: HashMap<(u32, u32, bool), Vec3>,
+    pub(super) forwarded: HashMap<(u32, u32, u8), Vec3>,
     /// The unknowns: 3 per free node (m).
     pub(super) x: Vec<f64>,
     pub(super) report: SubstepReport,
@@ -196,6 +196,7 @@ impl<'a> Substep<'a> {
             &self.config,
             &self.margins,
             self.tol_len,
+            &HashSet::new(),
         );
         if asm.set_extra_stencils(self.set.stencils()) {
             self.work.matrix = asm.new_matrix();
@@ -208,7 +209,7 @@ impl<'a> Substep<'a> {
                 forwarding::transported_forces(&self.set, self.contacts, &self.terms.x0, &asm.dofs);
             for (row, f) in self.set.rows.iter().zip(per_row) {
                 if let Some(f) = f {
-                    self.forwarded.insert((row.pair, row.point, row.guard), f);
+                    self.forwarded.insert((row.pair, row.point, row.kind.slot()), f);
                 }
             }
             add_node_forces(&mut self.terms.x_ref, &self.base_x_ref, &node_force, &asm.node_mass, h);
@@ -231,7 +232,7 @@ impl<'a> Substep<'a> {
             .set
             .rows
             .iter()
-            .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.of(r.guard).multiplier))
+            .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.of(r.kind).multiplier))
             .collect();
     }
 
@@ -269,8 +270,10 @@ impl<'a> Substep<'a> {
                 }
                 break; // feasible; the nonlinear variant's linearisation is as good as it gets
             }
-            let previous: HashMap<(u32, u32, bool), f64> =
-                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point, r.guard), l)).collect();
+            let previous: HashMap<(u32, u32, u8), f64> =
+                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point, r.kind.slot()), l)).collect();
+            let guarded: HashSet<(u32, u32)> =
+                self.set.rows.iter().filter(|r| r.kind != RowKind::Own).map(|r| (r.pair, r.point)).collect();
             let asm = &mut self.work.assembly;
             self.set = contact::constraints::linearize(
                 self.contacts,
@@ -280,12 +283,13 @@ impl<'a> Substep<'a> {
                 &self.config,
                 &self.margins,
                 self.tol_len,
+                &guarded,
             );
             self.lambda = self
                 .set
                 .rows
                 .iter()
-                .map(|r| previous.get(&(r.pair, r.point, r.guard)).copied().unwrap_or(0.0))
+                .map(|r| previous.get(&(r.pair, r.point, r.kind.slot())).copied().unwrap_or(0.0))
                 .collect();
             if asm.set_extra_stencils(self.set.stencils()) {
                 self.work.matrix = asm.new_matrix();
@@ -347,7 +351,7 @@ impl<'a> Substep<'a> {
             c.forget();
         }
         for (r, &l) in set.rows.iter().zip(&lambda) {
-            contacts[r.pair as usize].memory.entry(r.point).or_default().of_mut(r.guard).multiplier = l;
+            contacts[r.pair as usize].memory.entry(r.point).or_default().of_mut(r.kind).multiplier = l;
         }
         // impulses: the normal ones of the solve, plus friction (the tangential projection
         // keeps the normal impulses, so friction adds tangential ones only)
