@@ -119,7 +119,9 @@ typedef struct ScStepStats {
    */
   double residual;
   /**
-   * Metres: max over constrained points of max(0, offset - phi), committed positions.
+   * Metres: max over every contact point of every pair of max(0, offset - d), d the
+   * signed distance to the surface body's mesh (whatever the surface model, however
+   * deep), committed positions; points beside an open edge of a mesh do not count.
    */
   double max_penetration;
   /**

@@ -437,3 +437,47 @@ pub fn restore(world: &mut World, bytes: &[u8]) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::SolidParams;
+    use crate::contact::ContactParams;
+    use crate::mesh::generate::{box_tets, ground_grid};
+    use crate::world::WorldSettings;
+
+    fn world() -> World {
+        let mut w = World::new(WorldSettings::default()).unwrap();
+        let (gp, gt) = ground_grid(0.0, 0.0, 0.5, 0.0, 2);
+        let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [1, 1, 1]);
+        let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+        w.add_contact(ground, block, &ContactParams::default()).unwrap();
+        w
+    }
+
+    /// Every row of a point's memory (its own and each guard slot, multiplier and carried
+    /// friction) and the points-inside stat survive a save and a restore into a twin
+    /// exactly (the memory maps compare equal, and the twin saves the same bytes).
+    #[test]
+    fn every_row_of_the_contact_memory_round_trips() {
+        let mut w = world();
+        let row = |k: f64, friction: bool| RowMemory {
+            multiplier: 0.5 + k,
+            friction: friction.then(|| CarriedFriction {
+                force: Vec3::new(k, -2.0 * k, 0.25),
+                normal: Vec3::new(0.0, 1.0, k * 1e-3).normalize(),
+            }),
+        };
+        let m = PointMemory { row: row(1.0, true), guards: [row(2.0, false), row(3.0, true), row(4.0, true)] };
+        w.contacts[0].memory.insert(3, m);
+        w.contacts[0].memory.insert(1, PointMemory { row: row(5.0, false), ..Default::default() });
+        w.stats.points_inside = 7;
+        let bytes = save(&w);
+        let mut twin = world();
+        restore(&mut twin, &bytes).unwrap();
+        assert_eq!(twin.contacts[0].memory, w.contacts[0].memory);
+        assert_eq!(twin.stats.points_inside, 7);
+        assert_eq!(save(&twin), bytes);
+    }
+}

@@ -54,13 +54,13 @@ fn animate(s: &mut Scene, k: usize) {
 /// The saved state with the two wall-time stats and the checksum zeroed: everything else
 /// must be bitwise equal between two runs of the same step. Offsets from the layout table
 /// in `smoothcontact::state`: the checksum is header bytes 44..52; the payload (from 52)
-/// starts with gravity (24 bytes), 3 u32 stats (12), newton_step and max_penetration (16),
+/// starts with gravity (24 bytes), 4 u32 stats (16), newton_step and max_penetration (16),
 /// then seconds and friction_seconds (16).
 fn comparable(w: &World) -> Vec<u8> {
     let mut b = w.save_state();
     assert_eq!(smoothcontact::state::HEADER_BYTES, 52);
     b[44..52].fill(0);
-    b[104..120].fill(0);
+    b[108..124].fill(0);
     b
 }
 
@@ -196,7 +196,7 @@ fn foreign_truncated_and_corrupted_buffers_are_refused_and_change_nothing() {
     }
     // a forged buffer with a right checksum but a NaN position is still refused
     let mut nan = good.clone();
-    nan[52 + 24 + 12 + 32..52 + 24 + 12 + 32 + 8].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
+    nan[52 + 24 + 16 + 32..52 + 24 + 16 + 32 + 8].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
     reseal(&mut nan);
     refuse(&mut s.w, &nan, "not finite");
     assert!(s.w.restore_state(&good).is_ok(), "the good buffer still restores");

@@ -83,7 +83,9 @@ pub struct ScStepStats {
     pub active_contacts: u32,
     /// Dimensionless; converged means residual <= tolerance.
     pub residual: f64,
-    /// Metres: max over constrained points of max(0, offset - phi), committed positions.
+    /// Metres: max over every contact point of every pair of max(0, offset - d), d the
+    /// signed distance to the surface body's mesh (whatever the surface model, however
+    /// deep), committed positions; points beside an open edge of a mesh do not count.
     pub max_penetration: f64,
     /// Wall time of the last step (s), all attempts.
     pub seconds: f64,
