@@ -305,7 +305,7 @@ fn large_dt_stick(surface: SurfaceModel) {
     let (r, v) = large_dt_incline(surface, 20.0);
     print("2b large dt 1/24 s, 20 deg mu 0.5 (stick)", surface, &r, &format!("; final mean speed {v:.2e} m/s"));
     assert_ok("large dt stick", surface, &r, 24);
-    // Sticking: measured 2e-13 (smooth) and 6e-13 m/s (polygonal); 1e-5 m/s is the stick
+    // Sticking: measured 4.2e-9 m/s for both models (2e-13 when first measured); 1e-5 m/s is the stick
     // criterion of tests/friction.rs (10 um of creep per second).
     assert!(v < 1e-5, "{surface:?}: stuck block still moving at {v:e} m/s");
 }
