@@ -136,10 +136,12 @@ fn run_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize, dt: f64, 
     // below, more than a local spacing from its edges
     let middle = |w: &World, id: BodyId, pts: &[usize]| -> Vec<usize> {
         let p = w.positions(id).unwrap();
-        pts.iter().copied().filter(|&i| (p[i].x - BOX / 2.0).abs() < 1e-9 && (p[i].z - BOX / 2.0).abs() < 1e-9).collect()
+        pts.iter()
+            .copied()
+            .filter(|&i| (p[i].x - BOX / 2.0).abs() < 1e-9 && (p[i].z - BOX / 2.0).abs() < 1e-9)
+            .collect()
     };
-    let mids: Vec<Vec<usize>> =
-        (0..3).map(|k| middle(&w, b[k], &vertices_at_y(&w, b[k], k as f64 * BOX))).collect();
+    let mids: Vec<Vec<usize>> = (0..3).map(|k| middle(&w, b[k], &vertices_at_y(&w, b[k], k as f64 * BOX))).collect();
     let mut r = StackRun { min_y: f64::INFINITY, ..Default::default() };
     for step in 0..steps {
         let tol = tol_len(&w, &b);
@@ -196,20 +198,19 @@ fn run_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize, dt: f64, 
 ///   bound. The box corners too with the smooth surface. With the polygonal model the
 ///   corners sit exactly on the lower box's corners and edges, where a vertex-face
 ///   constraint lets an upper corner slip over the lower box's edge and down its side
-///   (0.3 mm at E 1e9, 1.8 mm at E 1e5, measured, by the barycentric check, while the
-///   vertex stays outside the other mesh: the boxes' edges cross); that is the baseline's
-///   known limitation (docs/known-issues.md), bounded here by 2 mm.
+///   (measured 1.8 mm at E 1e5, 0.16 mm at 1e6, 0 at 1e7 and 1e8, 0.3 mm at 1e9 by the
+///   barycentric check, while the vertex stays outside the other mesh: the boxes' edges
+///   cross); that is the baseline's known limitation (docs/known-issues.md), bounded here
+///   by 2 mm.
 /// - Gaps, settled: the middle vertex of each bottom face (over the interior of the face
-///   below, where the smooth surface is exact) within 1e-4 m of it (the barrier's rest
-///   gap is at the tolerance scale; on old main E 1e5 rested with a 6 mm gap). Every
-///   vertex, including the edges and corners that sit over the lower box's rounded convex
-///   edges, within 1 mm: the smooth surface rounds a convex edge within about one local
-///   spacing (here the spacing cap, a box's diagonal / 32 = 5.4 mm), and the rounding's
-///   depth is a fraction of it.
+///   below, where the smooth surface is exact) within 1e-6 m of it (3 x the tolerance: the
+///   barrier's rest gap is at its scale; measured <= 1.2e-7 m; on old main E 1e5 rested
+///   with a 6 mm gap); every vertex within 1e-5 m (measured <= 1.1e-6 m, at the corners,
+///   over the lower box's edge, which the smooth surface rounds).
 /// - Speed at the end below 0.01 m/s (a launch is metres per second; a free fall of 5 um
 ///   reaches 0.01 m/s).
-/// - No vertex below the ground by more than the tolerance (a box that fell through the
-///   stack ends metres down).
+/// - No vertex below the ground by more than 1e-6 m (3 x the tolerance; a box that fell
+///   through the stack ends metres down).
 fn assert_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize) {
     let r = run_stack(surface, youngs_modulus, steps, 0.01, steps / 2);
     let label = format!("{surface:?} E {youngs_modulus:e}: {r:?}");
@@ -220,15 +221,15 @@ fn assert_stack(surface: SurfaceModel, youngs_modulus: f64, steps: usize) {
         SurfaceModel::Polygonal => assert!(r.corner_depth <= 2e-3, "corner {label}"),
     }
     assert!(r.stat_ratio <= 1.0001, "stat {label}");
-    assert!(r.gap_interior <= 1e-4, "interior gap {label}");
-    assert!(r.gap <= 1e-3, "gap {label}");
+    assert!(r.gap_interior <= 1e-6, "interior gap {label}");
+    assert!(r.gap <= 1e-5, "gap {label}");
     assert!(r.final_speed <= 0.01, "still moving {label}");
     assert!(r.min_y >= -1e-6, "fell through {label}");
 }
 
-/// 150 steps of 0.01 s: 1.5 s, three times as long as old main needed to launch a box and
+/// 250 steps of 0.01 s: 2.5 s, five times as long as old main needed to launch a box and
 /// let it fall through the stack.
-const STACK_STEPS: usize = 150;
+const STACK_STEPS: usize = 250;
 
 #[test]
 fn stack_smooth_e1e5() {
@@ -255,12 +256,24 @@ fn stack_polygonal_e1e5() {
     assert_stack(SurfaceModel::Polygonal, 1e5, STACK_STEPS);
 }
 #[test]
+fn stack_polygonal_e1e6() {
+    assert_stack(SurfaceModel::Polygonal, 1e6, STACK_STEPS);
+}
+#[test]
+fn stack_polygonal_e1e7() {
+    assert_stack(SurfaceModel::Polygonal, 1e7, STACK_STEPS);
+}
+#[test]
+fn stack_polygonal_e1e8() {
+    assert_stack(SurfaceModel::Polygonal, 1e8, STACK_STEPS);
+}
+#[test]
 fn stack_polygonal_e1e9() {
     assert_stack(SurfaceModel::Polygonal, 1e9, STACK_STEPS);
 }
 
 /// The issue's "stay there for 1000 steps", at its stiffness extremes and both models.
-/// Slow (about a minute each in release):
+/// Slow (about 10 s each in release):
 /// `cargo test --release --test guard -- --ignored --nocapture`.
 #[test]
 #[ignore = "slow: 1000 steps per stiffness; run with --ignored"]

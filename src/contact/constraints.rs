@@ -56,12 +56,7 @@ impl ContactSet {
 /// so their motion enters each row's constant. `margin[p]` inflates pair p's search
 /// radius by how far points and surface can approach each other in the step.
 /// Rows whose Jacobian touches no unknown are dropped. Each pair's surface is moved to `at`.
-/// A point of a smooth surface where the surface is not conservative by more than `tol_len`
-/// (m) gets guard rows on the distance to the mesh (`ContactSurface::guard_rows`); so does,
-/// within reach, a point that had guard rows before: in `guarded` (pair, point), the previous
-/// pass's, or with a guard multiplier in the pair's memory, the previous step's. (Otherwise
-/// a row added at one pass, which moved its point out to where phi reads conservative,
-/// would be dropped at the next and let the point back in.)
+/// Guard rows: see [`Guarding`].
 pub fn linearize(
     pairs: &mut [ContactPair],
     bodies: &[Option<Body>],
@@ -69,9 +64,9 @@ pub fn linearize(
     at: &[Vec<Vec3>],
     end: &[Vec<Vec3>],
     margin: &[f64],
-    tol_len: f64,
-    guarded: &HashSet<(u32, u32)>,
+    guarding: &Guarding,
 ) -> ContactSet {
+    let Guarding { tol_len, guarded } = *guarding;
     let mut set = ContactSet { rows: Vec::new(), linear: LinearConstraints::new() };
     for (p, pair) in pairs.iter_mut().enumerate() {
         let (ss, ps) = (pair.surface_body.index as usize, pair.point_body.index as usize);
@@ -136,6 +131,18 @@ pub fn linearize(
         }
     }
     set
+}
+
+/// Which points of a smooth surface get guard rows on the distance to the mesh
+/// (`ContactSurface::guard_rows`): those where the surface is not conservative by more
+/// than `tol_len` (m); and, within reach, those that had guard rows before: in `guarded`
+/// (pair, point), the previous pass's, or with a guard multiplier in the pair's memory, the
+/// previous step's. (Otherwise a row added at one pass, which moved its point out to where
+/// phi reads conservative, would be dropped at the next and let the point back in.)
+#[derive(Clone, Copy, Debug)]
+pub struct Guarding<'a> {
+    pub tol_len: f64,
+    pub guarded: &'a HashSet<(u32, u32)>,
 }
 
 /// What the penetration check found at a configuration.

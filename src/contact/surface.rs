@@ -174,7 +174,7 @@ impl ContactSurface {
         let reach = surface.radius() + margin.max(0.0);
         let Some(c0) = guard.closest_point_within(q, reach) else { return };
         // a NaN phi adds the guard (the mesh distance is then the only sound row)
-        let not_conservative = |d: f64| sticky || !(phi - d <= tol_len);
+        let not_conservative = |d: f64| sticky || (phi - d).is_nan() || phi - d > tol_len;
         if not_conservative(c0.distance) {
             out.push(GuardRow::new(guard, RowKind::Guard, &c0));
         }

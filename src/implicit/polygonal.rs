@@ -185,7 +185,8 @@ impl PolygonalSurface {
                 }
             }
         }
-        let (edge_start, edge_tris) = incidence(edges.len(), tri_edges.iter().enumerate().flat_map(|(t, es)| es.map(|e| (e, t as u32))));
+        let (edge_start, edge_tris) =
+            incidence(edges.len(), tri_edges.iter().enumerate().flat_map(|(t, es)| es.map(|e| (e, t as u32))));
         let (vertex_start, vertex_tris) =
             incidence(positions.len(), triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))));
         let mut me = PolygonalSurface {

@@ -9,6 +9,7 @@ use super::friction_round::{FrictionOutcome, FrictionRound};
 use super::start;
 use super::{describe, Scene, Snapshot, Span, StepFrame, Workspace, MAX_CONTACT_PASSES, NEGLIGIBLE_MULTIPLIER};
 use crate::body::{Body, BodyKind};
+use crate::contact::constraints::Guarding;
 use crate::contact::{self, ContactPair, ContactSet, RowKind};
 use crate::friction::forwarding;
 use crate::math::Vec3;
@@ -195,8 +196,7 @@ impl<'a> Substep<'a> {
             &self.terms.x0,
             &self.config,
             &self.margins,
-            self.tol_len,
-            &HashSet::new(),
+            &Guarding { tol_len: self.tol_len, guarded: &HashSet::new() },
         );
         if asm.set_extra_stencils(self.set.stencils()) {
             self.work.matrix = asm.new_matrix();
@@ -282,8 +282,7 @@ impl<'a> Substep<'a> {
                 &self.config,
                 &self.config,
                 &self.margins,
-                self.tol_len,
-                &guarded,
+                &Guarding { tol_len: self.tol_len, guarded: &guarded },
             );
             self.lambda = self
                 .set
