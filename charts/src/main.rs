@@ -7,7 +7,7 @@
 //! Scenes: a soft block (edge 0.1 m, 3x3x3 cells, E = 1e5 Pa, nu = 0.4, rho = 1000) on a
 //! kinematic ground grid, the slope made by tilting gravity (as in tests/friction.rs), with
 //! the known answer a = g (sin t - mu cos t); an icosphere of known radius for phi queries;
-//! a block sliding over a large kinematic icosphere for the mesh-resolution chart.
+//! a block sliding over a UV sphere and a fan-capped cylinder for the mesh-resolution chart.
 
 mod kernel;
 mod memory;

@@ -1,52 +1,29 @@
-//! Mesh resolution on a curved surface (the paper's Fig. 6 claim): a soft block (edge 0.1 m,
-//! 3x3x3 cells) released 1 mm above the top of a kinematic curved surface, gravity tilted
-//! 20 deg toward +x, mu 0.2, slides over it for 0.6 s at dt 0.01. Two surfaces, each at
-//! several tessellations: an icosphere of radius 1 m (a vertex on top) and a cylinder of
-//! radius 0.5 m across the slide (axis z, the upper 200 deg of a tube, a facet on top: the block tips over facet edges,
-//! where a polygonal surface's normal jumps). The answer for the true curved surface is
-//! taken from the finest tessellation (icosphere 81920 triangles, cylinder 1024 segments);
-//! the error is the distance of the final centre of mass from that run's.
+//! Mesh resolution on curved surfaces (the paper's Fig. 6 claim), on meshes as DCC tools
+//! export them: a soft block (edge 0.1 m, 3x3x3 cells) released 1 mm above the top of a
+//! kinematic closed surface, gravity tilted 20 deg toward +x, mu 0.2, slides over it for
+//! 0.6 s at dt 0.01. Two surfaces, each at several tessellations: a UV sphere of radius 1 m
+//! (pole fans, the north pole on top) and a closed cylinder of radius 0.5 m and length
+//! 0.6 m across the slide (axis z, each side facet two triangles the whole length, the caps
+//! triangle fans; a facet on top: the block tips over facet edges, where a polygonal
+//! surface's normal jumps). The converged answer is each model's run on the finest
+//! tessellation (UV sphere 128 x 256, cylinder 1024 facets); the error is the distance of
+//! the final centre of mass from it, also relative to the distance that run slid.
 
 use std::time::Instant;
 
 use smoothcontact::contact::{ContactParams, SurfaceModel};
 use smoothcontact::math::Vec3;
-use smoothcontact::mesh::generate::{box_tets, icosphere};
+use smoothcontact::mesh::generate::{box_tets, fan_cylinder, uv_sphere};
 use smoothcontact::{SolidParams, World, WorldSettings};
 
 use crate::plot::{loglog, logx, Series};
 use crate::{mean_position, mean_velocity, surface_name, tilted_gravity, Ctx, THREADS};
 
-/// The upper part of a cylinder along z (radius `r`, length `length`, the arc within
-/// `arc_deg` degrees of the top), open, as if cut from a tube of `segments` facets around;
-/// a facet on top, its top at y = 0. The facets are split along z into rings about as long
-/// as they are wide, so the triangles are well shaped (the smooth surface's kernel radius
-/// follows the largest triangle: slivers would blur it).
-fn cylinder(r: f64, length: f64, segments: usize, arc_deg: f64) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let step = 2.0 * std::f64::consts::PI / segments as f64;
-    // an odd number of facets, centred on the top
-    let m = (((arc_deg.to_radians() / step).round() as usize) / 2) * 2 + 1;
-    let rings = ((length / (r * step)).round() as usize).max(1);
-    let cy = -r * (0.5 * step).cos();
-    let mut p = vec![];
-    for j in 0..=rings {
-        let z = -0.5 * length + length * j as f64 / rings as f64;
-        for k in 0..=m {
-            let a = std::f64::consts::FRAC_PI_2 - 0.5 * step * m as f64 + step * k as f64;
-            p.push(Vec3::new(r * a.cos(), cy + r * a.sin(), z));
-        }
-    }
-    let row = (m + 1) as u32;
-    let mut t = vec![];
-    for j in 0..rings as u32 {
-        for k in 0..m as u32 {
-            let (a, b, c, d) = (j * row + k, j * row + k + 1, (j + 1) * row + k, (j + 1) * row + k + 1);
-            // outward (away from the axis): counter-clockwise seen from outside
-            t.push([a, d, c]);
-            t.push([a, b, d]);
-        }
-    }
-    (p, t)
+/// The closed fan-capped cylinder (axis z, radius `r`, length `length`, `facets` facets)
+/// with a facet on top, its top at y = 0.
+fn cylinder(r: f64, length: f64, facets: usize) -> TriangleMesh {
+    let half = std::f64::consts::PI / facets as f64;
+    fan_cylinder(Vec3::new(0.0, -r * half.cos(), 0.0), r, length, facets, std::f64::consts::FRAC_PI_2 - half)
 }
 
 struct Run {
@@ -103,30 +80,34 @@ struct Scene {
 }
 
 pub fn chart_resolution(ctx: &mut Ctx) {
-    println!("[6] mesh resolution: a block sliding over a tessellated sphere and cylinder");
+    println!("[6] mesh resolution: a block sliding over a UV sphere and a fan-capped cylinder");
     let scenes = [
         Scene {
-            name: "sphere",
+            name: "uv sphere",
             unit: "triangles",
-            levels: if ctx.quick { vec![2, 3, 4] } else { vec![2, 3, 4, 5] },
-            reference: if ctx.quick { 5 } else { 6 },
-            build: |s| icosphere(Vec3::new(0.0, -1.0, 0.0), 1.0, s),
-            elements: |s| 20 * 4usize.pow(s as u32),
+            levels: if ctx.quick { vec![8, 16, 32] } else { vec![8, 16, 32, 64] },
+            reference: if ctx.quick { 64 } else { 128 },
+            build: |n| uv_sphere(Vec3::new(0.0, -1.0, 0.0), 1.0, n, 2 * n),
+            elements: |n| 4 * n * (n - 1),
         },
         Scene {
             name: "cylinder",
-            unit: "segments",
-            levels: if ctx.quick { vec![8, 32, 128] } else { vec![8, 16, 32, 64, 128, 256] },
-            reference: 1024,
-            build: |n| cylinder(0.5, 0.2, n, 200.0),
+            unit: "facets",
+            levels: if ctx.quick { vec![16, 64, 256] } else { vec![16, 32, 64, 128, 256] },
+            reference: if ctx.quick { 512 } else { 1024 },
+            build: |n| cylinder(0.5, 0.6, n),
             elements: |n| n,
         },
     ];
+    // the block's centre of mass at release
+    let start = Vec3::new(0.0, 0.051, 0.0);
     let mut rows = vec![];
     let (mut pos_series, mut vel_series, mut err_series) = (vec![], vec![], vec![]);
     for scene in &scenes {
+        let mut converged = vec![];
         for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
             let reference = slide_over((scene.build)(scene.reference), surface);
+            converged.push(reference.x);
             let name = format!("{} {}", scene.name, surface_name(surface));
             ctx.note(format!(
                 "{name:18} reference ({} {}): x = {:.5} m, |v| = {:.5} m/s{}",
@@ -136,28 +117,31 @@ pub fn chart_resolution(ctx: &mut Ctx) {
                 reference.speed,
                 if reference.failed { " (FAILED)" } else { "" }
             ));
+            let slid = (reference.x - start).norm();
             let (mut pp, mut vv, mut ee, mut labels) = (vec![], vec![], vec![], vec![]);
             for &level in &scene.levels {
                 let r = slide_over((scene.build)(level), surface);
                 let elements = (scene.elements)(level);
                 let err = (r.x - reference.x).norm();
                 rows.push(format!(
-                    "{},{},{elements},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{}",
+                    "{},{},{elements},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{}",
                     scene.name,
                     surface_name(surface),
                     r.x.x,
                     r.x.y,
                     r.speed,
                     err,
+                    err / slid,
                     reference.x.x,
                     r.cost,
                     r.failed
                 ));
                 ctx.note(format!(
-                    "{name:18} {elements:6} {}: x = {:.5} m, |v| = {:.5} m/s, |x - x_ref| = {err:.2e} m, cost {:.3} s/s{}",
+                    "{name:18} {elements:6} {}: x = {:.5} m, |v| = {:.5} m/s, |x - x_ref| = {err:.2e} m ({:.1}% of {slid:.3} m slid), cost {:.3} s/s{}",
                     scene.unit,
                     r.x.x,
                     r.speed,
+                    100.0 * err / slid,
                     r.cost,
                     if r.failed { " (FAILED)" } else { "" }
                 ));
@@ -170,30 +154,37 @@ pub fn chart_resolution(ctx: &mut Ctx) {
             vel_series.push(Series::new(name.clone(), vv, labels.clone()));
             err_series.push(Series::new(name, ee, labels));
         }
+        ctx.note(format!(
+            "{} {} {}: the two models' converged answers differ by {:.2e} m",
+            scene.name,
+            (scene.elements)(scene.reference),
+            scene.unit,
+            (converged[0] - converged[1]).norm()
+        ));
     }
     ctx.write_csv(
         "resolution.csv",
-        "scene,surface,elements,com_x,com_y,speed,distance_from_reference,reference_com_x,wall_per_sim_second,failed",
+        "scene,surface,elements,com_x,com_y,speed,distance_from_reference,relative_to_slid,reference_com_x,wall_per_sim_second,failed",
         &rows,
     );
     loglog(
         &ctx.out.join("resolution_error.svg"),
-        "Block over a tessellated sphere / cylinder, 0.6 s: error vs cost (labels: triangles / segments)",
+        "Block over a UV sphere / fan-capped cylinder, 0.6 s: error vs cost (labels: triangles / facets)",
         "wall seconds per simulated second",
         "|final centre of mass - finest mesh's| (m)",
         &err_series,
     );
     logx(
         &ctx.out.join("resolution_position.svg"),
-        "Block over a tessellated sphere / cylinder, 0.6 s: final position",
-        "triangles (sphere) / segments (cylinder)",
+        "Block over a UV sphere / fan-capped cylinder, 0.6 s: final position",
+        "triangles (sphere) / facets (cylinder)",
         "final centre-of-mass x (m)",
         &pos_series,
     );
     logx(
         &ctx.out.join("resolution_velocity.svg"),
-        "Block over a tessellated sphere / cylinder, 0.6 s: final speed",
-        "triangles (sphere) / segments (cylinder)",
+        "Block over a UV sphere / fan-capped cylinder, 0.6 s: final speed",
+        "triangles (sphere) / facets (cylinder)",
         "final centre-of-mass speed (m/s)",
         &vel_series,
     );

@@ -130,6 +130,64 @@ pub fn icosphere(center: Vec3, r: f64, subdivisions: usize) -> (Vec<Vec3>, Vec<[
     (p.into_iter().map(|q| center + r * q).collect(), f)
 }
 
+/// A closed cylinder as DCC tools export it: axis along z, radius `r`, length `length`,
+/// centred at `center`, `facets` side facets each split into two triangles spanning the
+/// whole length, and each cap a fan from its first rim vertex. `angle` (rad) is the angle
+/// of the first rim vertex about the axis (from +x towards +y). Counter-clockwise seen
+/// from outside.
+pub fn fan_cylinder(center: Vec3, r: f64, length: f64, facets: usize, angle: f64) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = facets.max(3) as u32;
+    let mut p = Vec::with_capacity(2 * n as usize);
+    for z in [-0.5 * length, 0.5 * length] {
+        for i in 0..n {
+            let a = angle + std::f64::consts::TAU * i as f64 / n as f64;
+            p.push(center + Vec3::new(r * a.cos(), r * a.sin(), z));
+        }
+    }
+    let (lo, hi) = (|i: u32| i % n, |i: u32| n + i % n);
+    let mut t = Vec::with_capacity(4 * n as usize);
+    for i in 0..n {
+        t.push([lo(i), lo(i + 1), hi(i + 1)]);
+        t.push([lo(i), hi(i + 1), hi(i)]);
+    }
+    for i in 1..n - 1 {
+        t.push([hi(0), hi(i), hi(i + 1)]);
+        t.push([lo(0), lo(i + 1), lo(i)]);
+    }
+    (p, t)
+}
+
+/// A UV sphere of radius `r` about `center`: `rings` latitude bands (>= 2) and `segments`
+/// longitude segments (>= 3), poles on the y axis closed by triangle fans, each band's
+/// quads split in two. Counter-clockwise seen from outside.
+pub fn uv_sphere(center: Vec3, r: f64, rings: usize, segments: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let (rings, segs) = (rings.max(2) as u32, segments.max(3) as u32);
+    let pi = std::f64::consts::PI;
+    let mut p = vec![center + Vec3::new(0.0, r, 0.0)];
+    for i in 1..rings {
+        let th = pi * i as f64 / rings as f64;
+        for j in 0..segs {
+            let ph = 2.0 * pi * j as f64 / segs as f64;
+            p.push(center + Vec3::new(r * th.sin() * ph.cos(), r * th.cos(), -r * th.sin() * ph.sin()));
+        }
+    }
+    p.push(center + Vec3::new(0.0, -r, 0.0));
+    let south = p.len() as u32 - 1;
+    let v = |i: u32, j: u32| 1 + (i - 1) * segs + j % segs;
+    let mut t = Vec::new();
+    for j in 0..segs {
+        t.push([0, v(1, j), v(1, j + 1)]);
+        t.push([south, v(rings - 1, j + 1), v(rings - 1, j)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segs {
+            t.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+            t.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+        }
+    }
+    (p, t)
+}
+
 /// A ball of radius `r` about `center`: the cube [-1, 1]^3 of `n^3` Kuhn cells (n even, so
 /// the centre is vertex `centre_index`) mapped onto the ball along rays,
 /// `p -> p |p|_inf / |p|_2`, which sends the cube's surface onto the sphere.
@@ -176,5 +234,35 @@ mod tests {
             let [a, b, c] = t.map(|i| p[i as usize]);
             assert!((b - a).cross(&(c - a)).y > 0.0);
         }
+    }
+
+    /// Closed and outward: every edge is shared by exactly two triangles in opposite
+    /// directions, and the enclosed volume (divergence theorem) is positive and close to
+    /// the shape's (the inscribed polytope's volume, within 5% at these resolutions).
+    fn closed_outward(p: &[Vec3], t: &[[u32; 3]], volume: f64) {
+        let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+        let mut v6 = 0.0;
+        for tri in t {
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+            }
+            let [a, b, c] = tri.map(|i| p[i as usize]);
+            v6 += a.dot(&b.cross(&c));
+        }
+        assert!(edges.values().all(|&s| s == 0), "an edge not shared by two opposite triangles");
+        let v = v6 / 6.0;
+        assert!(v > 0.0 && (v - volume).abs() < 0.05 * volume, "volume {v} vs {volume}");
+    }
+
+    #[test]
+    fn fan_cylinder_and_uv_sphere_are_closed_and_outward() {
+        let pi = std::f64::consts::PI;
+        let (p, t) = fan_cylinder(Vec3::new(0.1, -0.2, 0.3), 0.5, 0.6, 32, 0.3);
+        assert_eq!((p.len(), t.len()), (64, 2 * 32 + 2 * 30));
+        closed_outward(&p, &t, pi * 0.25 * 0.6);
+        let (p, t) = uv_sphere(Vec3::new(0.0, -1.0, 0.0), 1.0, 16, 32);
+        assert_eq!(t.len(), 2 * 32 * 15);
+        closed_outward(&p, &t, 4.0 / 3.0 * pi);
     }
 }
