@@ -14,7 +14,7 @@
 //! | 4 + 4 | body slots, contact pairs |
 //! | 8 | payload bytes |
 //! | 8 | FNV-1a 64 checksum of the header bytes before it and the payload |
-//! | payload | gravity; step stats; per live body: positions, velocities, contact impulses, external forces, animated list and targets; per pair: the contact memory by ascending point (warm-start multiplier, carried friction) |
+//! | payload | gravity; step stats (with the points inside); per live body: positions, velocities, contact impulses, external forces, animated list and targets; per pair: the contact memory by ascending point, each point's own row, then its `GUARD_SLOTS` guard rows: warm-start multiplier, carried friction |
 //!
 //! What is not state and not saved: the mesh, materials and contact parameters (fixed by
 //! the calls that built the world, which the fingerprint identifies) and the step's scratch
@@ -23,7 +23,7 @@
 use std::collections::HashMap;
 
 use crate::body::{Animated, BodyKind};
-use crate::contact::{CarriedFriction, PointMemory};
+use crate::contact::{CarriedFriction, PointMemory, RowMemory, GUARD_SLOTS};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::step::StepStats;
@@ -31,8 +31,9 @@ use crate::world::World;
 
 /// The first 8 bytes of every state buffer.
 pub const MAGIC: [u8; 8] = *b"SCSTATE\0";
-/// The version of the byte layout below; bumped whenever it changes.
-pub const FORMAT_VERSION: u32 = 1;
+/// The version of the byte layout below; bumped whenever it changes (2: each contact point
+/// carries its guard rows and the stats the points inside).
+pub const FORMAT_VERSION: u32 = 2;
 /// Bytes of the header (everything before the payload).
 pub const HEADER_BYTES: usize = 8 + 4 + 8 + 8 + 4 + 4 + 8 + 8;
 /// Offset of the checksum in the header (it covers every byte except its own 8).
@@ -145,6 +146,7 @@ pub fn save(world: &World) -> Vec<u8> {
     p.u32(s.newton_iterations);
     p.u32(s.substeps);
     p.u32(s.active_contacts);
+    p.u32(s.points_inside);
     for v in [s.newton_step, s.max_penetration, s.seconds, s.friction_seconds] {
         p.f64(v);
     }
@@ -170,13 +172,15 @@ pub fn save(world: &World) -> Vec<u8> {
         p.u32(points.len() as u32);
         for (&point, m) in points {
             p.u32(point);
-            p.f64(m.multiplier);
-            match &m.friction {
-                None => p.u8(0),
-                Some(f) => {
-                    p.u8(1);
-                    p.vec3(&f.force);
-                    p.vec3(&f.normal);
+            for row in m.rows() {
+                p.f64(row.multiplier);
+                match &row.friction {
+                    None => p.u8(0),
+                    Some(f) => {
+                        p.u8(1);
+                        p.vec3(&f.force);
+                        p.vec3(&f.normal);
+                    }
                 }
             }
         }
@@ -348,6 +352,7 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
         newton_iterations: r.u32()?,
         substeps: r.u32()?,
         active_contacts: r.u32()?,
+        points_inside: r.u32()?,
         newton_step: r.f64()?,
         max_penetration: r.f64()?,
         seconds: r.f64()?,
@@ -391,17 +396,22 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
                 return Err(corrupted(format!("contact pair {i}: point {point} out of order or range")));
             }
             last = Some(point);
-            let multiplier = r.f64()?;
-            if !multiplier.is_finite() {
-                return Err(corrupted(format!("contact pair {i}: multiplier {multiplier} at point {point}")));
+            let mut rows = [RowMemory::default(); 1 + GUARD_SLOTS];
+            for (slot, row) in rows.iter_mut().enumerate() {
+                let kind = if slot == 0 { String::new() } else { format!("guard {slot} ") };
+                let multiplier = r.f64()?;
+                if !multiplier.is_finite() {
+                    return Err(corrupted(format!("contact pair {i}: {kind}multiplier {multiplier} at point {point}")));
+                }
+                let friction = if r.flag("friction")? {
+                    let f = r.points(2, &format!("contact pair {i} point {point} {kind}friction"))?;
+                    Some(CarriedFriction { force: f[0], normal: f[1] })
+                } else {
+                    None
+                };
+                *row = RowMemory { multiplier, friction };
             }
-            let friction = if r.flag("friction")? {
-                let f = r.points(2, &format!("contact pair {i} point {point} friction"))?;
-                Some(CarriedFriction { force: f[0], normal: f[1] })
-            } else {
-                None
-            };
-            m.insert(point, PointMemory { multiplier, friction });
+            m.insert(point, PointMemory { row: rows[0], guards: [rows[1], rows[2], rows[3]] });
         }
         memory.push(m);
     }
@@ -436,4 +446,48 @@ pub fn restore(world: &mut World, bytes: &[u8]) -> Result<()> {
         world.topology_version += 1;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::SolidParams;
+    use crate::contact::ContactParams;
+    use crate::mesh::generate::{box_tets, ground_grid};
+    use crate::world::WorldSettings;
+
+    fn world() -> World {
+        let mut w = World::new(WorldSettings::default()).unwrap();
+        let (gp, gt) = ground_grid(0.0, 0.0, 0.5, 0.0, 2);
+        let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [1, 1, 1]);
+        let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+        w.add_contact(ground, block, &ContactParams::default()).unwrap();
+        w
+    }
+
+    /// Every row of a point's memory (its own and each guard slot, multiplier and carried
+    /// friction) and the points-inside stat survive a save and a restore into a twin
+    /// exactly (the memory maps compare equal, and the twin saves the same bytes).
+    #[test]
+    fn every_row_of_the_contact_memory_round_trips() {
+        let mut w = world();
+        let row = |k: f64, friction: bool| RowMemory {
+            multiplier: 0.5 + k,
+            friction: friction.then(|| CarriedFriction {
+                force: Vec3::new(k, -2.0 * k, 0.25),
+                normal: Vec3::new(0.0, 1.0, k * 1e-3).normalize(),
+            }),
+        };
+        let m = PointMemory { row: row(1.0, true), guards: [row(2.0, false), row(3.0, true), row(4.0, true)] };
+        w.contacts[0].memory.insert(3, m);
+        w.contacts[0].memory.insert(1, PointMemory { row: row(5.0, false), ..Default::default() });
+        w.stats.points_inside = 7;
+        let bytes = save(&w);
+        let mut twin = world();
+        restore(&mut twin, &bytes).unwrap();
+        assert_eq!(twin.contacts[0].memory, w.contacts[0].memory);
+        assert_eq!(twin.stats.points_inside, 7);
+        assert_eq!(save(&twin), bytes);
+    }
 }

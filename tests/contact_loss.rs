@@ -113,13 +113,12 @@ fn light_and_equal_upper_boxes_stay_on_top() {
 }
 
 /// Known failures (issue 11 item 5), measured over 60 steps of 0.01 s: at a density ratio
-/// of 1e2 the upper box sinks 2.0 cm into the lower one with every step `Ok`; at 1e4, 51
-/// of 60 steps fail (`SolverFailed`, points still penetrate by 3e-7 m after 5 passes). The
-/// smooth surface's phi reads 0 beyond the kernel radius, so the step cannot see it (a
-/// mesh-based penetration measure is being added on another branch).
+/// of 1e2 the upper box sank 2.0 cm into the lower one with every step `Ok` until the
+/// guard rows (mesh distance) came in; now it stays out (0 m) but 47 of 60 steps fail
+/// cleanly (`SolverFailed`); at 1e4, 51 of 60 steps fail. The goal is every step `Ok`.
 /// `cargo test --release --test contact_loss -- --ignored`
 #[test]
-#[ignore = "known failure: heavy upper boxes sink 2 cm into the lower one silently (1e2) or fail 51/60 steps (1e4)"]
+#[ignore = "known failure: heavy upper boxes (1e2, 1e4 x the lower box's density) fail most steps cleanly"]
 fn heavy_upper_boxes_stay_on_top() {
     for ratio in [1e2, 1e4] {
         let o = stack(ratio, 60);

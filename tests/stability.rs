@@ -305,7 +305,7 @@ fn large_dt_stick(surface: SurfaceModel) {
     let (r, v) = large_dt_incline(surface, 20.0);
     print("2b large dt 1/24 s, 20 deg mu 0.5 (stick)", surface, &r, &format!("; final mean speed {v:.2e} m/s"));
     assert_ok("large dt stick", surface, &r, 24);
-    // Sticking: measured 2e-13 (smooth) and 6e-13 m/s (polygonal); 1e-5 m/s is the stick
+    // Sticking: measured 4.2e-9 m/s for both models (2e-13 when first measured); 1e-5 m/s is the stick
     // criterion of tests/friction.rs (10 um of creep per second).
     assert!(v < 1e-5, "{surface:?}: stuck block still moving at {v:e} m/s");
 }
@@ -513,18 +513,20 @@ fn sharp_edge_smooth() {
 fn sharp_edge_polygonal() {
     assert_ok_or_clean("edge", SurfaceModel::Polygonal, &sharp_edge(SurfaceModel::Polygonal));
 }
-/// Known failure (documents the current behaviour): with the MLS surface the block's
-/// vertices go through the walls and the floor near the concave corner (about 0.1 mm
-/// through the walls, 0.5 mm through the floor, up to 1 mm during the run) while the
-/// max_penetration stat stays within the tolerance: the stat measures phi, and the blended
-/// potential of two planes meeting at 90 degrees is positive behind each plane near the
-/// corner, so the constraint is satisfied by points that are geometrically inside.
+/// With the MLS surface alone the block's vertices went through the walls and the floor near
+/// the concave corner (about 0.1 mm through the walls, 0.5 mm through the floor, up to 1 mm
+/// during the run) while the phi-based stat read 0.9 tol: the blended potential of two planes
+/// meeting at 90 degrees is positive behind each plane near the crease. The guard rows
+/// (`ContactSurface::guard_rows`: the distance to the mesh, and to each further face group
+/// within reach, where phi exceeds it) keep every wall's constraint at once, and the stat
+/// measures against the mesh. With a single closest-feature guard row the run ended in a
+/// clean SolverFailed at step 3 (the closest wall switched between contact passes). Judged:
+/// all 40 steps ok, geometric min x, y, z of the block's vertices >= -tol on every step
+/// (measured: 0 below, final gap to the walls 4e-8 m).
 #[test]
-#[ignore = "known failure: smooth surface lets points through a concave corner (~1 mm) while the stat reports 0.9 tol"]
 fn corner_smooth() {
     let r = corner(SurfaceModel::Smooth);
-    assert!(r.failure.is_none() && !r.nan && r.max_pen_ratio <= 1.0001, "{}", r.outcome());
-    assert!(r.max_geo_ratio > 100.0, "fixed? {}", r.outcome());
+    assert_ok("corner", SurfaceModel::Smooth, &r, 40);
 }
 #[test]
 fn corner_polygonal() {
