@@ -1,6 +1,7 @@
 /* A plugin's lifecycle: load the library with dlopen, use it, unload it with dlclose and load
  * it again, three times. The program is not linked against the library; its path comes from
- * the build (SC_LIBRARY_PATH) or argv[1].
+ * the build (SC_LIBRARY_PATH) or argv[1]; argv[2], if given, is the cube's cells per side
+ * (default 2).
  *
  * Each round:
  *  - a 4-thread world drops a soft cube onto a rough kinematic ground (contact and friction
@@ -122,11 +123,13 @@ static int mappings_of(const char *path) {
 
 /* The scene: a 2 x 2 x 2-cell cube of 0.1 m, its bottom 2 mm above a 4 x 4-cell ground at
  * y = 0 (mu = 0.5), given a sideways push by a tilted gravity so that friction has work. */
+static int cells = 2;
+
 static int run_scene(const Api *api, uint32_t threads, float *out, size_t out_len, int *extra_threads,
                      int round) {
   BoxMesh cube;
   const double lo[3] = {-0.05, 0.002, -0.05}, hi[3] = {0.05, 0.102, 0.05};
-  if (box_mesh_make(&cube, lo, hi, 2, 2, 2) != 0 || 3 * cube.vertex_count > out_len) return -1;
+  if (box_mesh_make(&cube, lo, hi, cells, cells, cells) != 0 || 3 * cube.vertex_count > out_len) return -1;
   enum { GC = 4, GN = GC + 1 };
   float gx[GN * GN * 3];
   uint32_t gt[GC * GC * 6];
@@ -210,8 +213,13 @@ static void *error_on_a_thread(void *arg) {
 
 int main(int argc, char **argv) {
   const char *path = argc > 1 ? argv[1] : SC_LIBRARY_PATH;
-  enum { MAX_FLOATS = 3 * 27 };
-  float first[MAX_FLOATS], pooled[MAX_FLOATS], inline_[MAX_FLOATS];
+  if (argc > 2) cells = atoi(argv[2]);
+  if (cells < 1 || cells > 16) {
+    fprintf(stderr, "usage: reload [LIBRARY [CELLS 1..16]]\n");
+    return 2;
+  }
+  enum { MAX_FLOATS = 3 * 17 * 17 * 17 };
+  static float first[MAX_FLOATS], pooled[MAX_FLOATS], inline_[MAX_FLOATS];
   int vertices = 0;
   const int baseline = thread_count();
   for (int round = 0; round < ROUNDS; ++round) {
