@@ -311,33 +311,6 @@ fn duplicated_triangles() {
     }
 }
 
-/// A UV sphere (radius r, `rings` latitude bands, `segs` longitude segments) with pole fans.
-fn uv_sphere(r: f64, rings: u32, segs: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let mut p = vec![Vec3::new(0.0, r, 0.0)];
-    for i in 1..rings {
-        let th = PI * i as f64 / rings as f64;
-        for j in 0..segs {
-            let ph = 2.0 * PI * j as f64 / segs as f64;
-            p.push(Vec3::new(r * th.sin() * ph.cos(), r * th.cos(), -r * th.sin() * ph.sin()));
-        }
-    }
-    p.push(Vec3::new(0.0, -r, 0.0));
-    let south = p.len() as u32 - 1;
-    let v = |i: u32, j: u32| 1 + (i - 1) * segs + j % segs;
-    let mut t = Vec::new();
-    for j in 0..segs {
-        t.push([0, v(1, j), v(1, j + 1)]);
-        t.push([south, v(rings - 1, j + 1), v(rings - 1, j)]);
-    }
-    for i in 1..rings - 1 {
-        for j in 0..segs {
-            t.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
-            t.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
-        }
-    }
-    (p, t)
-}
-
 /// A UV sphere with pole fans is never worse than its facets: within the samples' reach,
 /// |phi - (|q| - r)| <= the facets' deviation from the sphere (r - the smallest distance from
 /// the centre to a triangle's plane: the vertices are on the sphere) + eps x R_max, as for
@@ -346,7 +319,7 @@ fn uv_sphere(r: f64, rings: u32, segs: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
 fn uv_sphere_with_pole_fans_is_never_worse_than_its_facets() {
     let r = 0.5;
     for (rings, segs) in [(8, 16), (16, 32), (32, 64), (64, 128)] {
-        let (p, t) = uv_sphere(r, rings, segs);
+        let (p, t) = smoothcontact::mesh::generate::uv_sphere(Vec3::zeros(), r, rings, segs);
         for tri in &t {
             let [a, b, c] = tri.map(|i| p[i as usize]);
             assert!((b - a).cross(&(c - a)).dot(&(a + b + c)) > 0.0, "outward");

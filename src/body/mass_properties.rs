@@ -87,18 +87,8 @@ mod tests {
     use super::*;
     use nalgebra::Rotation3;
 
-    /// The 12 outward triangles of the box [lo, hi].
     fn box_mesh(lo: Vec3, hi: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p = (0..8)
-            .map(|i| {
-                let pick = |bit: usize, k: usize| if i >> bit & 1 == 1 { hi[k] } else { lo[k] };
-                Vec3::new(pick(0, 0), pick(1, 1), pick(2, 2))
-            })
-            .collect();
-        // quads as (corner bits), each wound counter-clockwise seen from outside
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let t = quads.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
-        (p, t)
+        crate::mesh::generate::box_triangles(lo, hi)
     }
 
     fn close(a: &Mat3, b: &Mat3, tol: f64) -> bool {

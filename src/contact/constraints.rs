@@ -249,11 +249,7 @@ mod tests {
 
     /// A closed unit cube [0, 1]^3 of 12 triangles, outward normals.
     fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p: Vec<Vec3> =
-            (0..8).map(|i| Vec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        (p, t)
+        crate::mesh::generate::box_triangles(Vec3::zeros(), Vec3::repeat(1.0))
     }
 
     /// The stat is not blind: points deep inside the cube (0.3 m from the nearest face, far

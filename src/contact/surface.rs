@@ -255,13 +255,9 @@ impl GuardRow {
 mod tests {
     use super::*;
 
-    /// A closed cube [0, 1]^3 of 12 triangles, outward normals.
+    /// A closed unit cube [0, 1]^3 of 12 triangles, outward normals.
     fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p: Vec<Vec3> =
-            (0..8).map(|i| Vec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        (p, t)
+        crate::mesh::generate::box_triangles(Vec3::zeros(), Vec3::repeat(1.0))
     }
 
     /// A concave corner of three separate unit sheets (floor y = 0, walls x = 0 and z = 0,

@@ -43,6 +43,17 @@ pub fn box_tets(lo: Vec3, hi: Vec3, n: [usize; 3]) -> (Vec<Vec3>, Vec<[u32; 4]>)
     (positions, tets)
 }
 
+/// The 12 outward triangles of the box [lo, hi]: corner k at (bit 0 of k: x, bit 1: y,
+/// bit 2: z) taken from hi where the bit is set, from lo where not.
+pub fn box_triangles(lo: Vec3, hi: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let pick = |k: usize, bit: usize, axis: usize| if k >> bit & 1 == 1 { hi[axis] } else { lo[axis] };
+    let p = (0..8).map(|k| Vec3::new(pick(k, 0, 0), pick(k, 1, 1), pick(k, 2, 2))).collect();
+    // each face's quad counter-clockwise seen from outside
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let t = quads.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
+    (p, t)
+}
+
 /// A flat square grid of `n x n` cells (2 triangles each) in the plane y = `height`,
 /// centred on (cx, cz), facing +y. Returns (positions, triangles).
 pub fn ground_grid(cx: f64, cz: f64, half_size: f64, height: f64, n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
