@@ -11,20 +11,7 @@ use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const LIBRARY: &str = "libsmoothcontact.so";
-
-/// The cdylib of the current profile, deps/ first (see tests/c_examples.rs).
-fn library() -> PathBuf {
-    let exe = std::env::current_exe().expect("path of the test executable");
-    let deps = exe.parent().expect("deps directory");
-    let profile = deps.parent().expect("profile directory");
-    for dir in [deps, profile] {
-        if dir.join(LIBRARY).is_file() {
-            return dir.join(LIBRARY);
-        }
-    }
-    panic!("no {LIBRARY} in {} or {}: is crate-type cdylib set?", deps.display(), profile.display());
-}
+mod common;
 
 fn blender() -> PathBuf {
     std::env::var_os("BLENDER").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("blender"))
@@ -81,7 +68,7 @@ fn blender_bakes_a_soft_cube_onto_a_sliding_plane() {
     std::os::unix::fs::symlink(root.join("blender").join("smoothcontact_blender"), &link)
         .expect("link the add-on into the user scripts directory");
 
-    let lib = library();
+    let lib = common::cdylib();
     let stdout = run_blender(
         &root.join("blender").join("tests").join("bake_test.py"),
         &[("BLENDER_USER_SCRIPTS", Some(scripts.as_os_str())), ("SMOOTHCONTACT_LIB", Some(lib.as_os_str()))],
@@ -106,7 +93,7 @@ fn the_addon_zip_installs_and_bakes_with_its_bundled_library() {
         .arg("-o")
         .arg(&zip)
         .arg("--lib")
-        .arg(library())
+        .arg(common::cdylib())
         .env("PYTHONDONTWRITEBYTECODE", "1")
         .output()
         .expect("run python3 blender/package_addon.py");
@@ -137,7 +124,7 @@ fn pinned_vertices_follow_the_animated_object() {
         addons.join("smoothcontact_blender"),
     )
     .expect("link the add-on into the user scripts directory");
-    let lib = library();
+    let lib = common::cdylib();
     run_blender(
         &root.join("blender").join("tests").join("pin_test.py"),
         &[("BLENDER_USER_SCRIPTS", Some(scripts.as_os_str())), ("SMOOTHCONTACT_LIB", Some(lib.as_os_str()))],

@@ -194,34 +194,52 @@ fn install_lays_out_the_library_with_its_soname() {
     }
 }
 
-#[test]
-fn examples_c_build_against_the_installed_package_and_pass_under_ctest() {
+/// Configures `examples_c/` against the installed package in the scratch directory `name`
+/// with the extra CMake arguments, builds it and runs ctest; fails unless every program in
+/// `must_run` was run (and every test passed). Returns the build directory.
+fn examples_c_under_ctest(name: &str, cmake_args: &[&str], must_run: &[&str]) -> PathBuf {
     require_tool("ctest");
     let prefix = installed();
-    let build = scratch("examples_c");
+    let build = scratch(name);
     println!(
         "{}",
         run(
-            "cmake configure (examples_c, find_package)",
+            &format!("cmake configure ({name})"),
             Command::new("cmake")
                 .arg("-S")
                 .arg(root().join("examples_c"))
                 .arg("-B")
                 .arg(&build)
                 .arg("-DCMAKE_BUILD_TYPE=Release")
+                .args(cmake_args)
                 .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display())),
         )
     );
-    println!("{}", run("cmake --build (examples_c)", Command::new("cmake").arg("--build").arg(&build).arg("-j2")));
+    println!(
+        "{}",
+        run(&format!("cmake --build ({name})"), Command::new("cmake").arg("--build").arg(&build).arg("-j2"))
+    );
+    let tests = run(
+        &format!("ctest ({name})"),
+        Command::new("ctest").current_dir(&build).args(["--output-on-failure", "--no-tests=error"]),
+    );
+    println!("{tests}");
+    for test in must_run {
+        assert!(tests.contains(&format!(": {test} ")), "ctest did not run {test}:\n{tests}");
+    }
+    build
+}
+
+#[test]
+fn examples_c_build_against_the_installed_package_and_pass_under_ctest() {
+    let build = examples_c_under_ctest(
+        "examples_c",
+        &[],
+        &["cpp_wrapper", "reload", "reload_large_scene", "header_c_static", "bad_input", "fuzz_api", "drape"],
+    );
     // The programs record the SONAME and find it through the rpath CMake gave them.
     let needed = dynamic_entries(&build.join("hanging_bar"), "NEEDED");
     assert!(needed.contains(&soname()), "hanging_bar needs {needed:?}");
-    let tests =
-        run("ctest", Command::new("ctest").current_dir(&build).args(["--output-on-failure", "--no-tests=error"]));
-    println!("{tests}");
-    for test in ["cpp_wrapper", "reload", "header_c_static", "bad_input", "fuzz_api"] {
-        assert!(tests.contains(&format!(": {test} ")), "ctest did not run {test}:\n{tests}");
-    }
 }
 
 /// The same examples built with `-fsanitize=address,undefined` (`-DSC_SANITIZE=ON`; the
@@ -229,33 +247,8 @@ fn examples_c_build_against_the_installed_package_and_pass_under_ctest() {
 /// malloc) and run under ctest, with a shorter fuzzer budget.
 #[test]
 fn examples_c_pass_under_address_and_undefined_behaviour_sanitizers() {
-    require_tool("ctest");
-    let prefix = installed();
-    let build = scratch("examples_c_sanitized");
-    println!(
-        "{}",
-        run(
-            "cmake configure (examples_c, sanitizers)",
-            Command::new("cmake")
-                .arg("-S")
-                .arg(root().join("examples_c"))
-                .arg("-B")
-                .arg(&build)
-                .arg("-DCMAKE_BUILD_TYPE=Release")
-                .arg("-DSC_SANITIZE=ON")
-                .arg("-DSC_FUZZ_CALLS=500")
-                .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display())),
-        )
-    );
-    println!("{}", run("cmake --build (sanitized)", Command::new("cmake").arg("--build").arg(&build).arg("-j2")));
-    let tests = run(
-        "ctest (sanitized)",
-        Command::new("ctest").current_dir(&build).args(["--output-on-failure", "--no-tests=error"]),
-    );
-    println!("{tests}");
-    for test in ["bad_input", "host_state", "fuzz_api", "cpp_wrapper"] {
-        assert!(tests.contains(&format!(": {test} ")), "ctest did not run {test}:\n{tests}");
-    }
+    let args = ["-DSC_SANITIZE=ON", "-DSC_FUZZ_CALLS=500"];
+    examples_c_under_ctest("examples_c_sanitized", &args, &["bad_input", "host_state", "fuzz_api", "cpp_wrapper"]);
 }
 
 #[test]

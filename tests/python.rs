@@ -2,24 +2,10 @@
 //! `python3` against the library Cargo just built: `cargo test --release` covers the ctypes
 //! layer too. A machine without python3 fails this test (it is not skipped).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-const LIBRARY: &str = "libsmoothcontact.so";
-
-/// The cdylib of the current profile: `cargo test` refreshes `<target>/<profile>/deps/` and
-/// not always the copy in `<target>/<profile>/`, so deps/ comes first (as in c_examples.rs).
-fn library() -> PathBuf {
-    let exe = std::env::current_exe().expect("path of the test executable");
-    let deps = exe.parent().expect("deps directory");
-    let profile = deps.parent().expect("profile directory");
-    for dir in [deps, profile] {
-        if dir.join(LIBRARY).is_file() {
-            return dir.join(LIBRARY);
-        }
-    }
-    panic!("no {LIBRARY} in {} or {}: is crate-type cdylib set?", deps.display(), profile.display());
-}
+mod common;
 
 #[test]
 fn python_binding_unit_tests_pass() {
@@ -29,7 +15,7 @@ fn python_binding_unit_tests_pass() {
         .arg(root.join("python").join("tests"))
         .arg("-t")
         .arg(root.join("python").join("tests"))
-        .env("SMOOTHCONTACT_LIB", library())
+        .env("SMOOTHCONTACT_LIB", common::cdylib())
         .env("PYTHONDONTWRITEBYTECODE", "1")
         .output()
         .unwrap_or_else(|e| panic!("cannot run python3 (install it: apt-get install -y python3): {e}"));

@@ -6,11 +6,13 @@
 //! of the continuum energy `D/2 kappa^2` per area: a sheet bent to a cylinder of radius R
 //! stores D A / (2 R^2) (test `bent_sheet_stores_the_continuum_energy`); DESIGN's
 //! `3 |e|^2 / A` is 6 times that. Each energy is written once over [`Real`]; its exact gradient and
-//! Hessian come from [`Dual2`], and [`project_psd`] makes the Hessian Newton's.
+//! Hessian come from [`Dual2`], and [`project_psd_eigen9`] / [`project_psd12`] make the Hessians Newton's.
 
 use super::dual2::{dual_corners, plain_corners, Dual2, Real, V3};
+pub use super::material::project_psd_eigen9;
+use crate::math::Mat12;
 use crate::math::Vec3;
-use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
+use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
 /// The membrane of one triangle: rest data.
 #[derive(Clone, Copy, Debug)]
@@ -140,19 +142,18 @@ impl Hinge {
     }
 }
 
-/// The nearest positive semi-definite matrix (negative eigenvalues set to zero).
-pub fn project_psd<const N: usize>(h: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    // a dynamic-size eigensolver: nalgebra's fixed-size one needs dimension bounds a const
-    // generic cannot state
-    let eig = SymmetricEigen::new(DMatrix::from_column_slice(N, N, h.as_slice()));
-    let mut out = DMatrix::<f64>::zeros(N, N);
+/// The nearest positive semi-definite 12 x 12 matrix (negative eigenvalues set to zero) of
+/// a hinge's Hessian; a membrane's 9 x 9 goes through [`project_psd_eigen9`], as a tet's does.
+/// Fixed-size: no allocation per element.
+pub fn project_psd12(h: &Mat12) -> Mat12 {
+    let eig = SymmetricEigen::new(*h);
+    let mut out = Mat12::zeros();
     for (k, &l) in eig.eigenvalues.iter().enumerate() {
         if l > 0.0 {
             let q = eig.eigenvectors.column(k);
             out += q * q.transpose() * l;
         }
     }
-    let out = SMatrix::<f64, N, N>::from_column_slice(out.as_slice());
     (out + out.transpose()) * 0.5
 }
 
@@ -235,11 +236,11 @@ mod tests {
             assert!((e - el.energy(&m, &x)).abs() <= 1e-15 * e.abs().max(1e-30));
             let x9: [f64; 9] = std::array::from_fn(|i| flat(&x)[i]);
             fd_check(|q: &[f64; 9]| el.energy(&m, &unflat::<3>(q)), x9, &g, &h);
-            let p = project_psd(&h);
-            let low = SymmetricEigen::new(DMatrix::from_column_slice(9, 9, p.as_slice())).eigenvalues.min();
+            let p = project_psd_eigen9(&h);
+            let low = SymmetricEigen::new(p).eigenvalues.min();
             assert!(low >= -1e-9 * h.amax(), "projected eigenvalue {low}");
             // PSD already where the exact Hessian is: projection changes nothing there
-            assert!((project_psd(&p) - p).amax() <= 1e-9 * h.amax());
+            assert!((project_psd_eigen9(&p) - p).amax() <= 1e-9 * h.amax());
         }
     }
 
@@ -289,6 +290,11 @@ mod tests {
             let (e, g, h) = el.energy_gradient_hessian(1e-3, &x);
             assert!((e - el.energy(1e-3, &x)).abs() <= 1e-15);
             fd_check(|q: &[f64; 12]| el.energy(1e-3, &unflat::<4>(q)), flat(&x), &g, &h);
+            // projected: PSD, and the exact Hessian's positive part (same trace of it)
+            let p = project_psd12(&h);
+            assert!(SymmetricEigen::new(p).eigenvalues.min() >= -1e-9 * h.amax());
+            let positive: f64 = SymmetricEigen::new(h).eigenvalues.iter().filter(|&&l| l > 0.0).sum();
+            assert!((p.trace() - positive).abs() <= 1e-9 * h.amax());
         }
     }
 

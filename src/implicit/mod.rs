@@ -19,6 +19,7 @@
 //!
 //! Queries take `&self`, allocate nothing and may run on many threads at once.
 
+mod batch;
 mod bvh;
 mod grid;
 pub mod kernel;

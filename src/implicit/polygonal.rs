@@ -5,10 +5,7 @@
 
 use std::collections::HashMap;
 
-use rayon::prelude::*;
-
 use super::bvh::Bvh;
-use super::mls::BATCH_MIN_LEN;
 use crate::math::Vec3;
 
 /// The feature of a triangle that holds the closest point.
@@ -401,35 +398,7 @@ impl PolygonalSurface {
     /// Signed distances (and, if asked, gradients) at many points, in parallel on the
     /// world's rayon pool (sequentially off one); bitwise the same for any number of threads.
     pub fn distances(&self, qs: &[Vec3], out_phi: &mut [f64], out_grad: Option<&mut [Vec3]>) {
-        assert_eq!(qs.len(), out_phi.len(), "distances: out_phi length");
-        match out_grad {
-            Some(out_grad) => {
-                assert_eq!(qs.len(), out_grad.len(), "distances: out_grad length");
-                // Off a world's pool: here, sequentially (never on rayon's global pool).
-                if crate::parallel::inline() {
-                    for ((q, p), g) in qs.iter().zip(out_phi.iter_mut()).zip(out_grad.iter_mut()) {
-                        (*p, *g) = self.signed_distance_gradient(q);
-                    }
-                    return;
-                }
-                qs.par_iter()
-                    .zip(out_phi.par_iter_mut())
-                    .zip(out_grad.par_iter_mut())
-                    .with_min_len(BATCH_MIN_LEN)
-                    .for_each(|((q, p), g)| (*p, *g) = self.signed_distance_gradient(q));
-            }
-            None => {
-                if crate::parallel::inline() {
-                    for (q, p) in qs.iter().zip(out_phi.iter_mut()) {
-                        *p = self.signed_distance(q);
-                    }
-                    return;
-                }
-                qs.par_iter()
-                    .zip(out_phi.par_iter_mut())
-                    .with_min_len(BATCH_MIN_LEN)
-                    .for_each(|(q, p)| *p = self.signed_distance(q));
-            }
-        }
+        let (value, value_gradient) = (|q: &Vec3| self.signed_distance(q), |q: &Vec3| self.signed_distance_gradient(q));
+        super::batch::query_many("distances", qs, out_phi, out_grad, value, value_gradient);
     }
 }

@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test file uses only some of these helpers
 
 use smoothcontact::{BodyId, World};
+use std::path::PathBuf;
 
 /// How far the vertices `points` of body `pb` lie on the wrong side of the faces of body
 /// `sb` whose outward normal has a y component of sign `facing` (+1: upward faces, points
@@ -66,4 +67,19 @@ pub fn print_fingerprint(label: &str, hash: u64) {
 /// Prints the fingerprint of the world's current state.
 pub fn fingerprint(label: &str, w: &World) {
     print_fingerprint(label, fingerprint_into(FNV_OFFSET, w));
+}
+
+/// The cdylib of the current profile: `cargo test` refreshes `<target>/<profile>/deps/` and
+/// not always the copy in `<target>/<profile>/`, so deps/ comes first.
+pub fn cdylib() -> PathBuf {
+    const LIBRARY: &str = "libsmoothcontact.so";
+    let exe = std::env::current_exe().expect("path of the test executable");
+    let deps = exe.parent().expect("deps directory");
+    let profile = deps.parent().expect("profile directory");
+    for dir in [deps, profile] {
+        if dir.join(LIBRARY).is_file() {
+            return dir.join(LIBRARY);
+        }
+    }
+    panic!("no {LIBRARY} in {} or {}: is crate-type cdylib set?", deps.display(), profile.display());
 }

@@ -25,8 +25,6 @@
 
 use std::sync::OnceLock;
 
-use rayon::prelude::*;
-
 use super::bvh::Bvh;
 use super::grid::PointGrid;
 use super::kernel::{Kernel, KernelParams};
@@ -36,9 +34,6 @@ use super::sampling::{area_normal, rest_samples, RestSamples};
 use crate::math::Vec3;
 
 mod derivatives;
-
-/// Batch queries are split into parallel tasks of at least this many points.
-pub(crate) const BATCH_MIN_LEN: usize = 256;
 
 /// The smooth MLS potential of a triangle mesh: `phi < 0` inside, `> 0` outside (for a closed
 /// mesh whose triangles are counter-clockwise seen from outside), approximately the signed
@@ -538,38 +533,10 @@ impl ImplicitSurface {
     }
 
     /// phi (and, if asked, its gradient) at many points, in parallel on the world's rayon
-    /// pool (sequentially off one: never on rayon's global pool). Each result is computed by the single-point function, so the output is bitwise
-    /// the same for any number of threads. Panics when the slice lengths differ.
+    /// pool (sequentially off one); bitwise the same for any number of threads. Panics when
+    /// the slice lengths differ.
     pub fn potentials(&self, qs: &[Vec3], out_phi: &mut [f64], out_grad: Option<&mut [Vec3]>) {
-        assert_eq!(qs.len(), out_phi.len(), "potentials: out_phi length");
-        match out_grad {
-            Some(out_grad) => {
-                assert_eq!(qs.len(), out_grad.len(), "potentials: out_grad length");
-                // Off a world's pool: here, sequentially (never on rayon's global pool).
-                if crate::parallel::inline() {
-                    for ((q, p), g) in qs.iter().zip(out_phi.iter_mut()).zip(out_grad.iter_mut()) {
-                        (*p, *g) = self.potential_gradient(q);
-                    }
-                    return;
-                }
-                qs.par_iter()
-                    .zip(out_phi.par_iter_mut())
-                    .zip(out_grad.par_iter_mut())
-                    .with_min_len(BATCH_MIN_LEN)
-                    .for_each(|((q, p), g)| (*p, *g) = self.potential_gradient(q));
-            }
-            None => {
-                if crate::parallel::inline() {
-                    for (q, p) in qs.iter().zip(out_phi.iter_mut()) {
-                        *p = self.potential(q);
-                    }
-                    return;
-                }
-                qs.par_iter()
-                    .zip(out_phi.par_iter_mut())
-                    .with_min_len(BATCH_MIN_LEN)
-                    .for_each(|(q, p)| *p = self.potential(q));
-            }
-        }
+        let (value, value_gradient) = (|q: &Vec3| self.potential(q), |q: &Vec3| self.potential_gradient(q));
+        super::batch::query_many("potentials", qs, out_phi, out_grad, value, value_gradient);
     }
 }
