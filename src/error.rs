@@ -39,6 +39,8 @@ pub enum Params {
     Contact,
     /// [`crate::body::ShellParams`]
     Shell,
+    /// [`crate::body::RigidParams`]
+    Rigid,
 }
 
 impl Params {
@@ -49,6 +51,7 @@ impl Params {
             Params::Solid => "SolidParams",
             Params::Contact => "ContactParams",
             Params::Shell => "ShellParams",
+            Params::Rigid => "RigidParams",
         }
     }
 }

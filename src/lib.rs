@@ -29,6 +29,6 @@ pub mod step;
 pub mod system;
 pub mod world;
 
-pub use body::{BodyId, Kind, SolidParams};
+pub use body::{BodyId, Kind, RigidParams, SolidParams};
 pub use error::{Error, ErrorKind, Result};
 pub use world::{StepStats, World, WorldSettings};

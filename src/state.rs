@@ -14,7 +14,7 @@
 //! | 4 + 4 | body slots, contact pairs |
 //! | 8 | payload bytes |
 //! | 8 | FNV-1a 64 checksum of the header bytes before it and the payload |
-//! | payload | gravity; step stats (with the points inside); per live body: positions, velocities, contact impulses, external forces, animated list and targets; per pair: the contact memory by ascending point, each point's own row, then its `GUARD_SLOTS` guard rows: warm-start multiplier, carried friction |
+//! | payload | gravity; step stats (with the points inside); per live body: positions, velocities, contact impulses, external forces, animated list and targets, and for a rigid body its centre, rotation quaternion (w, x, y, z), linear and angular velocity; per pair: the contact memory by ascending point, each point's own row, then its `GUARD_SLOTS` guard rows: warm-start multiplier, carried friction |
 //!
 //! What is not state and not saved: the mesh, materials and contact parameters (fixed by
 //! the calls that built the world, which the fingerprint identifies) and the step's scratch
@@ -32,8 +32,8 @@ use crate::world::World;
 /// The first 8 bytes of every state buffer.
 pub const MAGIC: [u8; 8] = *b"SCSTATE\0";
 /// The version of the byte layout below; bumped whenever it changes (2: each contact point
-/// carries its guard rows and the stats the points inside).
-pub const FORMAT_VERSION: u32 = 2;
+/// carries its guard rows and the stats the points inside; 3: rigid bodies' motion).
+pub const FORMAT_VERSION: u32 = 3;
 /// Bytes of the header (everything before the payload).
 pub const HEADER_BYTES: usize = 8 + 4 + 8 + 8 + 4 + 4 + 8 + 8;
 /// Offset of the checksum in the header (it covers every byte except its own 8).
@@ -105,6 +105,12 @@ pub fn layout_fingerprint(world: &World) -> u64 {
                 h.u32(s.mesh.triangles.len() as u32);
                 s.mesh.triangles.iter().flatten().for_each(|&v| h.u32(v));
             }
+            BodyKind::Rigid(r) => {
+                h.u32(2);
+                h.u32(b.vertex_count() as u32);
+                h.u32(r.mesh.triangles.len() as u32);
+                r.mesh.triangles.iter().flatten().for_each(|&v| h.u32(v));
+            }
         }
     }
     h.u32(world.contacts.len() as u32);
@@ -164,6 +170,13 @@ pub fn save(world: &World) -> Vec<u8> {
         p.u32(b.animated.len() as u32);
         b.animated.vertices.iter().for_each(|&v| p.u32(v));
         p.points(&b.animated.targets);
+        if let Some(r) = b.rigid() {
+            let q = r.state.rotation.quaternion();
+            p.vec3(&r.state.center);
+            [q.w, q.i, q.j, q.k].iter().for_each(|&c| p.f64(c));
+            p.vec3(&r.state.linear);
+            p.vec3(&r.state.angular);
+        }
     }
     for c in &world.contacts {
         // by ascending point: the map's own order is not deterministic
@@ -274,6 +287,7 @@ struct BodyState {
     impulses: Vec<Vec3>,
     forces: Option<Vec<Vec3>>,
     animated: Animated,
+    rigid: Option<crate::body::RigidState>,
 }
 
 /// Everything a buffer holds, checked, before any of it is applied.
@@ -382,7 +396,23 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
             return Err(corrupted(format!("body slot {slot} is kinematic but its animated list is not every vertex")));
         }
         animated.targets = targets;
-        bodies.push(BodyState { slot, positions, velocities, impulses, forces, animated });
+        let rigid = match b.rigid() {
+            None => None,
+            Some(_) => {
+                let center = r.points(1, &format!("body slot {slot} centre of mass"))?[0];
+                let (w, x, y, z) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+                let q = nalgebra::Quaternion::new(w, x, y, z);
+                let norm = q.norm();
+                if !((1.0 - 1e-9)..=(1.0 + 1e-9)).contains(&norm) {
+                    return Err(corrupted(format!("body slot {slot}: rotation quaternion of norm {norm}")));
+                }
+                let rotation = nalgebra::UnitQuaternion::new_unchecked(q);
+                let linear = r.points(1, &format!("body slot {slot} linear velocity"))?[0];
+                let angular = r.points(1, &format!("body slot {slot} angular velocity"))?[0];
+                Some(crate::body::RigidState { center, rotation, linear, angular })
+            }
+        };
+        bodies.push(BodyState { slot, positions, velocities, impulses, forces, animated, rigid });
     }
     let mut memory = Vec::with_capacity(world.contacts.len());
     for (i, c) in world.contacts.iter().enumerate() {
@@ -435,6 +465,9 @@ pub fn restore(world: &mut World, bytes: &[u8]) -> Result<()> {
         b.external_forces = s.forces;
         unknowns_changed |= b.animated.vertices != s.animated.vertices;
         b.animated = s.animated;
+        if let (BodyKind::Rigid(r), Some(state)) = (&mut b.kind, s.rigid) {
+            r.state = state;
+        }
     }
     for (c, m) in world.contacts.iter_mut().zip(state.memory) {
         c.memory = m;

@@ -5,7 +5,8 @@
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use crate::body::{
-    Animated, Body, BodyId, BodyKind, Kind, Kinematic, KinematicPoints, Shell, ShellParams, Solid, SolidParams,
+    Animated, Body, BodyId, BodyKind, Kind, Kinematic, KinematicPoints, Rigid, RigidParams, Shell, ShellParams, Solid,
+    SolidParams,
 };
 use crate::contact::{ContactPair, ContactParams, ContactSurface};
 use crate::error::{check_finite_points, Error, ErrorKind, Params, Problem, Result, Subject};
@@ -294,7 +295,16 @@ impl World {
     /// Velocities become zero. Needs enough animated vertices to hold every solid in place
     /// (else the problem has rigid null directions and is regularised). On failure the
     /// world is unchanged.
+    /// A world with a rigid body is refused (`InvalidArgument`): a free rigid body has no
+    /// rest pose without contact, which this solve does not include.
     pub fn solve_quasi_static(&mut self) -> Result<crate::solver::newton::NewtonReport> {
+        if let Some((id, _)) = self.bodies().find(|(_, b)| b.kind() == Kind::Rigid) {
+            let e = Error::invalid_argument(format!(
+                "body {id} is a rigid body: the quasi-static solve has no contact to hold it and does not take rigid                  bodies; step the world instead"
+            ));
+            Self::log_refusal("solve_quasi_static", &e);
+            return Err(e);
+        }
         let settings = self.settings.step_settings();
         let scene = Scene { bodies: &mut self.bodies, contacts: &mut self.contacts };
         self.stepper.set_interrupt(&self.interrupt);
@@ -369,6 +379,101 @@ impl World {
         self.insert(Self::at_rest(BodyKind::Shell(shell))?)
     }
 
+    /// Adds a rigid body at rest at the identity transform: `positions` are its vertices
+    /// there, `triangles` its outward surface (empty: a point-sampled body, which needs
+    /// `params.mass > 0`). With `params.mass` 0 the closed mesh and the density give mass,
+    /// centre and inertia; else they are `params`'.
+    pub fn add_rigid(&mut self, params: &RigidParams, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
+        params.validate()?;
+        let rigid = Rigid::new(*params, TriMesh::new(positions, triangles)?)?;
+        self.insert(Self::at_rest(BodyKind::Rigid(rigid))?)
+    }
+
+    fn rigid_mut(&mut self, id: BodyId, function: &str) -> Result<&mut Body> {
+        let body = self.body(id)?;
+        if body.kind() != Kind::Rigid {
+            let problem = Problem::Other(format!("is a {:?} body, not a rigid body: {function} is for rigid bodies", body.kind()));
+            return Err(Error::bad_value(Subject::argument("body"), id, problem));
+        }
+        self.body_mut(id)
+    }
+
+    fn rigid_ref(&self, id: BodyId, function: &str) -> Result<&Rigid> {
+        let body = self.body(id)?;
+        body.rigid().ok_or_else(|| {
+            let problem = Problem::Other(format!("is a {:?} body, not a rigid body: {function} is for rigid bodies", body.kind()));
+            Error::bad_value(Subject::argument("body"), id, problem)
+        })
+    }
+
+    /// A rigid body's transform `x = R p + t` of the positions `p` it was created with:
+    /// (t in m, R as a unit quaternion).
+    pub fn transform(&self, id: BodyId) -> Result<(Vec3, nalgebra::UnitQuaternion<f64>)> {
+        let r = self.rigid_ref(id, "transform")?;
+        Ok((r.translation(), r.state.rotation))
+    }
+
+    /// Moves a rigid body to `x = R p + t` (velocities kept; carried friction cleared).
+    /// `rotation` is (w, x, y, z) with norm within 1e-3 of 1, normalised.
+    pub fn set_transform(&mut self, id: BodyId, translation: Vec3, rotation: [f64; 4]) -> Result<()> {
+        self.rigid_ref(id, "set_transform")?;
+        check_finite_points("translation", &[translation])?;
+        for (k, &q) in rotation.iter().enumerate() {
+            if !q.is_finite() {
+                return Err(Error::bad_value(Subject::argument("rotation").at(k), q, Problem::NotFinite));
+            }
+        }
+        let [w, x, y, z] = rotation;
+        let q = nalgebra::Quaternion::new(w, x, y, z);
+        let norm = q.norm();
+        if !((1.0 - 1e-3)..=(1.0 + 1e-3)).contains(&norm) {
+            let problem = Problem::Other(format!(
+                "has norm {norm}: a rotation is a unit quaternion (w, x, y, z), norm within 1e-3 of 1"
+            ));
+            return Err(Error::bad_value(Subject::argument("rotation"), format!("{rotation:?}"), problem));
+        }
+        let rotation = nalgebra::UnitQuaternion::new_normalize(q);
+        for c in self.contacts.iter_mut().filter(|c| c.surface_body == id || c.point_body == id) {
+            c.forget();
+        }
+        let body = self.rigid_mut(id, "set_transform")?;
+        let BodyKind::Rigid(r) = &mut body.kind else { unreachable!("checked rigid") };
+        r.state.rotation = rotation;
+        r.state.center = translation + rotation * r.center_body;
+        r.write_vertices(&mut body.positions, &mut body.velocities);
+        Ok(())
+    }
+
+    /// A rigid body's velocity of the centre of mass (m/s) and angular velocity (rad/s),
+    /// world axes.
+    pub fn rigid_velocity(&self, id: BodyId) -> Result<(Vec3, Vec3)> {
+        let r = self.rigid_ref(id, "rigid_velocity")?;
+        Ok((r.state.linear, r.state.angular))
+    }
+
+    /// Sets a rigid body's velocity of the centre of mass (m/s) and angular velocity
+    /// (rad/s), world axes; its vertices' velocities follow.
+    pub fn set_rigid_velocity(&mut self, id: BodyId, linear: Vec3, angular: Vec3) -> Result<()> {
+        self.rigid_ref(id, "set_rigid_velocity")?;
+        check_finite_points("linear", &[linear])?;
+        check_finite_points("angular", &[angular])?;
+        let body = self.rigid_mut(id, "set_rigid_velocity")?;
+        let BodyKind::Rigid(r) = &mut body.kind else { unreachable!("checked rigid") };
+        r.state.linear = linear;
+        r.state.angular = angular;
+        r.write_vertices(&mut body.positions, &mut body.velocities);
+        Ok(())
+    }
+
+    /// Refuses a per-vertex setter on a rigid body, naming the function to use instead.
+    fn refuse_rigid(&self, id: BodyId, setter: &str, instead: &str) -> Result<()> {
+        if self.body(id)?.kind() == Kind::Rigid {
+            let problem = Problem::Other(format!("is a rigid body: {setter} does not apply to it; use {instead}"));
+            return Err(Error::bad_value(Subject::argument("body"), id, problem));
+        }
+        Ok(())
+    }
+
     /// Adds a triangle mesh moved only by the host (all vertices animated, in mesh order).
     pub fn add_kinematic_mesh(&mut self, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
         let mesh = TriMesh::new(positions, triangles)?;
@@ -404,6 +509,10 @@ impl World {
         let why = match body.kind() {
             Kind::KinematicMesh => Some("is a kinematic mesh: all its vertices are animated, in mesh order"),
             Kind::KinematicPoints => Some("is a kinematic point set: all its points are animated, in order"),
+            Kind::Rigid => Some(
+                "is a rigid body: its vertices move with it, none can be animated (move it with \
+                 sc_body_set_transform / set_transform)",
+            ),
             Kind::Solid | Kind::Shell => None,
         };
         if let Some(why) = why {
@@ -455,6 +564,7 @@ impl World {
     }
 
     pub fn set_velocities(&mut self, id: BodyId, v: &[Vec3]) -> Result<()> {
+        self.refuse_rigid(id, "set_velocities", "sc_body_set_rigid_velocity (set_rigid_velocity)")?;
         Self::check_count(self.body(id)?, "velocities", v.len())?;
         check_finite_points("velocities", v)?;
         self.body_mut(id)?.velocities.copy_from_slice(v);
@@ -464,6 +574,7 @@ impl World {
     /// Moves every vertex (the rest shape is unchanged). Animated targets become the new
     /// positions; carried friction impulses are cleared.
     pub fn set_positions(&mut self, id: BodyId, p: &[Vec3]) -> Result<()> {
+        self.refuse_rigid(id, "set_positions", "sc_body_set_transform (set_transform)")?;
         Self::check_count(self.body(id)?, "positions", p.len())?;
         check_finite_points("positions", p)?;
         for c in self.contacts.iter_mut().filter(|c| c.surface_body == id || c.point_body == id) {
@@ -504,7 +615,7 @@ impl World {
         Ok(match &self.body(id)?.kind {
             BodyKind::Solid(s) => &s.mass,
             BodyKind::Shell(s) => &s.mass,
-            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => &[],
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => &[],
         })
     }
 
@@ -527,6 +638,12 @@ impl World {
                 "surface_body = {surface_body} is a kinematic point set: it has no surface (use it as point_body)"
             )));
         }
+        if s.kind() == Kind::Rigid && s.surface_triangles().is_empty() {
+            return Err(Error::invalid_argument(format!(
+                "surface_body = {surface_body} is a point-sampled rigid body (no triangles): it has no surface (use \
+                 it as point_body)"
+            )));
+        }
         if s.is_kinematic() && p.is_kinematic() {
             return Err(Error::invalid_argument(format!(
                 "surface_body = {surface_body} and point_body = {point_body} are both kinematic: nothing would be simulated"
@@ -540,7 +657,7 @@ impl World {
         let surface = ContactSurface::new(s.rest_positions(), s.surface_triangles(), params)?;
         let points = match &p.kind {
             BodyKind::Solid(solid) => crate::alloc::copy(&solid.mesh.boundary_vertices, "the contact points")?,
-            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Shell(_) => {
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Shell(_) | BodyKind::Rigid(_) => {
                 crate::alloc::collect(0..p.vertex_count() as u32, "the contact points")?
             }
         };

@@ -7,17 +7,20 @@
 //! | [`Kinematic`] | none: every vertex follows the host's targets |
 //! | [`KinematicPoints`] | none: every point follows the host's targets |
 //! | [`Shell`] | 3 per free (not animated) vertex |
+//! | [`Rigid`] | 6: its centre of mass and a rotation vector |
 
 pub mod animated;
 pub mod kinematic;
 pub mod kinematic_points;
 pub mod mass_properties;
+pub mod rigid;
 pub mod shell;
 pub mod solid;
 
 pub use animated::Animated;
 pub use kinematic::Kinematic;
 pub use kinematic_points::KinematicPoints;
+pub use rigid::{Rigid, RigidParams, RigidState};
 pub use shell::{Shell, ShellParams};
 pub use solid::{Solid, SolidParams};
 
@@ -45,6 +48,7 @@ pub enum BodyKind {
     Kinematic(Kinematic),
     KinematicPoints(KinematicPoints),
     Shell(Shell),
+    Rigid(Rigid),
 }
 
 impl BodyKind {
@@ -55,6 +59,7 @@ impl BodyKind {
             BodyKind::Kinematic(k) => &k.mesh.positions,
             BodyKind::KinematicPoints(p) => &p.rest,
             BodyKind::Shell(s) => &s.mesh.positions,
+            BodyKind::Rigid(r) => &r.mesh.positions,
         }
     }
 }
@@ -70,6 +75,8 @@ pub enum Kind {
     KinematicPoints,
     /// A triangle mesh with membrane and bending energy (cloth, sheets).
     Shell,
+    /// A body that moves as one (6 unknowns).
+    Rigid,
 }
 
 /// One body of a world: its kind plus the per-vertex state every kind has.
@@ -100,6 +107,7 @@ impl Body {
             BodyKind::Kinematic(_) => Kind::KinematicMesh,
             BodyKind::KinematicPoints(_) => Kind::KinematicPoints,
             BodyKind::Shell(_) => Kind::Shell,
+            BodyKind::Rigid(_) => Kind::Rigid,
         }
     }
 
@@ -111,6 +119,7 @@ impl Body {
             BodyKind::Kinematic(k) => &k.mesh.triangles,
             BodyKind::KinematicPoints(_) => &[],
             BodyKind::Shell(s) => &s.mesh.triangles,
+            BodyKind::Rigid(r) => &r.mesh.triangles,
         }
     }
 
@@ -125,12 +134,21 @@ impl Body {
         matches!(self.kind, BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_))
     }
 
-    /// Lumped mass of vertex `v` (kg); kinematic vertices have none (infinite inertia).
+    /// Lumped mass of vertex `v` (kg); kinematic vertices have none (infinite inertia), nor
+    /// do a rigid body's (its mass is its centre's).
     pub fn vertex_mass(&self, v: usize) -> Option<f64> {
         match &self.kind {
             BodyKind::Solid(s) => Some(s.mass[v]),
             BodyKind::Shell(s) => Some(s.mass[v]),
-            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => None,
+            BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => None,
+        }
+    }
+
+    /// The rigid part of a rigid body.
+    pub fn rigid(&self) -> Option<&Rigid> {
+        match &self.kind {
+            BodyKind::Rigid(r) => Some(r),
+            _ => None,
         }
     }
 }

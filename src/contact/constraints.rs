@@ -11,7 +11,7 @@ use super::{ContactPair, RowKind};
 use crate::body::Body;
 use crate::math::Vec3;
 use crate::solver::interior_point::LinearConstraints;
-use crate::system::{DofMap, NO_NODE};
+use crate::system::DofMap;
 
 /// One constraint with its Jacobian on every vertex involved (free or not), so that its
 /// impulse can be reported on each body.
@@ -52,7 +52,8 @@ impl ContactSet {
 }
 
 /// Builds the constraints of every pair linearised at the configuration `at` (per body
-/// slot). Vertices without a node (animated, kinematic) move to `end` during the solve,
+/// slot), where the unknowns are `x` (a rigid body's rows reach its centre and rotation
+/// through `x_i = c + R p_i`, `DofMap::vertex_nodes`). Vertices without a node (animated, kinematic) move to `end` during the solve,
 /// so their motion enters each row's constant. `margin[p]` inflates pair p's search
 /// radius by how far points and surface can approach each other in the step.
 /// Rows whose Jacobian touches no unknown are dropped. Each pair's surface is moved to `at`.
@@ -62,6 +63,7 @@ pub fn linearize(
     bodies: &[Option<Body>],
     dofs: &DofMap,
     at: &[Vec<Vec3>],
+    x: &[f64],
     end: &[Vec<Vec3>],
     margin: &[f64],
     guarding: &Guarding,
@@ -111,13 +113,20 @@ pub fn linearize(
             let mut constant = row.value;
             let mut entries: Vec<(u32, Vec3, Vec3)> = Vec::with_capacity(1 + row.surface_jacobian.len());
             let mut push = |slot: usize, v: u32, j: Vec3| {
-                let node = dofs.node_of[slot][v as usize];
-                let x = at[slot][v as usize];
-                if node == NO_NODE {
-                    constant += j.dot(&(end[slot][v as usize] - x));
-                } else {
-                    entries.push((node, j, x));
+                let p = at[slot][v as usize];
+                if !dofs.is_free(slot, v as usize) {
+                    constant += j.dot(&(end[slot][v as usize] - p));
+                    return;
                 }
+                dofs.vertex_nodes(slot, v as usize, &p, x, |node, g| {
+                    let n = 3 * node as usize;
+                    let gj = g * j;
+                    // a rigid body's vertices share its two nodes: one entry per node
+                    match entries.iter_mut().find(|e| e.0 == node) {
+                        Some(e) => e.1 += gj,
+                        None => entries.push((node, gj, Vec3::new(x[n], x[n + 1], x[n + 2]))),
+                    }
+                });
             };
             push(ps, row.point, row.normal);
             for &(v, j) in &row.surface_jacobian {

@@ -50,7 +50,7 @@ impl<const N: usize> Dual2<N> {
     }
 
     /// f(self) given f, f' and f'' at self's value.
-    fn chain(self, f: f64, d1: f64, d2: f64) -> Self {
+    pub fn chain(self, f: f64, d1: f64, d2: f64) -> Self {
         Dual2 { v: f, g: self.g * d1, h: self.h * d1 + self.g * self.g.transpose() * d2 }
     }
 }

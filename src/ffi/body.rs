@@ -164,7 +164,7 @@ pub type ScBodyKind = u32;
 pub const SC_BODY_SOLID: ScBodyKind = 0;
 /// A triangle mesh moved only by the host (sc_world_add_kinematic_mesh).
 pub const SC_BODY_KINEMATIC_MESH: ScBodyKind = 1;
-/// A rigid body (reserved: not built yet).
+/// A rigid body (sc_world_add_rigid).
 pub const SC_BODY_RIGID: ScBodyKind = 2;
 /// A shell or cloth (sc_world_add_shell).
 pub const SC_BODY_SHELL: ScBodyKind = 3;
@@ -174,6 +174,7 @@ pub const SC_BODY_KINEMATIC_POINTS: ScBodyKind = 4;
 c_enum!(Kind as ScBodyKind {
     SC_BODY_SOLID => Kind::Solid,
     SC_BODY_KINEMATIC_MESH => Kind::KinematicMesh,
+    SC_BODY_RIGID => Kind::Rigid,
     SC_BODY_SHELL => Kind::Shell,
     SC_BODY_KINEMATIC_POINTS => Kind::KinematicPoints,
 });

@@ -14,7 +14,7 @@
 
 use crate::contact::{ContactPair, ContactSet, ContactSurface, RowKind};
 use crate::math::{Mat3, Vec3};
-use crate::system::{DofMap, NO_NODE};
+use crate::system::DofMap;
 
 use super::transport::{contact_frame, minimal_rotation};
 use super::BlockSparseDelassus;
@@ -36,17 +36,41 @@ pub struct FrictionContact {
     pub mu: f64,
     /// `v_rel = sum_k B_k v_k` over (body slot, vertex, B_k), both bodies.
     pub terms: Vec<(u32, u32, Mat3)>,
+    /// The same map over the unknowns: `v_rel = sum_n N_n qdot_n` over (node, N_n), one
+    /// entry per node (a rigid body's vertices all reach its two nodes); see [`node_terms`].
+    pub nodes: Vec<(u32, Mat3)>,
+}
+
+/// The velocity map `terms` (per vertex) over the unknowns, at the configuration `at`
+/// where the unknowns are `x`: `N_n = sum_k B_k G_kn^T` (`DofMap::vertex_nodes`), so a
+/// world impulse `f` at the contact is the generalised force `N_n^T f` on node n. Vertices
+/// without unknowns drop out. Nodes in order of first appearance.
+pub fn node_terms(terms: &[(u32, u32, Mat3)], dofs: &DofMap, at: &[Vec<Vec3>], x: &[f64]) -> Vec<(u32, Mat3)> {
+    let mut out: Vec<(u32, Mat3)> = Vec::with_capacity(terms.len());
+    for (s, v, b) in terms {
+        let (s, v) = (*s as usize, *v as usize);
+        dofs.vertex_nodes(s, v, &at[s][v], x, |node, g| {
+            let n = b * g.transpose();
+            match out.iter_mut().find(|e| e.0 == node) {
+                Some(e) => e.1 += n,
+                None => out.push((node, n)),
+            }
+        });
+    }
+    out
 }
 
 /// Builds the friction contacts for the rows of `set` whose multiplier exceeds
 /// `threshold` and whose pair has friction, at the configuration `at` (per body slot;
-/// each pair's surface is moved there).
+/// each pair's surface is moved there) where the unknowns are `x`.
 pub fn friction_contacts(
     set: &ContactSet,
     lambda: &[f64],
     threshold: f64,
     pairs: &mut [ContactPair],
     at: &[Vec<Vec3>],
+    dofs: &DofMap,
+    x: &[f64],
 ) -> Vec<FrictionContact> {
     for pair in pairs.iter_mut() {
         if pair.params.friction > 0.0 {
@@ -62,14 +86,16 @@ pub fn friction_contacts(
             continue;
         }
         if let Some(c) = velocity_map(pair, row.point, row.kind, at, &mut weights) {
-            out.push(FrictionContact { row: i as u32, pair: row.pair, mu: pair.params.friction, ..c });
+            let nodes = node_terms(&c.terms, dofs, at, x);
+            out.push(FrictionContact { row: i as u32, pair: row.pair, mu: pair.params.friction, nodes, ..c });
         }
     }
     out
 }
 
 /// The frame and velocity map of contact point `point` of `pair` at `at` (of its guard row:
-/// the polygonal map on the mesh); `None` where the normal is undefined.
+/// the polygonal map on the mesh); `None` where the normal is undefined. Its `nodes` are
+/// left empty (see [`node_terms`]).
 pub fn velocity_map(
     pair: &ContactPair,
     point: u32,
@@ -115,7 +141,8 @@ pub fn velocity_map(
             _ => merged.push(t),
         }
     }
-    Some(FrictionContact { row: 0, pair: 0, point, kind, frame: contact_frame(&normal), mu: 0.0, terms: merged })
+    let frame = contact_frame(&normal);
+    Some(FrictionContact { row: 0, pair: 0, point, kind, frame, mu: 0.0, terms: merged, nodes: Vec::new() })
 }
 
 /// Relative velocities in the contact frames (3 per contact) from per-slot vertex velocities.
@@ -130,23 +157,23 @@ pub fn relative_velocities(contacts: &[FrictionContact], velocities: &[Vec<Vec3>
 
 /// The Delassus operator `W = J M^-1 J^T` over the free nodes (lumped masses), in the
 /// contact frames. Vertices without a node (animated, kinematic) have infinite mass.
-pub fn lumped_delassus(contacts: &[FrictionContact], dofs: &DofMap, node_mass: &[f64]) -> BlockSparseDelassus {
-    // per node: the contacts touching it with their frame-rotated maps F_i B_ik
-    let mut by_node: Vec<Vec<(usize, Mat3)>> = vec![Vec::new(); dofs.node_count()];
+/// `inverse_mass` per node (3 x 3): `I / m` for a vertex or a rigid body's centre, the
+/// world inverse inertia for its rotation (the rigid body's 6 x 6 effective mass, block
+/// diagonal about its centre).
+pub fn lumped_delassus(contacts: &[FrictionContact], inverse_mass: &[Mat3]) -> BlockSparseDelassus {
+    // per node: the contacts touching it with their frame-rotated maps F_i N_in
+    let mut by_node: Vec<Vec<(usize, Mat3)>> = vec![Vec::new(); inverse_mass.len()];
     for (i, c) in contacts.iter().enumerate() {
-        for (s, v, b) in &c.terms {
-            let node = dofs.node_of[*s as usize][*v as usize];
-            if node != NO_NODE {
-                by_node[node as usize].push((i, c.frame * b));
-            }
+        for (node, b) in &c.nodes {
+            by_node[*node as usize].push((i, c.frame * b));
         }
     }
     let mut triplets = Vec::new();
     for (node, list) in by_node.iter().enumerate() {
-        let inv_m = 1.0 / node_mass[node];
+        let inv_m = &inverse_mass[node];
         for (i, fi) in list {
             for (j, fj) in list {
-                triplets.push((*i, *j, fi * fj.transpose() * inv_m));
+                triplets.push((*i, *j, fi * inv_m * fj.transpose()));
             }
         }
     }
@@ -165,20 +192,17 @@ pub fn add_impulses(contacts: &[FrictionContact], r: &[f64], impulses: &mut [Vec
 }
 
 /// `J^T r` over the free nodes (3 per node), `r` in the contact frames.
-fn generalized(contacts: &[FrictionContact], r: &[f64], dofs: &DofMap, out: &mut [f64]) {
+fn generalized(contacts: &[FrictionContact], r: &[f64], out: &mut [f64]) {
     out.iter_mut().for_each(|v| *v = 0.0);
     for (i, c) in contacts.iter().enumerate() {
         let world = c.frame.transpose() * Vec3::new(r[3 * i], r[3 * i + 1], r[3 * i + 2]);
         if world == Vec3::zeros() {
             continue;
         }
-        for (s, v, b) in &c.terms {
-            let node = dofs.node_of[*s as usize][*v as usize];
-            if node != NO_NODE {
-                let f = b.transpose() * world;
-                for k in 0..3 {
-                    out[3 * node as usize + k] += f[k];
-                }
+        for (node, b) in &c.nodes {
+            let f = b.transpose() * world;
+            for k in 0..3 {
+                out[3 * *node as usize + k] += f[k];
             }
         }
     }
@@ -234,7 +258,7 @@ fn delassus_blocks_by_forward_solves(
     let (rows, cols) = (3 * n, 3 * m);
     let mut y = vec![0.0; rows * cols];
     for col in 0..cols {
-        unit_impulse_column(contacts, dofs, col, &mut y[rows * col..rows * (col + 1)]);
+        unit_impulse_column(contacts, col, &mut y[rows * col..rows * (col + 1)]);
     }
     chol.forward_solve_many_in_place(&mut y, cols);
     // W = Y^T Y / h^2, 3m x 3m column-major
@@ -269,17 +293,14 @@ fn delassus_blocks_by_forward_solves(
 
 /// `J^T e_col` over the free nodes (3 per node) into `out`: the generalised force of a
 /// unit impulse along direction `col % 3` of contact `col / 3`'s frame.
-fn unit_impulse_column(contacts: &[FrictionContact], dofs: &DofMap, col: usize, out: &mut [f64]) {
+fn unit_impulse_column(contacts: &[FrictionContact], col: usize, out: &mut [f64]) {
     let (j, d) = (col / 3, col % 3);
     out.iter_mut().for_each(|v| *v = 0.0);
     let world = contacts[j].frame.row(d).transpose();
-    for (s, v, b) in &contacts[j].terms {
-        let node = dofs.node_of[*s as usize][*v as usize];
-        if node != NO_NODE {
-            let f = b.transpose() * world;
-            for q in 0..3 {
-                out[3 * node as usize + q] += f[q];
-            }
+    for (node, b) in &contacts[j].nodes {
+        let f = b.transpose() * world;
+        for q in 0..3 {
+            out[3 * *node as usize + q] += f[q];
         }
     }
 }
@@ -302,19 +323,13 @@ fn delassus_blocks_by_full_solves(
     let maps: Vec<Vec<(usize, Mat3)>> = contacts
         .iter()
         .map(|c| {
-            c.terms
-                .iter()
-                .filter_map(|(s, v, b)| {
-                    let node = dofs.node_of[*s as usize][*v as usize];
-                    (node != NO_NODE).then(|| (3 * node as usize, c.frame * b / (h * h)))
-                })
-                .collect()
+            c.nodes.iter().map(|(node, b)| (3 * *node as usize, c.frame * b / (h * h))).collect()
         })
         .collect();
     for start in (0..3 * m).step_by(CHUNK) {
         let k = CHUNK.min(3 * m - start);
         for c in 0..k {
-            unit_impulse_column(contacts, dofs, start + c, &mut cols[3 * n * c..3 * n * (c + 1)]);
+            unit_impulse_column(contacts, start + c, &mut cols[3 * n * c..3 * n * (c + 1)]);
         }
         chol.solve_many_in_place(&mut cols[..3 * n * k], k);
         for c in 0..k {
@@ -343,7 +358,7 @@ pub fn position_change_through_newton_matrix(
     h: f64,
 ) -> Vec<f64> {
     let mut rhs = vec![0.0; 3 * dofs.node_count()];
-    generalized(contacts, dr, dofs, &mut rhs);
+    generalized(contacts, dr, &mut rhs);
     chol.solve_in_place(&mut rhs);
     rhs.iter_mut().for_each(|v| *v /= h);
     rhs
@@ -353,6 +368,7 @@ pub fn position_change_through_newton_matrix(
 mod tests {
     use super::*;
     use crate::solver::cholesky::FactorKind;
+    use crate::system::NO_NODE;
     use crate::solver::sparse::BlockPattern;
     use crate::solver::BlockSparseMatrix;
     use nalgebra::DMatrix;
@@ -375,8 +391,12 @@ mod tests {
         for i in 0..6 {
             a.add_block(i, i, &(Mat3::identity() * 0.2));
         }
-        let dofs =
-            DofMap { node_of: vec![vec![0, 1, 2, 3, 4, 5, NO_NODE]], vertex_of: (0..6).map(|v| (0, v)).collect() };
+        let dofs = DofMap {
+            node_of: vec![vec![0, 1, 2, 3, 4, 5, NO_NODE]],
+            vertex_of: (0..6).map(|v| (0, v)).collect(),
+            ..Default::default()
+        };
+        let at = vec![vec![Vec3::zeros(); 7]];
         let b = |s: f64| Mat3::new(1.0, 0.2 * s, 0.0, -0.1, 1.0, 0.3 * s, 0.0, 0.1, 1.0 - 0.2 * s);
         let contact = |normal: Vec3, terms: Vec<(u32, u32, Mat3)>| FrictionContact {
             row: 0,
@@ -385,6 +405,7 @@ mod tests {
             frame: crate::friction::transport::contact_frame(&normal.normalize()),
             mu: 0.5,
             kind: crate::contact::RowKind::Own,
+            nodes: node_terms(&terms, &dofs, &at, &[0.0; 18]),
             terms,
         };
         let contacts = vec![

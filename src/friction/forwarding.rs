@@ -6,18 +6,20 @@
 
 use crate::contact::{ContactPair, ContactSet, RowKind, GROUP_COS};
 use crate::math::Vec3;
-use crate::system::{DofMap, NO_NODE};
+use crate::system::DofMap;
 
 use super::contact_space::velocity_map;
 use super::transport::minimal_rotation;
 
-/// The carried friction of the contacts in `set` (linearised at `at`): per row, the
+/// The carried friction of the contacts in `set` (linearised at `at`, where the unknowns
+/// are `x`): per row, the
 /// carried force transported to the row's current normal (`None` where nothing is
 /// carried), and per node the generalised force `sum_i B_ik^T f_i` of them all.
 pub fn transported_forces(
     set: &ContactSet,
     pairs: &[ContactPair],
     at: &[Vec<Vec3>],
+    x: &[f64],
     dofs: &DofMap,
 ) -> (Vec<Option<Vec3>>, Vec<Vec3>) {
     let mut per_row = vec![None; set.rows.len()];
@@ -35,11 +37,8 @@ pub fn transported_forces(
         let mut f = minimal_rotation(&carried.normal, &n) * carried.force;
         f -= n * n.dot(&f); // round-off: keep it tangential
         per_row[i] = Some(f);
-        for (s, v, b) in &map.terms {
-            let node = dofs.node_of[*s as usize][*v as usize];
-            if node != NO_NODE {
-                node_force[node as usize] += b.transpose() * f;
-            }
+        for (node, b) in super::contact_space::node_terms(&map.terms, dofs, at, x) {
+            node_force[node as usize] += b.transpose() * f;
         }
     }
     (per_row, node_force)

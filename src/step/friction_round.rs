@@ -13,7 +13,7 @@ use crate::contact::{self, CarriedFriction, ContactPair};
 use crate::friction::contact_space::{self, FrictionContact};
 use crate::friction::{Delassus, FrictionSettings};
 use crate::math::Vec3;
-use crate::system::{DofMap, NO_NODE};
+use crate::system::DofMap;
 
 /// Where a substep's friction stands between two solves.
 pub(super) enum FrictionRound {
@@ -82,7 +82,9 @@ impl Substep<'_> {
             .map(|(c, x0)| c.iter().zip(x0).map(|(c, x0)| (c - x0) / h).collect())
             .collect();
         let threshold = NEGLIGIBLE_MULTIPLIER * self.force_scale;
-        let fc = contact_space::friction_contacts(&self.set, &self.lambda, threshold, self.contacts, &self.config);
+        let dofs = &self.work.assembly.dofs;
+        let fc =
+            contact_space::friction_contacts(&self.set, &self.lambda, threshold, self.contacts, &self.config, dofs, &self.x);
         if fc.is_empty() {
             return Ok(FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() });
         }
@@ -91,12 +93,12 @@ impl Substep<'_> {
         // the lumped one (sparse) is used; with the corrector through the Newton matrix it
         // under-corrects (the elastic body is stiffer than free particles), which is
         // stable but needs a few steps to reach sticking.
-        let (asm, chol) = (&self.work.assembly, &mut self.work.chol);
-        let cost = 3.0 * fc.len() as f64 * chol.factor_bytes() as f64 / 8.0;
+        let cost = 3.0 * fc.len() as f64 * self.work.chol.factor_bytes() as f64 / 8.0;
         let w = if fc.len() <= NEWTON_DELASSUS_MAX_CONTACTS && cost <= NEWTON_DELASSUS_MAX_WORK {
+            let (asm, chol) = (&self.work.assembly, &mut self.work.chol);
             contact_space::delassus_through_newton_matrix(&fc, &asm.dofs, chol, h)
         } else {
-            contact_space::lumped_delassus(&fc, &asm.dofs, &asm.node_mass)
+            contact_space::lumped_delassus(&fc, &self.node_inverse_mass())
         };
         let v = contact_space::relative_velocities(&fc, &velocities);
         let mut r_old = vec![0.0; 3 * fc.len()];
@@ -134,22 +136,38 @@ impl Substep<'_> {
             &mut self.work.chol,
             self.h,
         );
+        let x: Vec<f64> = self.x.iter().zip(&dx).map(|(x, d)| x + d).collect();
         let mut corrected = self.config.clone();
-        for (node, &(s, v)) in dofs.vertex_of.iter().enumerate() {
-            corrected[s as usize][v as usize] += Vec3::new(dx[3 * node], dx[3 * node + 1], dx[3 * node + 2]);
-        }
+        crate::system::scatter(self.bodies, &self.work.assembly, &self.terms.rigid, &x, &mut corrected);
         let penetration = contact::constraints::penetration(self.contacts, &corrected, self.tol_len);
         self.report.friction_seconds += started.elapsed().as_secs_f64();
         if penetration.pass_depth > self.tol_len {
             return false;
         }
         self.config = corrected;
-        for (node, &(s, v)) in dofs.vertex_of.iter().enumerate() {
-            self.x[3 * node..3 * node + 3].copy_from_slice(self.config[s as usize][v as usize].as_slice());
-        }
+        self.x = x;
         self.report.max_penetration = penetration.depth;
         self.report.points_inside = penetration.points_inside;
         true
+    }
+
+    /// Per node, its inverse mass (3 x 3): `I / m` for a vertex or a rigid body's centre,
+    /// `R I^-1 R^T` for a rigid body's rotation, R at the current solution.
+    fn node_inverse_mass(&self) -> Vec<crate::math::Mat3> {
+        let asm = &self.work.assembly;
+        let mut out: Vec<crate::math::Mat3> = asm
+            .node_mass
+            .iter()
+            .map(|&m| if m > 0.0 { crate::math::Mat3::identity() / m } else { crate::math::Mat3::zeros() })
+            .collect();
+        for (nodes, term) in asm.dofs.rigid.iter().zip(&self.terms.rigid) {
+            let Some(rigid) = self.bodies[nodes.slot as usize].as_ref().and_then(|b| b.rigid()) else { continue };
+            let t = 3 * nodes.rotation as usize;
+            let theta = Vec3::new(self.x[t], self.x[t + 1], self.x[t + 2]);
+            let r = crate::body::rigid::rotation_of(&theta) * term.r0;
+            out[nodes.rotation as usize] = rigid.inverse_inertia_world(&r);
+        }
+        out
     }
 
     /// The outcome's friction as the forwarded force of the next solve.
@@ -157,7 +175,7 @@ impl Substep<'_> {
         let asm = &self.work.assembly;
         self.forwarded = outcome.forwarded(self.h);
         let node_force = outcome.node_forces(self.h, &asm.dofs);
-        add_node_forces(&mut self.terms.x_ref, &self.base_x_ref, &node_force, &asm.node_mass, self.h);
+        add_node_forces(&mut self.terms, &self.base_x_ref, &node_force, &asm.node_mass, self.h);
     }
 }
 
@@ -181,11 +199,8 @@ impl FrictionOutcome {
         let mut out = vec![Vec3::zeros(); dofs.node_count()];
         for (i, c) in self.contacts.iter().enumerate() {
             let f = self.tangential_force(i, h);
-            for (s, v, b) in &c.terms {
-                let node = dofs.node_of[*s as usize][*v as usize];
-                if node != NO_NODE {
-                    out[node as usize] += b.transpose() * f;
-                }
+            for (node, b) in &c.nodes {
+                out[*node as usize] += b.transpose() * f;
             }
         }
         out

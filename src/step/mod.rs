@@ -345,6 +345,8 @@ impl Stepper {
 /// The dynamic state a failed step restores.
 struct Snapshot {
     memory: Vec<HashMap<u32, PointMemory>>,
+    /// Per body slot: a rigid body's motion.
+    rigid: Vec<Option<crate::body::RigidState>>,
     positions: Vec<Option<Vec<Vec3>>>,
     velocities: Vec<Option<Vec<Vec3>>>,
     impulses: Vec<Option<Vec<Vec3>>>,
@@ -354,6 +356,7 @@ impl Snapshot {
     fn take(bodies: &[Option<Body>], contacts: &[ContactPair]) -> Snapshot {
         Snapshot {
             memory: contacts.iter().map(|c| c.memory.clone()).collect(),
+            rigid: bodies.iter().map(|b| b.as_ref().and_then(|b| b.rigid()).map(|r| r.state)).collect(),
             positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
             velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
             impulses: bodies.iter().map(|b| b.as_ref().map(|b| b.contact_impulses.clone())).collect(),
@@ -369,6 +372,9 @@ impl Snapshot {
                 b.positions.clone_from(self.positions[i].as_ref().expect("same bodies"));
                 b.velocities.clone_from(self.velocities[i].as_ref().expect("same bodies"));
                 b.contact_impulses.clone_from(self.impulses[i].as_ref().expect("same bodies"));
+                if let (crate::body::BodyKind::Rigid(r), Some(state)) = (&mut b.kind, self.rigid[i]) {
+                    r.state = state;
+                }
             }
         }
     }

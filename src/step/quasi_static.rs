@@ -47,7 +47,8 @@ impl Stepper {
             x_ref[3 * node..3 * node + 3].copy_from_slice(body.positions[v as usize].as_slice());
             force[3 * node..3 * node + 3].copy_from_slice(f.as_slice());
         }
-        let terms = StepTerms { h: 1.0, inertia: false, x_ref, force, damping: Vec::new(), x0: Vec::new() };
+        let terms =
+            StepTerms { h: 1.0, inertia: false, x_ref, force, damping: Vec::new(), x0: Vec::new(), rigid: Vec::new() };
         let newton_settings = NewtonSettings {
             max_iterations: settings.max_iterations.max(100),
             step_tolerance: settings.tolerance * scale,

@@ -40,6 +40,22 @@ fn candidate(start: Start, bodies: &[Option<Body>], asm: &Assembly, xhat: &[f64]
         let p: Vec3 = b.positions[v as usize] + scale * b.velocities[v as usize];
         out[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
     }
+    // a rigid body: its centre (moved by h v0) and the rotation since the substep's start
+    for r in &asm.dofs.rigid {
+        let rigid = bodies[r.slot as usize].as_ref().and_then(|b| b.rigid()).expect("a rigid body's nodes");
+        let (c, t) = (3 * r.center as usize, 3 * r.rotation as usize);
+        let center = rigid.state.center + scale * rigid.state.linear;
+        out[c..c + 3].copy_from_slice(center.as_slice());
+        out[t..t + 3].copy_from_slice((scale * rigid.state.angular).as_slice());
+    }
+}
+
+/// The unknowns at the start of the substep (every free vertex where it is, every rigid
+/// body's centre where it is and its rotation vector 0).
+pub(super) fn unknowns_at_start(bodies: &[Option<Body>], asm: &Assembly) -> Vec<f64> {
+    let mut x = vec![0.0; 3 * asm.node_count()];
+    candidate(Start::Rest, bodies, asm, &[], 0.0, &mut x);
+    x
 }
 
 /// Whether `x` violates no linearised constraint more than `x0` does (`c0` = c(x0)): the

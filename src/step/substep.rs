@@ -200,11 +200,13 @@ impl<'a> Substep<'a> {
             .map(|c| reach[c.surface_body.index as usize] + reach[c.point_body.index as usize] + self.tol_len)
             .collect();
         let asm = &mut self.work.assembly;
+        let x0 = start::unknowns_at_start(self.bodies, asm);
         self.set = contact::constraints::linearize(
             self.contacts,
             self.bodies,
             &asm.dofs,
             &self.terms.x0,
+            &x0,
             &self.config,
             &self.margins,
             &Guarding { tol_len: self.tol_len, guarded: &HashSet::new() },
@@ -217,13 +219,13 @@ impl<'a> Substep<'a> {
         if self.has_friction {
             let asm = &self.work.assembly;
             let (per_row, node_force) =
-                forwarding::transported_forces(&self.set, self.contacts, &self.terms.x0, &asm.dofs);
+                forwarding::transported_forces(&self.set, self.contacts, &self.terms.x0, &x0, &asm.dofs);
             for (row, f) in self.set.rows.iter().zip(per_row) {
                 if let Some(f) = f {
                     self.forwarded.insert((row.pair, row.point, row.kind.slot()), f);
                 }
             }
-            add_node_forces(&mut self.terms.x_ref, &self.base_x_ref, &node_force, &asm.node_mass, h);
+            add_node_forces(&mut self.terms, &self.base_x_ref, &node_force, &asm.node_mass, h);
         }
     }
 
@@ -291,6 +293,7 @@ impl<'a> Substep<'a> {
                 self.bodies,
                 &asm.dofs,
                 &self.config,
+                &self.x,
                 &self.config,
                 &self.margins,
                 &Guarding { tol_len: self.tol_len, guarded: &guarded },
@@ -386,6 +389,21 @@ impl<'a> Substep<'a> {
             let xn = Vec3::new(x[3 * node], x[3 * node + 1], x[3 * node + 2]);
             body.velocities[v as usize] = (xn - body.positions[v as usize]) / h;
             body.positions[v as usize] = xn;
+        }
+        for nodes in &asm.dofs.rigid {
+            let body = bodies[nodes.slot as usize].as_mut().expect("live body");
+            let crate::body::BodyKind::Rigid(rigid) = &mut body.kind else { continue };
+            let (c, t) = (3 * nodes.center as usize, 3 * nodes.rotation as usize);
+            let center = Vec3::new(x[c], x[c + 1], x[c + 2]);
+            let theta = Vec3::new(x[t], x[t + 1], x[t + 2]);
+            // theta is the rotation over the substep in world axes: R1 = exp([theta]x) R0
+            let turn = nalgebra::UnitQuaternion::from_scaled_axis(theta);
+            let state = &mut rigid.state;
+            state.linear = (center - state.center) / h;
+            state.angular = theta / h;
+            state.center = center;
+            state.rotation = nalgebra::UnitQuaternion::new_normalize((turn * state.rotation).into_inner());
+            rigid.write_vertices(&mut body.positions, &mut body.velocities);
         }
         report
     }
@@ -501,9 +519,61 @@ pub(super) fn inertial_target(
         loads += load;
         total += load + m * v0.norm() / h;
     }
+    for nodes in &asm.dofs.rigid {
+        let body = bodies[nodes.slot as usize].as_ref().expect("live body");
+        let rigid = body.rigid().expect("a rigid body's nodes");
+        let m = rigid.mass;
+        let f: Vec3 = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f.iter().sum());
+        let (v0, w0) = rigid_start_velocities(rigid, h);
+        let chat = rigid.state.center + h * v0 + h * h * (gravity + f / m);
+        let c = 3 * nodes.center as usize;
+        x_ref[c..c + 3].copy_from_slice(chat.as_slice());
+        // the rotation's "target": its free-flight turn (only a start candidate reads it)
+        let t = 3 * nodes.rotation as usize;
+        x_ref[t..t + 3].copy_from_slice((h * w0).as_slice());
+        let load = m * gravity.norm() + f.norm();
+        loads += load;
+        // the spin's momentum over its points: m |w| r, r the radius of gyration
+        let spin = m * w0.norm() * (rigid.second_moment.trace() / m).sqrt();
+        total += load + (m * v0.norm() + spin) / h;
+    }
     let total = f64::max(total, 1e-12);
     let barrier = if loads > 0.0 { loads.max(1e-12) } else { total };
     (x_ref, ForceScales { total, barrier })
+}
+
+/// A rigid body's velocities at the start of a substep of length `h`: damped (divided by
+/// `1 + damping h`), the angular one through the gyroscopic update.
+pub(super) fn rigid_start_velocities(rigid: &crate::body::Rigid, h: f64) -> (Vec3, Vec3) {
+    let decay = 1.0 / (1.0 + rigid.params.damping * h);
+    let w = rigid.gyroscopic_update(&(rigid.state.angular * decay), h);
+    (rigid.state.linear * decay, w)
+}
+
+/// The rotational terms of the rigid bodies over a substep of length `h` (see
+/// `system::rigid_term`).
+fn rigid_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64) -> Vec<crate::system::RigidTerm> {
+    asm.dofs
+        .rigid
+        .iter()
+        .map(|&nodes| {
+            let body = bodies[nodes.slot as usize].as_ref().expect("live body");
+            let rigid = body.rigid().expect("a rigid body's nodes");
+            let r0 = rigid.rotation_matrix();
+            let (_, w0) = rigid_start_velocities(rigid, h);
+            let rhat = crate::body::rigid::rotation_of(&(h * w0)) * r0;
+            let mut moment = crate::math::Mat3::zeros();
+            if let Some(f) = &body.external_forces {
+                for (p, f) in rigid.offsets.iter().zip(f) {
+                    moment += p * f.transpose();
+                }
+            }
+            let j = &rigid.second_moment;
+            let k = r0 * j * rhat.transpose() / (h * h) + r0 * moment;
+            let floor = 1e-6 * j.symmetric_eigen().eigenvalues.max() / (h * h);
+            crate::system::RigidTerm { nodes, r0, k, torque: Vec3::zeros(), floor }
+        })
+        .collect()
 }
 
 /// The backward Euler terms of the substep: `xhat`, the start positions and, when a solid
@@ -512,7 +582,8 @@ fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) 
     let damped = bodies.iter().flatten().any(|b| crate::system::ElementRef::damping(b) > 0.0);
     let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
     let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
-    StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0 }
+    let rigid = rigid_terms(bodies, asm, h);
+    StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0, rigid }
 }
 
 /// `beta / h` times each element's projected elastic Hessian at the start of the step.
@@ -539,11 +610,17 @@ fn active_rows(set: &ContactSet, x: &[f64], lambda: &[f64], min_lambda: f64, tol
     c.iter().zip(lambda).map(|(&c, &l)| l > min_lambda && c <= 100.0 * tol_len).collect()
 }
 
-/// `x_ref = base + h^2 f / m` per node.
-pub(super) fn add_node_forces(x_ref: &mut [f64], base: &[f64], force: &[Vec3], mass: &[f64], h: f64) {
+/// Generalised node forces `force` into the terms: `x_ref = base + h^2 f / m` per node with
+/// a mass, the torque of a rigid body's rotation node into its rotational term.
+pub(super) fn add_node_forces(terms: &mut StepTerms, base: &[f64], force: &[Vec3], mass: &[f64], h: f64) {
     for (n, f) in force.iter().enumerate() {
-        for k in 0..3 {
-            x_ref[3 * n + k] = base[3 * n + k] + h * h * f[k] / mass[n];
+        if mass[n] > 0.0 {
+            for k in 0..3 {
+                terms.x_ref[3 * n + k] = base[3 * n + k] + h * h * f[k] / mass[n];
+            }
         }
+    }
+    for term in terms.rigid.iter_mut() {
+        term.torque = force[term.nodes.rotation as usize];
     }
 }

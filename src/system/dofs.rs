@@ -1,21 +1,40 @@
-//! Numbering of the unknowns: every free (not animated) solid vertex is a node of 3 DOFs.
+//! Numbering of the unknowns: every free (not animated) solid or shell vertex is a node of
+//! 3 DOFs; after all of them, every rigid body has two nodes: its centre of mass (m) and
+//! its rotation vector (rad, relative to its rotation at the start of the substep).
 
 use crate::body::{Body, BodyKind};
+use crate::math::{skew, Mat3, Vec3};
 
-/// Marks a vertex without a node (animated, or of a kinematic body).
+/// Marks a vertex without a node (animated, of a kinematic body, or of a rigid body).
 pub const NO_NODE: u32 = u32::MAX;
+
+/// The two nodes of a rigid body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RigidNodes {
+    /// Its body slot.
+    pub slot: u32,
+    /// The node of its centre of mass `c` (m).
+    pub center: u32,
+    /// The node of its rotation vector `theta` (rad): `R = exp([theta]x) R0`.
+    pub rotation: u32,
+}
 
 /// Which node each vertex of each body slot is, and back.
 #[derive(Clone, Debug, Default)]
 pub struct DofMap {
-    /// Per body slot, per vertex: its node or [`NO_NODE`].
+    /// Per body slot, per vertex: its node or [`NO_NODE`] (rigid vertices: see `rigid_of`).
     pub node_of: Vec<Vec<u32>>,
-    /// Per node: (body slot, vertex).
+    /// Per vertex node: (body slot, vertex). Vertex nodes come first, `0..vertex_of.len()`.
     pub vertex_of: Vec<(u32, u32)>,
+    /// The rigid bodies' nodes, slot by slot (nodes `vertex_of.len()..`).
+    pub rigid: Vec<RigidNodes>,
+    /// Per body slot: its index in `rigid`, if rigid.
+    pub rigid_of: Vec<Option<u32>>,
 }
 
 impl DofMap {
-    /// Numbers the free vertices of all solids, slot by slot, vertex by vertex.
+    /// Numbers the free vertices of all solids and shells, slot by slot, vertex by vertex,
+    /// then the rigid bodies' nodes.
     pub fn new(bodies: &[Option<Body>]) -> DofMap {
         let mut map = DofMap::default();
         for (slot, body) in bodies.iter().enumerate() {
@@ -34,14 +53,53 @@ impl DofMap {
                         }
                     })
                     .collect(),
-                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => vec![NO_NODE; body.vertex_count()],
+                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => {
+                    vec![NO_NODE; body.vertex_count()]
+                }
             };
             map.node_of.push(nodes);
+        }
+        let first = map.vertex_of.len() as u32;
+        map.rigid_of = vec![None; bodies.len()];
+        for (slot, body) in bodies.iter().enumerate() {
+            if let Some(BodyKind::Rigid(_)) = body.as_ref().map(|b| &b.kind) {
+                let k = map.rigid.len() as u32;
+                map.rigid_of[slot] = Some(k);
+                map.rigid.push(RigidNodes { slot: slot as u32, center: first + 2 * k, rotation: first + 2 * k + 1 });
+            }
         }
         map
     }
 
     pub fn node_count(&self) -> usize {
-        self.vertex_of.len()
+        self.vertex_of.len() + 2 * self.rigid.len()
+    }
+
+    /// The rigid nodes of body slot `slot`, if it is a rigid body.
+    pub fn rigid_nodes(&self, slot: usize) -> Option<RigidNodes> {
+        self.rigid_of.get(slot).copied().flatten().map(|k| self.rigid[k as usize])
+    }
+
+    /// How vertex `v` of slot `slot` moves with the unknowns: calls `f(node, G)` for each
+    /// node it moves with, `G` (3 x 3) such that the vertex's velocity is `sum G^T qdot_node`
+    /// and a force `f` on the vertex is the generalised force `G f` on the node. A vertex
+    /// node: `G = I`. A rigid body's vertex at `position` (m), `x = c + R p`: the centre with
+    /// `I`, the rotation with `[x - c]x` (torque `(x - c) x f`), `c` read from the unknowns `x`.
+    /// No call for a vertex without unknowns.
+    pub fn vertex_nodes(&self, slot: usize, v: usize, position: &Vec3, x: &[f64], mut f: impl FnMut(u32, Mat3)) {
+        let node = self.node_of[slot][v];
+        if node != NO_NODE {
+            f(node, Mat3::identity());
+        } else if let Some(r) = self.rigid_nodes(slot) {
+            let c = 3 * r.center as usize;
+            let arm = position - Vec3::new(x[c], x[c + 1], x[c + 2]);
+            f(r.center, Mat3::identity());
+            f(r.rotation, skew(&arm));
+        }
+    }
+
+    /// Whether vertex `v` of slot `slot` moves with any unknown.
+    pub fn is_free(&self, slot: usize, v: usize) -> bool {
+        self.node_of[slot][v] != NO_NODE || self.rigid_nodes(slot).is_some()
     }
 }

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use super::coloring::color_stencils;
 use super::dofs::{DofMap, NO_NODE};
 use super::element::{ElementKind, ElementRef};
+use super::rigid_term::RigidTerm;
 use crate::body::{Body, BodyKind};
 use crate::math::{Mat12, Mat3, Vec12, Vec3};
 use crate::solver::newton::Objective;
@@ -26,7 +27,7 @@ pub struct Assembly {
     pub pattern: BlockPattern,
     /// In-column offset of each node's diagonal block.
     pub diag_offsets: Vec<u32>,
-    /// Lumped mass per node (kg).
+    /// Lumped mass per node (kg): a rigid body's on its centre's node, 0 on its rotation's.
     pub node_mass: Vec<f64>,
     /// Multi-node coupling stencils besides the elements' (sorted), see
     /// [`Assembly::set_extra_stencils`].
@@ -60,15 +61,20 @@ impl Assembly {
                         push(ElementKind::Hinge, k, h.corners, 4);
                     }
                 }
-                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) => {}
+                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => {}
             }
         }
         let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
-        let node_mass = dofs
+        let mut node_mass: Vec<f64> = dofs
             .vertex_of
             .iter()
             .map(|&(s, v)| bodies[s as usize].as_ref().and_then(|b| b.vertex_mass(v as usize)).unwrap_or(0.0))
             .collect();
+        // a rigid body: its mass on the centre's node; the rotation's inertia is its RigidTerm
+        for r in &dofs.rigid {
+            let m = bodies[r.slot as usize].as_ref().and_then(|b| b.rigid()).map_or(0.0, |b| b.mass);
+            node_mass.extend([m, 0.0]);
+        }
         let mut asm = Assembly {
             dofs,
             elements,
@@ -151,6 +157,8 @@ pub struct StepTerms {
     pub damping: Vec<Mat12>,
     /// Per body slot: positions at the start of the step (damping reference).
     pub x0: Vec<Vec<Vec3>>,
+    /// Per rigid body (aligned with `DofMap::rigid`): its rotational term.
+    pub rigid: Vec<RigidTerm>,
 }
 
 /// The objective handed to Newton: [`StepTerms`] over an [`Assembly`], evaluated at
@@ -175,12 +183,34 @@ impl SyncPtr {
     }
 }
 
-impl IncrementalPotential<'_> {
-    /// Writes the unknowns `x` into the configuration (every free vertex).
-    pub fn scatter(&mut self, x: &[f64]) {
-        for (n, &(s, v)) in self.asm.dofs.vertex_of.iter().enumerate() {
-            self.config[s as usize][v as usize] = Vec3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
+/// Writes the unknowns `x` into the configuration `config` (per body slot): every free
+/// vertex, and every vertex of a rigid body at `c + exp([theta]x) R0 p_i` (`rigid`: the
+/// substep's rigid terms, for R0).
+pub fn scatter(bodies: &[Option<Body>], asm: &Assembly, rigid: &[RigidTerm], x: &[f64], config: &mut [Vec<Vec3>]) {
+    for (n, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
+        config[s as usize][v as usize] = Vec3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
+    }
+    for (nodes, term) in asm.dofs.rigid.iter().zip(rigid) {
+        let Some(body) = bodies[nodes.slot as usize].as_ref().and_then(|b| b.rigid()) else { continue };
+        let (c, t) = (3 * nodes.center as usize, 3 * nodes.rotation as usize);
+        let center = Vec3::new(x[c], x[c + 1], x[c + 2]);
+        let r = crate::body::rigid::rotation_of(&Vec3::new(x[t], x[t + 1], x[t + 2])) * term.r0;
+        for (out, p) in config[nodes.slot as usize].iter_mut().zip(&body.offsets) {
+            *out = center + r * p;
         }
+    }
+}
+
+/// The rotation vector of rigid node `nodes` in the unknowns `x`.
+fn theta_of(x: &[f64], term: &RigidTerm) -> Vec3 {
+    let t = 3 * term.nodes.rotation as usize;
+    Vec3::new(x[t], x[t + 1], x[t + 2])
+}
+
+impl IncrementalPotential<'_> {
+    /// Writes the unknowns `x` into the configuration (every free vertex, every rigid body).
+    pub fn scatter(&mut self, x: &[f64]) {
+        scatter(self.bodies, self.asm, &self.terms.rigid, x, self.config);
     }
 
     fn body(&self, slot: u32) -> &Body {
@@ -233,7 +263,8 @@ impl Objective for IncrementalPotential<'_> {
         } else {
             this.asm.elements.par_chunks(SUM_CHUNK).enumerate().map(chunk_sum).collect()
         };
-        self.node_energy(x) + chunks.iter().sum::<f64>()
+        let rigid: f64 = self.terms.rigid.iter().map(|t| t.energy(&theta_of(x, t))).sum();
+        self.node_energy(x) + chunks.iter().sum::<f64>() + rigid
     }
 
     fn set_projection(&mut self, on: bool) {
@@ -251,6 +282,14 @@ impl Objective for IncrementalPotential<'_> {
                 let m = Mat3::identity() * (self.asm.node_mass[n] / (t.h * t.h));
                 h.add_block_at(n as u32, n as u32, self.asm.diag_offsets[n], &m);
             }
+        }
+        for term in &t.rigid {
+            let n = term.nodes.rotation as usize;
+            let (_, gr, hr) = term.energy_gradient_hessian(&theta_of(x, term), self.projected);
+            for k in 0..3 {
+                g[3 * n + k] += gr[k];
+            }
+            h.add_block_at(n as u32, n as u32, self.asm.diag_offsets[n], &hr);
         }
         let this = &*self;
         let gp = SyncPtr(g.as_mut_ptr());
@@ -341,7 +380,8 @@ mod tests {
                 e.energy_gradient_hessian(body, &e.corners(body, &x0[0]), true).2 * (0.02 / h)
             })
             .collect();
-        let terms = StepTerms { h, inertia: true, x_ref: x_ref.clone(), force: Vec::new(), damping, x0: x0.clone() };
+        let terms =
+            StepTerms { h, inertia: true, x_ref: x_ref.clone(), force: Vec::new(), damping, x0: x0.clone(), rigid: Vec::new() };
         let mut config = x0.clone();
         let mut obj =
             IncrementalPotential { bodies: &w.bodies, asm: &asm, terms: &terms, config: &mut config, projected: false };

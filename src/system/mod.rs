@@ -6,7 +6,9 @@ pub mod coloring;
 pub mod dofs;
 pub mod element;
 pub mod incremental;
+pub mod rigid_term;
 
-pub use dofs::{DofMap, NO_NODE};
+pub use dofs::{DofMap, RigidNodes, NO_NODE};
 pub use element::{ElementKind, ElementRef};
-pub use incremental::{Assembly, IncrementalPotential, StepTerms};
+pub use incremental::{scatter, Assembly, IncrementalPotential, StepTerms};
+pub use rigid_term::RigidTerm;
