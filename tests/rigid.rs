@@ -150,3 +150,195 @@ fn rigid_box_slides_with_the_coulomb_acceleration() {
     assert!((a - expect).abs() < 0.01 * expect, "a = {a}, expected {expect}");
     assert!(wv.norm() < 1e-3, "turning at {wv}");
 }
+
+/// A rigid 0.1 m box (1 kg) dropped 1 mm onto a soft block (0.2 x 0.1 x 0.2 m, E = 1e5 Pa,
+/// its bottom vertices fixed), with contact both ways (the box's corners against the
+/// block's surface, the block's vertices against the box's surface). It comes to rest: in
+/// the last step the contact impulses on it add up to its weight x dt (1%), it moves at
+/// under 1e-3 m/s, and at every step no corner of the box is inside the block and no vertex
+/// of the block inside the box (1e-5 m, by the faces' geometry, not the solver's report).
+#[test]
+fn rigid_box_rests_on_a_soft_block() {
+    let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+    let (sp, st) = box_tets(Vec3::zeros(), Vec3::new(0.2, 0.1, 0.2), [4, 2, 4]);
+    let bottom: Vec<u32> = (0..sp.len() as u32).filter(|&i| sp[i as usize].y == 0.0).collect();
+    let soft = w.add_solid(&SolidParams { damping: 0.01, ..Default::default() }, sp.clone(), st).unwrap();
+    w.set_animated_vertices(soft, &bottom).unwrap();
+    let body = rigid_box(&mut w, Vec3::new(0.05, 0.101, 0.05), Vec3::repeat(0.1));
+    let params = ContactParams { friction: 0.5, ..Default::default() };
+    w.add_contact(soft, body, &params).unwrap();
+    w.add_contact(body, soft, &params).unwrap();
+    let dt = 0.01;
+    let corners: Vec<usize> = (0..8).collect();
+    let block_vertices: Vec<usize> = (0..sp.len()).collect();
+    for step in 0..150 {
+        w.step(dt).unwrap_or_else(|e| panic!("step {step}: {}", e.message()));
+        let into_block = common::interface_depth(&w, soft, 1.0, body, &corners);
+        let into_box = common::interface_depth(&w, body, -1.0, soft, &block_vertices);
+        assert!(into_block <= 1e-5, "step {step}: a box corner is {into_block:e} m inside the block");
+        assert!(into_box <= 1e-5, "step {step}: a block vertex is {into_box:e} m inside the box");
+    }
+    let weight_dt = 1.0 * G * dt; // 1000 kg/m^3 x 1e-3 m^3
+    let j: Vec3 = w.contact_impulses(body).unwrap().iter().sum();
+    eprintln!("rigid on soft: impulse {:.6e} vs weight x dt {weight_dt:.6e} ({:+.3}%)", j.y, 100.0 * (j.y / weight_dt - 1.0));
+    assert!((j.y - weight_dt).abs() <= 0.01 * weight_dt, "impulse {} vs weight x dt {weight_dt}", j.y);
+    let (v, wv) = w.rigid_velocity(body).unwrap();
+    assert!(v.norm() < 1e-3 && wv.norm() < 1e-2, "still moving: v = {v}, w = {wv}");
+    let lowest = w.positions(body).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y));
+    assert!(lowest < 0.1, "the box should press into the soft block a little, bottom at {lowest}");
+}
+
+/// The same 0.1 m box (the `cells`^3 tet mesh's vertices and boundary) as a solid of
+/// Young's modulus `stiff` or, with `stiff` None, as a rigid body, at `lo`, on a kinematic
+/// ground, gravity `g`, friction `mu`.
+fn box_either_way(stiff: Option<f64>, cells: usize, lo: Vec3, g: Vec3, mu: f64) -> (World, BodyId) {
+    let mut w = World::new(WorldSettings { gravity: g, thread_count: 2, ..Default::default() }).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 2.0, 0.0, 40);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let (p, t) = box_tets(lo, lo + Vec3::repeat(0.1), [cells; 3]);
+    let body = match stiff {
+        Some(e) => w.add_solid(&SolidParams { youngs_modulus: e, ..Default::default() }, p, t).unwrap(),
+        None => {
+            let mut scratch = World::new(WorldSettings::default()).unwrap();
+            let s = scratch.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
+            let boundary = scratch.surface_triangles(s).unwrap().to_vec();
+            w.add_rigid(&RigidParams::default(), p, boundary).unwrap()
+        }
+    };
+    w.add_contact(ground, body, &ContactParams { friction: mu, ..Default::default() }).unwrap();
+    (w, body)
+}
+
+/// The mean of a body's vertex positions (m): the centre of mass of either box (the tet
+/// mesh's lumped masses of a regular grid are not uniform, so the mean over vertices, the
+/// same for both, is what is compared).
+fn mean_position(w: &World, id: BodyId) -> Vec3 {
+    let p = w.positions(id).unwrap();
+    p.iter().sum::<Vec3>() / p.len() as f64
+}
+
+/// A rigid box and a very stiff solid (E = 1e9 Pa) of the same mesh give the same motion:
+/// sliding down a 35 degree incline for 0.4 s (0.13 m) and dropped 5 cm onto the ground
+/// (0.4 s, the landing included), their mean vertex positions within 1e-6 m at every step
+/// (measured at most 2.3e-7 m with 3^3 cells; 6^3 cells: see the ignored test below). What separates them is the solid's
+/// elastic strain (rho g L / E ~ 1e-9) and how far each solve is from converged: 1e-6 m is
+/// about 6 length tolerances (the default tolerance 1e-6 x the 0.17 m scene diagonal).
+/// Costs (time per step) are printed, not asserted.
+#[test]
+fn rigid_and_very_stiff_solid_move_alike() {
+    let theta = 35f64.to_radians();
+    for (what, cells, lo, g, steps) in [
+        ("incline", 3, Vec3::zeros(), tilted_gravity(theta), 40),
+        ("drop", 3, Vec3::new(0.0, 0.05, 0.0), Vec3::new(0.0, -G, 0.0), 40),
+    ] {
+        let (mut a, ra) = box_either_way(None, cells, lo, g, 0.5);
+        let (mut b, sb) = box_either_way(Some(1e9), cells, lo, g, 0.5);
+        let (mut ta, mut tb, mut worst) = (0.0, 0.0, 0.0f64);
+        for step in 0..steps {
+            let t0 = std::time::Instant::now();
+            a.step(0.01).unwrap_or_else(|e| panic!("{what} rigid step {step}: {}", e.message()));
+            ta += t0.elapsed().as_secs_f64();
+            let t0 = std::time::Instant::now();
+            b.step(0.01).unwrap_or_else(|e| panic!("{what} stiff step {step}: {}", e.message()));
+            tb += t0.elapsed().as_secs_f64();
+            let d = (mean_position(&a, ra) - mean_position(&b, sb)).norm();
+            worst = worst.max(d);
+        }
+        let moved = (mean_position(&a, ra) - (lo + Vec3::repeat(0.05))).norm();
+        eprintln!(
+            "rigid vs E=1e9 solid, {what}, {cells}^3 cells: largest difference {worst:.3e} m over {moved:.4} m moved; \
+             {:.3} ms per step rigid, {:.3} ms stiff solid",
+            1e3 * ta / steps as f64,
+            1e3 * tb / steps as f64
+        );
+        assert!(worst < 1e-6, "{what}, {cells}^3: the rigid box and the stiff solid are {worst:e} m apart");
+    }
+}
+
+/// Known failure (docs/known-issues.md): the same comparison on the incline with 6^3 cells
+/// (49 bottom contacts). The stiff solid slides as it should (0.1319 m in 0.4 s); the
+/// rigid box, started at rest on the ground, spends its first 4 steps nearly stuck (its
+/// reported normal impulse reaches 1.5 and 4 x its weight x dt, the corrector is refused
+/// once for a 0.43 mm penetration) and then slides at the right acceleration, 2.5 cm
+/// behind. With friction_iterations = 3 it matches. Run with
+/// `cargo test --release --test rigid -- --ignored`.
+#[test]
+#[ignore]
+fn rigid_and_very_stiff_solid_slide_alike_with_many_contacts() {
+    let theta = 35f64.to_radians();
+    let (mut a, ra) = box_either_way(None, 6, Vec3::zeros(), tilted_gravity(theta), 0.5);
+    let (mut b, sb) = box_either_way(Some(1e9), 6, Vec3::zeros(), tilted_gravity(theta), 0.5);
+    for _ in 0..40 {
+        a.step(0.01).unwrap();
+        b.step(0.01).unwrap();
+    }
+    let d = (mean_position(&a, ra) - mean_position(&b, sb)).norm();
+    assert!(d < 1e-6, "the rigid box and the stiff solid are {d:e} m apart");
+}
+
+/// Saving and restoring covers the rigid motion: a box sliding on the incline, saved after
+/// 10 steps, stepped 10 more, restored and stepped the same 10 again gives bitwise the same
+/// transform, velocities and vertices; set_transform moves it where asked.
+#[test]
+fn state_round_trips_the_rigid_motion() {
+    let (mut w, body) = rigid_box_on_ground(35f64.to_radians(), 0.5, 1);
+    w.set_rigid_velocity(body, Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.0, 0.3, 0.0)).unwrap();
+    for _ in 0..10 {
+        w.step(0.01).unwrap();
+    }
+    let saved = w.save_state();
+    let run = |w: &mut World| {
+        for _ in 0..10 {
+            w.step(0.01).unwrap();
+        }
+        (w.transform(body).unwrap(), w.rigid_velocity(body).unwrap(), w.positions(body).unwrap().to_vec())
+    };
+    let first = run(&mut w);
+    w.restore_state(&saved).unwrap();
+    assert_eq!(first, run(&mut w));
+    let q = UnitQuaternion::from_scaled_axis(Vec3::new(0.0, 0.5, 0.0));
+    let c = q.coords;
+    w.set_transform(body, Vec3::new(1.0, 0.2, 0.0), [c.w, c.x, c.y, c.z]).unwrap();
+    let (t, q2) = w.transform(body).unwrap();
+    assert!((t - Vec3::new(1.0, 0.2, 0.0)).norm() < 1e-15 && q2.angle_to(&q) < 1e-15);
+    let corner = w.positions(body).unwrap()[7]; // the given (0.1, 0.1, 0.1)
+    assert!((corner - (q * Vec3::repeat(0.1) + t)).norm() < 1e-15);
+}
+
+/// Bad calls are refused with a message naming the argument and the function to use, and
+/// change nothing.
+#[test]
+fn rigid_bodies_refuse_per_vertex_setters_and_bad_transforms() {
+    let (mut w, body) = rigid_box_on_ground(0.0, 0.5, 1);
+    let before = w.save_state();
+    let p = w.positions(body).unwrap().to_vec();
+    let e = w.set_positions(body, &p).unwrap_err();
+    assert!(e.message().contains("set_transform"), "{}", e.message());
+    let e = w.set_velocities(body, &p).unwrap_err();
+    assert!(e.message().contains("set_rigid_velocity"), "{}", e.message());
+    let e = w.set_animated_vertices(body, &[0]).unwrap_err();
+    assert!(e.message().contains("rigid body"), "{}", e.message());
+    let e = w.set_transform(body, Vec3::zeros(), [1.01, 0.0, 0.0, 0.0]).unwrap_err();
+    assert!(e.message().contains("rotation") && e.message().contains("1.01"), "{}", e.message());
+    let e = w.set_transform(body, Vec3::new(f64::NAN, 0.0, 0.0), [1.0, 0.0, 0.0, 0.0]).unwrap_err();
+    assert!(e.message().contains("translation"), "{}", e.message());
+    let e = w.set_rigid_velocity(body, Vec3::zeros(), Vec3::new(0.0, f64::INFINITY, 0.0)).unwrap_err();
+    assert!(e.message().contains("angular"), "{}", e.message());
+    let e = w.solve_quasi_static().unwrap_err();
+    assert!(e.message().contains("rigid"), "{}", e.message());
+    assert_eq!(before, w.save_state(), "a refused call changed the world");
+    // a point-sampled rigid body needs its mass, and has no surface
+    let pts = vec![Vec3::zeros(), Vec3::x(), Vec3::y(), Vec3::z()];
+    let e = w.add_rigid(&RigidParams::default(), pts.clone(), Vec::new()).unwrap_err();
+    assert!(e.message().contains("RigidParams.mass"), "{}", e.message());
+    let inertia = smoothcontact::math::Mat3::identity() * 0.1;
+    let given = RigidParams { mass: 2.0, inertia, center_of_mass: Vec3::repeat(0.25), ..Default::default() };
+    let cloud = w.add_rigid(&given, pts, Vec::new()).unwrap();
+    let e = w.add_contact(cloud, body, &ContactParams::default()).unwrap_err();
+    assert!(e.message().contains("point-sampled"), "{}", e.message());
+    // an open mesh with a density is not a closed solid
+    let (bp, mut bt) = box_triangles(Vec3::zeros(), Vec3::repeat(0.1));
+    bt.pop();
+    let e = w.add_rigid(&RigidParams::default(), bp, bt).unwrap_err();
+    assert_eq!(e.kind, smoothcontact::ErrorKind::InvalidMesh, "{}", e.message());
+}

@@ -48,3 +48,44 @@ fn contact_and_friction_do_not_depend_on_the_thread_count() {
         assert!(one.1 == other.1, "contact impulses differ between 1 and {threads} threads");
     }
 }
+
+/// A rigid box (a 4^3-cell mesh's boundary, 125 contact points) dropped spinning onto a
+/// soft block, contact both ways with friction: the rigid motion, every vertex and the
+/// impulses after 15 steps are bitwise the same for 1, 2 and 3 threads.
+#[test]
+fn rigid_contact_does_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let mut w = World::new(WorldSettings { thread_count: threads, ..Default::default() }).unwrap();
+        let (sp, st) = box_tets(Vec3::zeros(), Vec3::new(0.3, 0.1, 0.3), [6, 2, 6]);
+        let bottom: Vec<u32> = (0..sp.len() as u32).filter(|&i| sp[i as usize].y == 0.0).collect();
+        let soft = w.add_solid(&SolidParams { damping: 0.01, ..Default::default() }, sp, st).unwrap();
+        w.set_animated_vertices(soft, &bottom).unwrap();
+        let (p, t) = box_tets(Vec3::new(0.1, 0.102, 0.1), Vec3::new(0.2, 0.202, 0.2), [4, 4, 4]);
+        let mut scratch = World::new(WorldSettings::default()).unwrap();
+        let s = scratch.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
+        let boundary = scratch.surface_triangles(s).unwrap().to_vec();
+        let rigid = w.add_rigid(&smoothcontact::RigidParams::default(), p, boundary).unwrap();
+        w.set_rigid_velocity(rigid, Vec3::new(0.1, -0.2, 0.0), Vec3::new(0.5, 2.0, -0.3)).unwrap();
+        let params = ContactParams { friction: 0.5, ..Default::default() };
+        w.add_contact(soft, rigid, &params).unwrap();
+        w.add_contact(rigid, soft, &params).unwrap();
+        for _ in 0..15 {
+            w.step(0.01).unwrap();
+        }
+        assert!(w.step_stats().active_contacts > 0, "the box must be in contact");
+        let (t, q) = w.transform(rigid).unwrap();
+        let (v, om) = w.rigid_velocity(rigid).unwrap();
+        (
+            [t, q.into_inner().coords.xyz(), v, om],
+            w.positions(soft).unwrap().to_vec(),
+            w.contact_impulses(rigid).unwrap().to_vec(),
+        )
+    };
+    let one = run(1);
+    for threads in [2, 3] {
+        let other = run(threads);
+        assert!(one.0 == other.0, "rigid motion differs between 1 and {threads} threads");
+        assert!(one.1 == other.1, "soft block positions differ between 1 and {threads} threads");
+        assert!(one.2 == other.2, "rigid contact impulses differ between 1 and {threads} threads");
+    }
+}
