@@ -686,6 +686,193 @@ static void add_shell(void) {
   sc_world_destroy(other);
 }
 
+/* sc_world_add_rigid: NULLs, cookie, def values, counts, coordinates, mesh contents, all
+ * refused with scene.world unchanged; a good rigid cube in another world. */
+static const float cube_x[8 * 3] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 0, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 1};
+static const uint32_t cube_t[12 * 3] = {0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4,
+                                        2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5};
+static void add_rigid(void) {
+  ScWorld *w = scene.world;
+  ScRigidDef def = sc_default_rigid_def();
+  CHECK(def.density == 1000.0 && def.mass == 0.0 && def.damping == 0.0);
+  ScBodyId out = {77, 77};
+#define ADD(d, xx, nv, tt, nt) sc_world_add_rigid(w, (d), (xx), (nv), (tt), (nt), &out)
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_rigid(NULL, &def, cube_x, 8, cube_t, 12, &out));
+  CHECK(is_zero_id(out));
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(NULL, cube_x, 8, cube_t, 12));
+  MESSAGE_HAS("def");
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&def, NULL, 8, cube_t, 12));
+  MESSAGE_HAS("positions");
+  BAD(SC_ERROR_NULL_ARGUMENT, ADD(&def, cube_x, 8, NULL, 12));
+  MESSAGE_HAS("triangles");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_world_add_rigid(w, &def, cube_x, 8, cube_t, 12, NULL));
+  ScRigidDef zeroed;
+  memset(&zeroed, 0, sizeof zeroed);
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&zeroed, cube_x, 8, cube_t, 12));
+  ScShellDef shell_def = sc_default_shell_def();
+  ScRigidDef other_kind = def;
+  other_kind.internal_cookie = shell_def.internal_cookie;
+  BAD(SC_ERROR_UNINITIALIZED_DEF, ADD(&other_kind, cube_x, 8, cube_t, 12));
+  struct {
+    const char *name;
+    double *field;
+    double value;
+  } bad_values[] = {
+      {"density", &def.density, 0.0},
+      {"density", &def.density, NAN},
+      {"mass", &def.mass, -1.0},
+      {"mass", &def.mass, INFINITY},
+      {"damping", &def.damping, -0.5},
+  };
+  for (size_t i = 0; i < sizeof bad_values / sizeof *bad_values; ++i) {
+    double saved = *bad_values[i].field;
+    *bad_values[i].field = bad_values[i].value;
+    out.index = 77;
+    BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, cube_x, 8, cube_t, 12));
+    CHECK(is_zero_id(out));
+    MESSAGE_HAS(bad_values[i].name);
+    *bad_values[i].field = saved;
+  }
+  /* given mass properties: the inertia must be symmetric, positive definite and possible */
+  ScRigidDef given = def;
+  given.mass = 2.0;
+  given.center_of_mass[0] = given.center_of_mass[1] = given.center_of_mass[2] = 0.5;
+  const double good_inertia[9] = {0.3, 0, 0, 0, 0.3, 0, 0, 0, 0.3};
+  memcpy(given.inertia, good_inertia, sizeof good_inertia);
+  given.inertia[1] = 0.1; /* (0, 1) without (1, 0) */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&given, cube_x, 8, cube_t, 12));
+  MESSAGE_HAS("inertia[1]");
+  memcpy(given.inertia, good_inertia, sizeof good_inertia);
+  given.inertia[8] = -0.3;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&given, cube_x, 8, cube_t, 12));
+  MESSAGE_HAS("positive definite");
+  given.inertia[8] = 0.9; /* 0.9 > 0.3 + 0.3: no body has it */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&given, cube_x, 8, cube_t, 12));
+  MESSAGE_HAS("sum of the other two");
+  given.inertia[8] = 0.3;
+  given.center_of_mass[2] = NAN;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&given, cube_x, 8, cube_t, 12));
+  MESSAGE_HAS("center_of_mass[2]");
+  given.center_of_mass[2] = 0.5;
+  /* counts and contents */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, NULL, 0, cube_t, 12));
+  MESSAGE_HAS("vertex_count = 0");
+  float nan_x[24];
+  memcpy(nan_x, cube_x, sizeof nan_x);
+  nan_x[4] = NAN;
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, nan_x, 8, cube_t, 12));
+  MESSAGE_HAS("positions[1]");
+  uint32_t bad_t[36];
+  memcpy(bad_t, cube_t, sizeof bad_t);
+  bad_t[5] = 8;
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, cube_x, 8, bad_t, 12));
+  BAD(SC_ERROR_INVALID_MESH, ADD(&def, cube_x, 8, cube_t, 11)); /* open: density needs a closed mesh */
+  BAD(SC_ERROR_INVALID_ARGUMENT, ADD(&def, cube_x, 8, NULL, 0)); /* points need a given mass */
+  MESSAGE_HAS("mass");
+#undef ADD
+
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *other = NULL;
+  MUST(sc_world_create(&wdef, &other));
+  EXPECT(SC_OK, sc_world_add_rigid(other, &def, cube_x, 8, cube_t, 12, &out));
+  ScBodyKind kind = 99;
+  EXPECT(SC_OK, sc_body_get_kind(other, out, &kind));
+  CHECK(kind == SC_BODY_RIGID);
+  ScBodyId cloud = {0, 0};
+  EXPECT(SC_OK, sc_world_add_rigid(other, &given, cube_x, 8, NULL, 0, &cloud));
+  ScContactDef cdef = sc_default_contact_def();
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(other, cloud, out, &cdef));
+  MESSAGE_HAS("point-sampled");
+  EXPECT(SC_OK, sc_world_step(other, 0.01));
+  float v[3], a[3];
+  EXPECT(SC_OK, sc_body_get_rigid_velocity(other, out, v, a));
+  CHECK(fabsf(v[1] + 9.81f * 0.01f) < 1e-6f && a[0] == 0.0f); /* v = g h: free fall */
+  sc_world_destroy(other);
+}
+
+/* sc_body_get/set_transform and sc_body_get/set_rigid_velocity: NULLs, bad handles, other
+ * kinds of body (scene.world unchanged); in a world with a rigid cube, bad quaternions and
+ * non-finite values leave it where it was, and the per-vertex setters name the rigid ones. */
+static void rigid_motion(void) {
+  float t[3] = {9, 9, 9}, q[4] = {9, 9, 9, 9}, v[3] = {9, 9, 9}, a[3] = {9, 9, 9};
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_transform(NULL, scene.solid, t, q));
+  CHECK(t[0] == 0.0f && q[0] == 0.0f && q[3] == 0.0f);
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_transform(scene.world, scene.solid, NULL, q));
+  MESSAGE_HAS("out_translation");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_transform(scene.world, scene.solid, t, NULL));
+  MESSAGE_HAS("out_rotation");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_transform(scene.world, scene.solid, t, q));
+  MESSAGE_HAS("not a rigid body");
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_get_rigid_velocity(scene.world, scene.ground, v, a));
+  MESSAGE_HAS("not a rigid body");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_rigid_velocity(scene.world, scene.solid, NULL, a));
+  MESSAGE_HAS("out_linear");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_get_rigid_velocity(scene.world, scene.solid, v, NULL));
+  MESSAGE_HAS("out_angular");
+  const float zero3[3] = {0, 0, 0}, unit[4] = {1, 0, 0, 0};
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_transform(scene.world, scene.solid, zero3, unit));
+  MESSAGE_HAS("not a rigid body");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_transform(scene.world, scene.solid, NULL, unit));
+  MESSAGE_HAS("translation");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_transform(scene.world, scene.solid, zero3, NULL));
+  MESSAGE_HAS("rotation");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_transform(NULL, scene.solid, zero3, unit));
+  BAD(SC_ERROR_INVALID_ARGUMENT, sc_body_set_rigid_velocity(scene.world, scene.solid, zero3, zero3));
+  MESSAGE_HAS("not a rigid body");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_rigid_velocity(scene.world, scene.solid, NULL, zero3));
+  MESSAGE_HAS("linear");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_rigid_velocity(scene.world, scene.solid, zero3, NULL));
+  MESSAGE_HAS("angular");
+  BAD(SC_ERROR_NULL_ARGUMENT, sc_body_set_rigid_velocity(NULL, scene.solid, zero3, zero3));
+  for (int i = 0; i < 5; ++i) {
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_transform(scene.world, bad_ids[i], t, q));
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_set_transform(scene.world, bad_ids[i], zero3, unit));
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_get_rigid_velocity(scene.world, bad_ids[i], v, a));
+    BAD(SC_ERROR_INVALID_HANDLE, sc_body_set_rigid_velocity(scene.world, bad_ids[i], zero3, zero3));
+  }
+
+  ScWorldDef wdef = sc_default_world_def();
+  ScWorld *w = NULL;
+  MUST(sc_world_create(&wdef, &w));
+  ScRigidDef def = sc_default_rigid_def();
+  ScBodyId cube = {0, 0};
+  MUST(sc_world_add_rigid(w, &def, cube_x, 8, cube_t, 12, &cube));
+  const float moved[3] = {1, 2, 3}, turn[4] = {0.70710678f, 0, 0.70710678f, 0};
+  EXPECT(SC_OK, sc_body_set_transform(w, cube, moved, turn));
+  const float spin[3] = {0, 0, 2};
+  EXPECT(SC_OK, sc_body_set_rigid_velocity(w, cube, zero3, spin));
+  float before[24], after[24];
+  EXPECT(SC_OK, sc_body_get_positions(w, cube, before, 8));
+  /* vertex 1 = (1, 0, 0) turned 90 degrees about y is (0, 0, -1), plus the translation */
+  CHECK(fabsf(before[3] - 1.0f) < 1e-6f && fabsf(before[4] - 2.0f) < 1e-6f && fabsf(before[5] - 2.0f) < 1e-6f);
+  const float long_q[4] = {1.01f, 0, 0, 0}, nan_q[4] = {NAN, 0, 0, 0}, nan_t[3] = {0, INFINITY, 0};
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_transform(w, cube, moved, long_q));
+  MESSAGE_HAS("rotation");
+  MESSAGE_HAS("norm");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_transform(w, cube, moved, nan_q));
+  MESSAGE_HAS("rotation[0]");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_transform(w, cube, nan_t, unit));
+  MESSAGE_HAS("translation");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_rigid_velocity(w, cube, nan_t, zero3));
+  MESSAGE_HAS("linear");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_rigid_velocity(w, cube, zero3, nan_t));
+  MESSAGE_HAS("angular");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_positions(w, cube, before, 8));
+  MESSAGE_HAS("sc_body_set_transform");
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_velocities(w, cube, before, 8));
+  MESSAGE_HAS("sc_body_set_rigid_velocity");
+  const uint32_t one[1] = {0};
+  EXPECT(SC_ERROR_INVALID_ARGUMENT, sc_body_set_animated_vertices(w, cube, one, 1));
+  MESSAGE_HAS("sc_body_set_transform");
+  EXPECT(SC_OK, sc_body_get_positions(w, cube, after, 8));
+  CHECK(memcmp(before, after, sizeof before) == 0);
+  EXPECT(SC_OK, sc_body_get_transform(w, cube, t, q));
+  CHECK(t[0] == 1.0f && t[1] == 2.0f && t[2] == 3.0f && fabsf(q[0] - 0.70710678f) < 1e-6f);
+  EXPECT(SC_OK, sc_body_get_rigid_velocity(w, cube, v, a));
+  CHECK(v[0] == 0.0f && a[2] == 2.0f);
+  sc_world_destroy(w);
+}
+
 /* sc_body_get_kind: every kind of scene.world, and the refusals (*out_kind cleared to 0). */
 static void body_get_kind(void) {
   ScBodyKind kind = 99;
@@ -1396,6 +1583,8 @@ int main(void) {
   add_kinematic_mesh();
   add_kinematic_points();
   add_shell();
+  add_rigid();
+  rigid_motion();
   remove_body();
   body_is_valid();
   body_get_kind();

@@ -184,6 +184,39 @@ typedef struct ScSolidDef {
 } ScSolidDef;
 
 /**
+ * Mass properties of a rigid body. Make it with `sc_default_rigid_def()`, then edit.
+ */
+typedef struct ScRigidDef {
+  /**
+   * kg/m^3, > 0, default 1000: mass, centre and inertia from the closed mesh (when
+   * `mass` is 0).
+   */
+  double density;
+  /**
+   * kg; > 0 overrides `density` (open meshes, point sets); default 0.
+   */
+  double mass;
+  /**
+   * m, in the frame of the given positions; used when `mass > 0`.
+   */
+  double center_of_mass[3];
+  /**
+   * kg m^2 about `center_of_mass`, row-major, symmetric positive definite, each
+   * principal moment at most the sum of the other two; used when `mass > 0`.
+   */
+  double inertia[9];
+  /**
+   * Linear and angular velocity damping (1/s), >= 0, default 0: the velocities are
+   * divided by `1 + damping h` at the start of each (sub)step of length h.
+   */
+  double damping;
+  /**
+   * Set by sc_default_rigid_def; do not touch.
+   */
+  uint32_t internal_cookie;
+} ScRigidDef;
+
+/**
  * Material of a shell (cloth, sheet). Make it with `sc_default_shell_def()`, then edit.
  */
 typedef struct ScShellDef {
@@ -335,7 +368,7 @@ typedef int (*ScInterruptFn)(void *user);
 #define SC_BODY_KINEMATIC_MESH 1
 
 /**
- * A rigid body (reserved: not built yet).
+ * A rigid body (sc_world_add_rigid).
  */
 #define SC_BODY_RIGID 2
 
@@ -653,6 +686,92 @@ ScStatus sc_world_add_kinematic_points(struct ScWorld *world,
                                        const float *positions,
                                        size_t point_count,
                                        struct ScBodyId *out_body);
+
+/**
+ * The default rigid body def (density 1000, mass from the mesh), with the cookie set.
+ * Does not change the last error message.
+ */
+struct ScRigidDef sc_default_rigid_def(void);
+
+/**
+ * Adds a rigid body at rest at the identity transform: `positions` holds `vertex_count`
+ * vertices (m, 3 floats each) as they are at the identity, `triangles` its
+ * `triangle_count` outward triangles (3 vertex indices each). `triangle_count` 0 makes a
+ * point-sampled rigid body (`def->mass > 0` required; it can only be the point body of a
+ * contact). With `def->mass` 0 the mesh must be closed and outward (positive volume), else
+ * SC_ERROR_INVALID_MESH, and the density gives mass, centre and inertia. Its vertices
+ * are contact points; its triangles, moved rigidly, its contact surface. On failure
+ * `*out_body` is {0, 0}.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `def` is NULL or points to an `ScRigidDef`; `positions`
+ * is NULL or valid for `3 * vertex_count` reads, `triangles` for `3 * triangle_count`;
+ * `out_body` is NULL or valid for a write.
+ */
+ScStatus sc_world_add_rigid(struct ScWorld *world,
+                            const struct ScRigidDef *def,
+                            const float *positions,
+                            size_t vertex_count,
+                            const uint32_t *triangles,
+                            size_t triangle_count,
+                            struct ScBodyId *out_body);
+
+/**
+ * A rigid body's transform: `x_i = R p_i + t` for the vertices `p_i` as given at creation.
+ * `out_translation` gets t (3 floats, m), `out_rotation` R as a unit quaternion (4 floats:
+ * w, x, y, z). Other kinds of body: SC_ERROR_INVALID_ARGUMENT. On failure both are zeros.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `out_translation` is NULL or valid for 3 float writes,
+ * `out_rotation` for 4.
+ */
+ScStatus sc_body_get_transform(const struct ScWorld *world,
+                               struct ScBodyId body,
+                               float *out_translation,
+                               float *out_rotation);
+
+/**
+ * Moves a rigid body to `x_i = R p_i + t`: `translation` (3 floats, m, finite), `rotation`
+ * a quaternion (4 floats: w, x, y, z) whose norm is within [1 - 1e-3, 1 + 1e-3] (it is
+ * normalised), else SC_ERROR_INVALID_ARGUMENT. Velocities are kept; carried friction is
+ * cleared. Other kinds of body: SC_ERROR_INVALID_ARGUMENT.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `translation` is NULL or valid for 3 float reads,
+ * `rotation` for 4.
+ */
+ScStatus sc_body_set_transform(struct ScWorld *world,
+                               struct ScBodyId body,
+                               const float *translation,
+                               const float *rotation);
+
+/**
+ * A rigid body's velocity: `out_linear` the centre of mass's (3 floats, m/s),
+ * `out_angular` the angular velocity (3 floats, rad/s), world axes. Other kinds of body:
+ * SC_ERROR_INVALID_ARGUMENT. On failure both are zeros.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `out_linear` and `out_angular` are NULL or valid for 3
+ * float writes each.
+ */
+ScStatus sc_body_get_rigid_velocity(const struct ScWorld *world,
+                                    struct ScBodyId body,
+                                    float *out_linear,
+                                    float *out_angular);
+
+/**
+ * Sets a rigid body's velocity: `linear` of the centre of mass (3 floats, m/s), `angular`
+ * (3 floats, rad/s), world axes, finite; its vertices' velocities follow. Other kinds of
+ * body: SC_ERROR_INVALID_ARGUMENT.
+ *
+ * # Safety
+ * `world` is NULL or a live world; `linear` and `angular` are NULL or valid for 3 float
+ * reads each.
+ */
+ScStatus sc_body_set_rigid_velocity(struct ScWorld *world,
+                                    struct ScBodyId body,
+                                    const float *linear,
+                                    const float *angular);
 
 /**
  * The default shell material, with the cookie set. Does not change the last error message.

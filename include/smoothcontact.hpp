@@ -18,6 +18,7 @@
 
 #include "smoothcontact.h"
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -225,6 +226,41 @@ class World {
                              detail::count_of(positions.size(), 3, "sc_world_add_shell", "positions"), triangles.data(),
                              detail::count_of(triangles.size(), 3, "sc_world_add_shell", "triangles"), &id));
     return id;
+  }
+  /// A rigid body at the identity transform (triangles empty: point-sampled, def.mass > 0).
+  ScBodyId add_rigid(Span<const float> positions, Span<const std::uint32_t> triangles,
+                     const ScRigidDef &def = sc_default_rigid_def()) {
+    ScBodyId id{};
+    check(sc_world_add_rigid(get(), &def, positions.data(),
+                             detail::count_of(positions.size(), 3, "sc_world_add_rigid", "positions"), triangles.data(),
+                             detail::count_of(triangles.size(), 3, "sc_world_add_rigid", "triangles"), &id));
+    return id;
+  }
+  /// A rigid body's transform x = R p + t: translation (m) and rotation (w, x, y, z).
+  struct Transform {
+    std::array<float, 3> translation{};
+    std::array<float, 4> rotation{};
+  };
+  Transform transform(ScBodyId body) const {
+    Transform t;
+    check(sc_body_get_transform(get(), body, t.translation.data(), t.rotation.data()));
+    return t;
+  }
+  void set_transform(ScBodyId body, const std::array<float, 3> &translation, const std::array<float, 4> &rotation) {
+    check(sc_body_set_transform(get(), body, translation.data(), rotation.data()));
+  }
+  /// A rigid body's velocity: linear (m/s) and angular (rad/s), world axes.
+  struct RigidVelocity {
+    std::array<float, 3> linear{};
+    std::array<float, 3> angular{};
+  };
+  RigidVelocity rigid_velocity(ScBodyId body) const {
+    RigidVelocity v;
+    check(sc_body_get_rigid_velocity(get(), body, v.linear.data(), v.angular.data()));
+    return v;
+  }
+  void set_rigid_velocity(ScBodyId body, const std::array<float, 3> &linear, const std::array<float, 3> &angular) {
+    check(sc_body_set_rigid_velocity(get(), body, linear.data(), angular.data()));
   }
   ScBodyId add_kinematic_points(Span<const float> positions) {
     ScBodyId id{};

@@ -383,7 +383,12 @@ impl World {
     /// there, `triangles` its outward surface (empty: a point-sampled body, which needs
     /// `params.mass > 0`). With `params.mass` 0 the closed mesh and the density give mass,
     /// centre and inertia; else they are `params`'.
-    pub fn add_rigid(&mut self, params: &RigidParams, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<BodyId> {
+    pub fn add_rigid(
+        &mut self,
+        params: &RigidParams,
+        positions: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<BodyId> {
         params.validate()?;
         let rigid = Rigid::new(*params, TriMesh::new(positions, triangles)?)?;
         self.insert(Self::at_rest(BodyKind::Rigid(rigid))?)
@@ -392,7 +397,10 @@ impl World {
     fn rigid_mut(&mut self, id: BodyId, function: &str) -> Result<&mut Body> {
         let body = self.body(id)?;
         if body.kind() != Kind::Rigid {
-            let problem = Problem::Other(format!("is a {:?} body, not a rigid body: {function} is for rigid bodies", body.kind()));
+            let problem = Problem::Other(format!(
+                "is a {:?} body, not a rigid body: {function} is for rigid bodies",
+                body.kind()
+            ));
             return Err(Error::bad_value(Subject::argument("body"), id, problem));
         }
         self.body_mut(id)
@@ -401,7 +409,10 @@ impl World {
     fn rigid_ref(&self, id: BodyId, function: &str) -> Result<&Rigid> {
         let body = self.body(id)?;
         body.rigid().ok_or_else(|| {
-            let problem = Problem::Other(format!("is a {:?} body, not a rigid body: {function} is for rigid bodies", body.kind()));
+            let problem = Problem::Other(format!(
+                "is a {:?} body, not a rigid body: {function} is for rigid bodies",
+                body.kind()
+            ));
             Error::bad_value(Subject::argument("body"), id, problem)
         })
     }

@@ -29,8 +29,8 @@ fn rigid_box(w: &mut World, lo: Vec3, size: Vec3) -> BodyId {
 /// - every vertex is at `R p + t` of the positions it was made with (1e-9 m).
 #[test]
 fn free_spin_about_a_principal_axis_and_the_fall_are_exact() {
-    let mut w = World::new(WorldSettings { gravity: Vec3::new(0.0, -G, 0.0), thread_count: 2, ..Default::default() })
-        .unwrap();
+    let mut w =
+        World::new(WorldSettings { gravity: Vec3::new(0.0, -G, 0.0), thread_count: 2, ..Default::default() }).unwrap();
     let size = Vec3::new(0.3, 0.2, 0.1);
     let body = rigid_box(&mut w, Vec3::zeros(), size);
     assert_eq!(w.body_kind(body).unwrap(), Kind::Rigid);
@@ -146,7 +146,11 @@ fn rigid_box_slides_with_the_coulomb_acceleration() {
     }
     let (v, wv) = w.rigid_velocity(body).unwrap();
     let a = (v.x - v_mid) / 0.3;
-    eprintln!("rigid slide: a = {a:.5} m/s^2, expected {expect:.5} ({:+.3}%), |w| = {:.2e}", 100.0 * (a / expect - 1.0), wv.norm());
+    eprintln!(
+        "rigid slide: a = {a:.5} m/s^2, expected {expect:.5} ({:+.3}%), |w| = {:.2e}",
+        100.0 * (a / expect - 1.0),
+        wv.norm()
+    );
     assert!((a - expect).abs() < 0.01 * expect, "a = {a}, expected {expect}");
     assert!(wv.norm() < 1e-3, "turning at {wv}");
 }
@@ -180,7 +184,11 @@ fn rigid_box_rests_on_a_soft_block() {
     }
     let weight_dt = 1.0 * G * dt; // 1000 kg/m^3 x 1e-3 m^3
     let j: Vec3 = w.contact_impulses(body).unwrap().iter().sum();
-    eprintln!("rigid on soft: impulse {:.6e} vs weight x dt {weight_dt:.6e} ({:+.3}%)", j.y, 100.0 * (j.y / weight_dt - 1.0));
+    eprintln!(
+        "rigid on soft: impulse {:.6e} vs weight x dt {weight_dt:.6e} ({:+.3}%)",
+        j.y,
+        100.0 * (j.y / weight_dt - 1.0)
+    );
     assert!((j.y - weight_dt).abs() <= 0.01 * weight_dt, "impulse {} vs weight x dt {weight_dt}", j.y);
     let (v, wv) = w.rigid_velocity(body).unwrap();
     assert!(v.norm() < 1e-3 && wv.norm() < 1e-2, "still moving: v = {v}, w = {wv}");

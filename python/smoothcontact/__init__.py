@@ -148,6 +148,17 @@ class _ShellDef(ctypes.Structure):
     ]
 
 
+class _RigidDef(ctypes.Structure):
+    _fields_ = [
+        ("density", ctypes.c_double),
+        ("mass", ctypes.c_double),
+        ("center_of_mass", ctypes.c_double * 3),
+        ("inertia", ctypes.c_double * 9),
+        ("damping", ctypes.c_double),
+        ("internal_cookie", ctypes.c_uint32),
+    ]
+
+
 class _BodyId(ctypes.Structure):
     _fields_ = [("index", ctypes.c_uint32), ("generation", ctypes.c_uint32)]
 
@@ -206,6 +217,12 @@ _SIGNATURES = {
     "sc_default_shell_def": (_ShellDef, []),
     "sc_world_add_shell": (_S, [_P, ctypes.POINTER(_ShellDef), _F, _N, _U, _N, ctypes.POINTER(_ID)]),
     "sc_world_add_solid": (_S, [_P, ctypes.POINTER(_SolidDef), _F, _N, _U, _N, ctypes.POINTER(_ID)]),
+    "sc_default_rigid_def": (_RigidDef, []),
+    "sc_world_add_rigid": (_S, [_P, ctypes.POINTER(_RigidDef), _F, _N, _U, _N, ctypes.POINTER(_ID)]),
+    "sc_body_get_transform": (_S, [_P, _ID, _F, _F]),
+    "sc_body_set_transform": (_S, [_P, _ID, _F, _F]),
+    "sc_body_get_rigid_velocity": (_S, [_P, _ID, _F, _F]),
+    "sc_body_set_rigid_velocity": (_S, [_P, _ID, _F, _F]),
     "sc_world_add_kinematic_mesh": (_S, [_P, _F, _N, _U, _N, ctypes.POINTER(_ID)]),
     "sc_world_add_kinematic_points": (_S, [_P, _F, _N, ctypes.POINTER(_ID)]),
     "sc_body_get_kind": (_S, [_P, _ID, ctypes.POINTER(ctypes.c_uint32)]),
@@ -516,6 +533,33 @@ class World:
         _check(status, "sc_world_add_shell")
         return Body(self, body, "shell")
 
+    def add_rigid(self, positions, triangles, density=None, mass=None, center_of_mass=None, inertia=None, damping=None):
+        """A rigid body at the identity transform: positions (m, 3 per vertex), outward
+        triangles (3 indices each; none: a point-sampled body, which needs ``mass``). With
+        no ``mass`` the closed mesh and ``density`` (default 1000 kg/m^3) give mass, centre
+        and inertia; else ``center_of_mass`` (3) and ``inertia`` (9, row-major, kg m^2)
+        are used. ``damping`` (1/s) damps linear and angular velocity."""
+        lib = _L()
+        d = lib.sc_default_rigid_def()
+        if density is not None:
+            d.density = density
+        if mass is not None:
+            d.mass = mass
+        if center_of_mass is not None:
+            d.center_of_mass = (ctypes.c_double * 3)(*center_of_mass)
+        if inertia is not None:
+            d.inertia = (ctypes.c_double * 9)(*inertia)
+        if damping is not None:
+            d.damping = damping
+        x, xp = _floats(positions, "positions")
+        t, tp = _indices(triangles, "triangles", 3)
+        body = _BodyId()
+        status = lib.sc_world_add_rigid(
+            self._handle, ctypes.byref(d), xp, len(x) // 3, tp, len(t) // 3, ctypes.byref(body)
+        )
+        _check(status, "sc_world_add_rigid")
+        return Body(self, body, "rigid")
+
     def add_kinematic_mesh(self, positions, triangles):
         """A triangle mesh moved only by the host (every vertex animated); a triangle
         (p0, p1, p2) has its outside on the side of (p1 - p0) x (p2 - p0)."""
@@ -555,8 +599,8 @@ class World:
 
 
 class Body:
-    """A body of a World (ScBodyId). ``kind`` is 'solid', 'kinematic' (a mesh) or
-    'kinematic_points'; ``library_kind`` asks the library (sc_body_get_kind: BODY_*)."""
+    """A body of a World (ScBodyId). ``kind`` is 'solid', 'kinematic' (a mesh),
+    'kinematic_points', 'shell' or 'rigid'; ``library_kind`` asks the library (sc_body_get_kind: BODY_*)."""
 
     def __init__(self, world, body_id, kind):
         self.world = world
@@ -573,7 +617,8 @@ class Body:
 
     @property
     def library_kind(self):
-        """The body's ScBodyKind (BODY_SOLID, BODY_KINEMATIC_MESH, BODY_KINEMATIC_POINTS)."""
+        """The body's ScBodyKind (BODY_SOLID, BODY_KINEMATIC_MESH, BODY_RIGID, BODY_SHELL,
+        BODY_KINEMATIC_POINTS)."""
         k = ctypes.c_uint32()
         _check(_L().sc_body_get_kind(self.world._handle, self._id, ctypes.byref(k)), "sc_body_get_kind")
         return k.value
@@ -615,6 +660,39 @@ class Body:
     def set_external_forces(self, forces):
         """Per-vertex forces (N), 3 per vertex, held until replaced."""
         self._set("sc_body_set_external_forces", forces, "forces")
+
+    def _pair(self, function, first, second):
+        a = array("f", bytes(4 * first))
+        b = array("f", bytes(4 * second))
+        status = getattr(_L(), function)(self.world._handle, self._id, _ptr(a, ctypes.c_float), _ptr(b, ctypes.c_float))
+        _check(status, function)
+        return a, b
+
+    def transform(self):
+        """A rigid body's (translation (3, m), rotation (w, x, y, z)): x = R p + t."""
+        return self._pair("sc_body_get_transform", 3, 4)
+
+    def set_transform(self, translation, rotation):
+        """Moves a rigid body: translation (3, m), unit quaternion (w, x, y, z)."""
+        t = array("f", [float(v) for v in translation])
+        q = array("f", [float(v) for v in rotation])
+        if len(t) != 3 or len(q) != 4:
+            raise ValueError("set_transform: translation needs 3 numbers, rotation 4 (w, x, y, z)")
+        status = _L().sc_body_set_transform(self.world._handle, self._id, _ptr(t, ctypes.c_float), _ptr(q, ctypes.c_float))
+        _check(status, "sc_body_set_transform")
+
+    def rigid_velocity(self):
+        """A rigid body's (linear (m/s), angular (rad/s)) velocity, world axes."""
+        return self._pair("sc_body_get_rigid_velocity", 3, 3)
+
+    def set_rigid_velocity(self, linear, angular):
+        """Sets a rigid body's linear (m/s) and angular (rad/s) velocity, world axes."""
+        v = array("f", [float(c) for c in linear])
+        w = array("f", [float(c) for c in angular])
+        if len(v) != 3 or len(w) != 3:
+            raise ValueError("set_rigid_velocity: linear and angular need 3 numbers each")
+        status = _L().sc_body_set_rigid_velocity(self.world._handle, self._id, _ptr(v, ctypes.c_float), _ptr(w, ctypes.c_float))
+        _check(status, "sc_body_set_rigid_velocity")
 
     def set_animated_vertices(self, indices):
         """The prescribed vertices of a solid (their order is the order of targets)."""

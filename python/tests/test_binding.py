@@ -84,6 +84,36 @@ class Shells(unittest.TestCase):
             self.assertIn("thickness", e.exception.message)
 
 
+CUBE_X = [(x, y, z) for z in (0.0, 0.1) for y in (0.0, 0.1) for x in (0.0, 0.1)]
+CUBE_T = [0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4, 2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5]
+
+
+class Rigid(unittest.TestCase):
+    def test_a_spinning_rigid_cube_falls_exactly(self):
+        # a 0.1 m cube spinning about z (a principal axis) keeps its angular velocity, and
+        # its centre falls as backward Euler's discrete answer; floats out: 1e-5
+        h, n = 0.01, 20
+        with sc.World(gravity=(0.0, -9.81, 0.0), thread_count=1) as w:
+            cube = w.add_rigid(CUBE_X, CUBE_T)
+            self.assertEqual(cube.library_kind, sc.BODY_RIGID)
+            cube.set_rigid_velocity((0.0, 0.0, 0.0), (0.0, 0.0, 3.0))
+            for _ in range(n):
+                w.step(h)
+            v, omega = cube.rigid_velocity()
+            self.assertAlmostEqual(v[1], -9.81 * n * h, delta=1e-5)
+            self.assertAlmostEqual(omega[2], 3.0, delta=1e-5)
+            t, q = cube.transform()
+            import math
+            self.assertAlmostEqual(q[0], math.cos(3.0 * n * h / 2), delta=1e-6)
+            self.assertAlmostEqual(q[3], math.sin(3.0 * n * h / 2), delta=1e-6)
+            with self.assertRaises(sc.Error) as e:
+                cube.set_positions(cube.positions())
+            self.assertIn("set_transform", e.exception.message)
+            with self.assertRaises(sc.Error) as e:
+                cube.set_transform((0.0, 0.0, 0.0), (2.0, 0.0, 0.0, 0.0))
+            self.assertIn("rotation", e.exception.message)
+
+
 class FreeFall(unittest.TestCase):
     def test_free_fall_is_the_discrete_backward_euler_solution(self):
         # Backward Euler with no elastic force (a rigid translation has zero stress):

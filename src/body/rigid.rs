@@ -75,7 +75,8 @@ fn check_inertia(i: &Mat3) -> Result<()> {
     let scale = i.amax();
     for (r, c) in [(0, 1), (0, 2), (1, 2)] {
         if (i[(r, c)] - i[(c, r)]).abs() > 1e-9 * scale {
-            let why = format!("differs from inertia[{}] = {}: the inertia tensor must be symmetric", 3 * c + r, i[(c, r)]);
+            let why =
+                format!("differs from inertia[{}] = {}: the inertia tensor must be symmetric", 3 * c + r, i[(c, r)]);
             return Err(Error::bad_value(field(3 * r + c), i[(r, c)], Problem::Other(why)));
         }
     }
@@ -83,14 +84,22 @@ fn check_inertia(i: &Mat3) -> Result<()> {
     let (lo, sum) = (eig.min(), eig.sum());
     if !(lo > 0.0) {
         let why = format!("has principal moments {eig:?} kg m^2: the inertia tensor must be positive definite");
-        return Err(Error::bad_value(Subject::field(Params::Rigid, "inertia"), format!("{:?}", i.as_slice()), Problem::Other(why)));
+        return Err(Error::bad_value(
+            Subject::field(Params::Rigid, "inertia"),
+            format!("{:?}", i.as_slice()),
+            Problem::Other(why),
+        ));
     }
     if eig.iter().any(|&e| e > sum - e + 1e-9 * sum) {
         let why = format!(
             "has principal moments {:?} kg m^2, one larger than the sum of the other two: no body has it",
             eig.as_slice()
         );
-        return Err(Error::bad_value(Subject::field(Params::Rigid, "inertia"), format!("{:?}", i.as_slice()), Problem::Other(why)));
+        return Err(Error::bad_value(
+            Subject::field(Params::Rigid, "inertia"),
+            format!("{:?}", i.as_slice()),
+            Problem::Other(why),
+        ));
     }
     Ok(())
 }
@@ -152,9 +161,8 @@ impl Rigid {
             let p = MassProperties::of_closed_mesh(&mesh.positions, &mesh.triangles, params.density)?;
             // the divergence theorem's inertia of a real solid obeys the triangle inequality;
             // a degenerate (flat) closed mesh would not be positive definite
-            check_inertia(&p.inertia).map_err(|e| {
-                Error::invalid_mesh(format!("the closed mesh's inertia is unusable: {}", e.message()))
-            })?;
+            check_inertia(&p.inertia)
+                .map_err(|e| Error::invalid_mesh(format!("the closed mesh's inertia is unusable: {}", e.message())))?;
             p
         };
         let inertia = (props.inertia + props.inertia.transpose()) * 0.5;
@@ -246,7 +254,8 @@ mod tests {
 
     #[test]
     fn given_inertia_is_checked() {
-        let ok = RigidParams { mass: 1.0, inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 1.5)), ..Default::default() };
+        let ok =
+            RigidParams { mass: 1.0, inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 1.5)), ..Default::default() };
         assert!(ok.validate().is_ok());
         let flat = RigidParams { inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 2.5)), ..ok };
         assert!(flat.validate().unwrap_err().message().contains("sum of the other two"));

@@ -31,6 +31,8 @@ pub mod body;
 pub mod solid;
 // sc_world_add_kinematic_mesh, sc_world_add_kinematic_points.
 pub mod kinematic;
+// ScRigidDef, sc_world_add_rigid, transforms and rigid velocities.
+pub mod rigid;
 // ScShellDef, sc_world_add_shell.
 pub mod shell;
 // ScSurfaceModel, ScContactDef, contact pairs, contact impulses.
@@ -47,6 +49,7 @@ pub use callbacks::*;
 pub use contact::*;
 pub use implicit_surface::*;
 pub use kinematic::*;
+pub use rigid::*;
 pub use shell::*;
 pub use solid::*;
 pub use state::*;

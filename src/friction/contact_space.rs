@@ -322,9 +322,7 @@ fn delassus_blocks_by_full_solves(
     // each contact's map on the free nodes only: (3 x index of the node, B_ik premultiplied by F_i)
     let maps: Vec<Vec<(usize, Mat3)>> = contacts
         .iter()
-        .map(|c| {
-            c.nodes.iter().map(|(node, b)| (3 * *node as usize, c.frame * b / (h * h))).collect()
-        })
+        .map(|c| c.nodes.iter().map(|(node, b)| (3 * *node as usize, c.frame * b / (h * h))).collect())
         .collect();
     for start in (0..3 * m).step_by(CHUNK) {
         let k = CHUNK.min(3 * m - start);
@@ -368,9 +366,9 @@ pub fn position_change_through_newton_matrix(
 mod tests {
     use super::*;
     use crate::solver::cholesky::FactorKind;
-    use crate::system::NO_NODE;
     use crate::solver::sparse::BlockPattern;
     use crate::solver::BlockSparseMatrix;
+    use crate::system::NO_NODE;
     use nalgebra::DMatrix;
 
     /// Both ways of forming `J H^-1 J^T / h^2` (forward solves and a product; full solves)

@@ -83,8 +83,15 @@ impl Substep<'_> {
             .collect();
         let threshold = NEGLIGIBLE_MULTIPLIER * self.force_scale;
         let dofs = &self.work.assembly.dofs;
-        let fc =
-            contact_space::friction_contacts(&self.set, &self.lambda, threshold, self.contacts, &self.config, dofs, &self.x);
+        let fc = contact_space::friction_contacts(
+            &self.set,
+            &self.lambda,
+            threshold,
+            self.contacts,
+            &self.config,
+            dofs,
+            &self.x,
+        );
         if fc.is_empty() {
             return Ok(FrictionOutcome { contacts: fc, r_old: Vec::new(), r_new: Vec::new() });
         }

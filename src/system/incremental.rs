@@ -380,8 +380,15 @@ mod tests {
                 e.energy_gradient_hessian(body, &e.corners(body, &x0[0]), true).2 * (0.02 / h)
             })
             .collect();
-        let terms =
-            StepTerms { h, inertia: true, x_ref: x_ref.clone(), force: Vec::new(), damping, x0: x0.clone(), rigid: Vec::new() };
+        let terms = StepTerms {
+            h,
+            inertia: true,
+            x_ref: x_ref.clone(),
+            force: Vec::new(),
+            damping,
+            x0: x0.clone(),
+            rigid: Vec::new(),
+        };
         let mut config = x0.clone();
         let mut obj =
             IncrementalPotential { bodies: &w.bodies, asm: &asm, terms: &terms, config: &mut config, projected: false };
