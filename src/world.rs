@@ -391,7 +391,7 @@ impl World {
     ) -> Result<BodyId> {
         params.validate()?;
         let rigid = Rigid::new(*params, TriMesh::new(positions, triangles)?)?;
-        self.insert(Self::at_rest(BodyKind::Rigid(rigid))?)
+        self.insert(Self::at_rest(BodyKind::Rigid(Box::new(rigid)))?)
     }
 
     fn rigid_mut(&mut self, id: BodyId, function: &str) -> Result<&mut Body> {

@@ -48,7 +48,8 @@ pub enum BodyKind {
     Kinematic(Kinematic),
     KinematicPoints(KinematicPoints),
     Shell(Shell),
-    Rigid(Rigid),
+    /// Boxed: its mass properties and motion would make every body as large.
+    Rigid(Box<Rigid>),
 }
 
 impl BodyKind {
@@ -147,7 +148,7 @@ impl Body {
     /// The rigid part of a rigid body.
     pub fn rigid(&self) -> Option<&Rigid> {
         match &self.kind {
-            BodyKind::Rigid(r) => Some(r),
+            BodyKind::Rigid(r) => Some(r.as_ref()),
             _ => None,
         }
     }

@@ -82,7 +82,7 @@ fn check_inertia(i: &Mat3) -> Result<()> {
     }
     let eig = i.symmetric_eigen().eigenvalues;
     let (lo, sum) = (eig.min(), eig.sum());
-    if !(lo > 0.0) {
+    if lo.is_nan() || lo <= 0.0 {
         let why = format!("has principal moments {eig:?} kg m^2: the inertia tensor must be positive definite");
         return Err(Error::bad_value(
             Subject::field(Params::Rigid, "inertia"),

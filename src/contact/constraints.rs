@@ -58,6 +58,8 @@ impl ContactSet {
 /// radius by how far points and surface can approach each other in the step.
 /// Rows whose Jacobian touches no unknown are dropped. Each pair's surface is moved to `at`.
 /// Guard rows: see [`Guarding`].
+// the configuration, its unknowns and the end positions are three views of one state
+#[allow(clippy::too_many_arguments)]
 pub fn linearize(
     pairs: &mut [ContactPair],
     bodies: &[Option<Body>],
