@@ -99,6 +99,10 @@ sc_example(incline incline.c)
 # Cloth (a shell) draped over a kinematic sphere: never inside it, corners below the equator.
 sc_example(drape drape.c)
 
+# The grasp: two soft fingertips squeeze a rigid glass and lift it 10 cm without letting it
+# slip (less than 1 mm against the fingertips).
+sc_example(grasp grasp.c)
+
 # The API fuzzer: random call sequences (live, stale, foreign and forged ids; NULLs; wrong
 # counts; NaN, inf and huge values; degenerate meshes; dt from 5e-324 to 1e9 s) against a
 # status-precedence oracle and a twin world; a fixed seed budget here (some 15 s), long runs

@@ -114,6 +114,22 @@ int main() {
                  [&] { world.add_contact(points, body); });
     check(world.positions(points) == under && world.surface_triangles(points).empty(),
           "a point set is where it was put and has no triangles");
+    // a rigid tet: it follows its transform, refuses a per-vertex setter and a bad quaternion
+    const std::vector<std::uint32_t> tet_faces = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+    ScBodyId rigid = world.add_rigid(TET, tet_faces);
+    check(world.kind(rigid) == SC_BODY_RIGID, "kind() tells a rigid body");
+    world.set_transform(rigid, {1.0f, 0.0f, 0.0f}, {1.0f, 0.0f, 0.0f, 0.0f});
+    world.set_rigid_velocity(rigid, {0.0f, 0.0f, 0.0f}, {0.0f, 2.0f, 0.0f});
+    sc::World::Transform tf = world.transform(rigid);
+    check(tf.translation[0] == 1.0f && tf.rotation[0] == 1.0f, "transform() reads back set_transform()");
+    check(world.positions(rigid)[0] == TET[0] + 1.0f, "the vertices follow the transform");
+    check(world.rigid_velocity(rigid).angular[1] == 2.0f, "rigid_velocity() reads back set_rigid_velocity()");
+    expect_error(SC_ERROR_INVALID_ARGUMENT, "sc_body_set_transform", "set_positions on a rigid body",
+                 [&] { world.set_positions(rigid, TET); });
+    expect_error(SC_ERROR_INVALID_ARGUMENT, "rotation", "a quaternion of norm 2",
+                 [&] { world.set_transform(rigid, {0.0f, 0.0f, 0.0f}, {2.0f, 0.0f, 0.0f, 0.0f}); });
+    expect_error(SC_ERROR_INVALID_ARGUMENT, "not a rigid body", "transform() of a solid",
+                 [&] { world.transform(body); });
 
     ScWorldDef def = sc_default_world_def();
     def.tolerance = -1.0;

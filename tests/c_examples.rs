@@ -235,7 +235,7 @@ fn examples_c_build_against_the_installed_package_and_pass_under_ctest() {
     let build = examples_c_under_ctest(
         "examples_c",
         &[],
-        &["cpp_wrapper", "reload", "reload_large_scene", "header_c_static", "bad_input", "fuzz_api", "drape"],
+        &["cpp_wrapper", "reload", "reload_large_scene", "header_c_static", "bad_input", "fuzz_api", "drape", "grasp"],
     );
     // The programs record the SONAME and find it through the rpath CMake gave them.
     let needed = dynamic_entries(&build.join("hanging_bar"), "NEEDED");
