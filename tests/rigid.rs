@@ -350,3 +350,31 @@ fn rigid_bodies_refuse_per_vertex_setters_and_bad_transforms() {
     let e = w.add_rigid(&RigidParams::default(), bp, bt).unwrap_err();
     assert_eq!(e.kind, smoothcontact::ErrorKind::InvalidMesh, "{}", e.message());
 }
+
+/// Per-vertex external forces act as their net force and torque about the centre: on the
+/// 0.3 x 0.2 x 0.1 m box (6 kg) at rest without gravity, +f at one corner and -f at the
+/// opposite one (a couple, net force 0) plus 6 N at every vertex (net 48 N along x). After
+/// one step of h = 1e-3 s, v = F h / m exactly (the centre's node is linear) and
+/// w = I^-1 tau h to first order in the turn (|w h| = 1e-4 rad: the second-order part of the
+/// rotation's term is 1e-4 relative, so 1e-3).
+#[test]
+fn external_forces_are_a_net_force_and_a_torque() {
+    let mut w = World::new(WorldSettings { gravity: Vec3::zeros(), thread_count: 1, ..Default::default() }).unwrap();
+    let size = Vec3::new(0.3, 0.2, 0.1);
+    let body = rigid_box(&mut w, Vec3::zeros(), size);
+    let x = w.positions(body).unwrap().to_vec();
+    let f = Vec3::new(0.0, 0.0, 5.0);
+    let mut forces = vec![Vec3::new(6.0, 0.0, 0.0); 8];
+    forces[1] += f; // corner (0.3, 0, 0)
+    forces[2] -= f; // corner (0, 0.2, 0)
+    w.set_external_forces(body, Some(&forces)).unwrap();
+    let h = 1e-3;
+    w.step(h).unwrap();
+    let (v, omega) = w.rigid_velocity(body).unwrap();
+    let m = 6.0;
+    assert!((v - Vec3::new(48.0 * h / m, 0.0, 0.0)).norm() < 1e-12, "v = {v}");
+    let tau = (x[1] - x[2]).cross(&f);
+    let i = [m / 12.0 * (0.04 + 0.01), m / 12.0 * (0.09 + 0.01), m / 12.0 * (0.09 + 0.04)];
+    let expect = Vec3::new(tau.x / i[0], tau.y / i[1], tau.z / i[2]) * h;
+    assert!((omega - expect).norm() < 1e-3 * expect.norm(), "w = {omega}, expected {expect}");
+}
