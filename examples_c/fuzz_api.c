@@ -3,7 +3,8 @@
  *   fuzz_api [--seed N] [--calls M] [--verbose]
  *
  * Each call is drawn at random (seeded, reproducible): create/destroy worlds, add solids,
- * shells, kinematic meshes and kinematic point sets (valid, degenerate, NaN/inf/huge
+ * shells, rigid boxes (and their transforms and velocities), kinematic meshes and kinematic
+ * point sets (valid, degenerate, NaN/inf/huge
  * coordinates, bad indices, bad defs), ask a body's kind, remove bodies,
  * declare/remove contact pairs, step with dt from 5e-324 s to 1e9 s (and NaN, inf, <= 0),
  * set/get positions, velocities, forces, animated sets and targets, gravity, save/restore
@@ -115,6 +116,7 @@ typedef struct Body {
   int degenerate; /* a kinematic mesh without a triangle of positive area */
   int points_only; /* a kinematic point set: never a contact surface */
   int shell;
+  int rigid; /* a rigid box: per-vertex setters and animated lists refused */
   size_t vertex_count;
   size_t animated; /* animated count (a kinematic mesh: every vertex) */
   ScBodyId a, b;   /* its id in world A and in the twin B */
@@ -487,6 +489,103 @@ static void op_add_points(void) {
   }
 }
 
+/* A rigid box of 8 corners and 12 outward triangles (density 1000, or given mass
+ * properties), with faults: NULLs, cookie, bad values, NaN corners, bad indices, a missing
+ * triangle (open: the density needs a closed mesh). */
+static void op_add_rigid(void) {
+  static const uint32_t cube[36] = {0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4,
+                                    2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5};
+  int slot = free_slot();
+  double lo[3] = {uniform(-0.3, 0.3), uniform(0.0, 0.3), uniform(-0.3, 0.3)}, e = uniform(0.05, 0.15);
+  for (int k = 0; k < 8; ++k)
+    for (int r = 0; r < 3; ++r) buf_a[3 * k + r] = (float)(lo[r] + ((k >> r) & 1) * e);
+  memcpy(idx, cube, sizeof cube);
+  size_t tcount = 12;
+  unsigned faults = 0;
+  ScRigidDef def = sc_default_rigid_def();
+  if (chance(20)) { /* given mass properties */
+    def.mass = 1.0;
+    for (int r = 0; r < 3; ++r) def.center_of_mass[r] = lo[r] + e / 2, def.inertia[4 * r] = e * e / 6;
+  }
+  const ScRigidDef *defp = &def;
+  ScWorld *world = m.a;
+  const float *positions = buf_a;
+  const uint32_t *triangles = idx;
+  ScBodyId out = {0, 0}, *outp = &out;
+  int nf = chance(60) ? 0 : 1 + below(2);
+  for (int f = 0; f < nf; ++f) {
+    switch (below(9)) {
+      case 0: world = NULL; faults |= F_NULL; break;
+      case 1: defp = NULL; faults |= F_NULL; break;
+      case 2: positions = NULL; faults |= F_NULL; break;
+      case 3: outp = NULL; faults |= F_NULL; break;
+      case 4: def.internal_cookie = 0; faults |= F_COOKIE; break;
+      case 5: def.damping = chance(50) ? -1.0 : NAN; faults |= F_VALUE; break;
+      case 6: buf_a[below(24)] = nasty_float(); faults |= F_VALUE; break;
+      case 7: idx[below(36)] = 8 + below(3); faults |= F_MESH; break;
+      default:
+        tcount = 11;
+        if (def.mass == 0.0) faults |= F_MESH; /* open: given mass properties do not mind */
+    }
+  }
+  if (slot < 0 && faults == 0) return;
+  snprintf(what, sizeof what, "sc_world_add_rigid(%s, def%s, 8 vertices, %zu triangles) faults %u",
+           world ? "A" : "NULL", defp ? "" : "=NULL", tcount, faults);
+  ScStatus st = sc_world_add_rigid(world, defp, positions, 8, triangles, tcount, outp);
+  if (outp && st != SC_OK && (out.index != 0 || out.generation != 0))
+    violation("%sout_body not cleared on failure", "");
+  if (after_a(st, faults, MAY_NOTHING)) {
+    ScBodyId out_b;
+    twin_must_succeed(sc_world_add_rigid(m.b, defp, positions, 8, triangles, tcount, &out_b));
+    Body *b = &m.bodies[slot];
+    memset(b, 0, sizeof *b);
+    b->live = 1;
+    b->rigid = 1;
+    b->vertex_count = 8;
+    b->a = out;
+    b->b = out_b;
+    for (int k = 0; k < MAX_BODIES; ++k) m.pairs[slot][k].declared = m.pairs[k][slot].declared = 0;
+  }
+}
+
+/* sc_body_get/set_transform and sc_body_get/set_rigid_velocity on any target: other kinds
+ * of body refuse (a value fault), as do quaternions of norm off 1 and non-finite values. */
+static void op_rigid_motion(void) {
+  Target t = random_target();
+  int which = (int)below(4);
+  static const char *names[] = {"sc_body_set_transform", "sc_body_set_rigid_velocity", "sc_body_get_transform",
+                                "sc_body_get_rigid_velocity"};
+  ScWorld *world = chance(5) ? NULL : m.a;
+  unsigned faults = (world ? 0u : F_NULL) | t.fault | (t.slot < 0 ? F_HANDLE : 0u);
+  float a[4], b[4];
+  float *pa = chance(5) ? NULL : a, *pb = chance(5) ? NULL : b;
+  if (!pa || !pb) faults |= F_NULL;
+  if (which == 0) {
+    double angle = uniform(-3.0, 3.0);
+    for (int r = 0; r < 3; ++r) a[r] = (float)uniform(-0.5, 0.5);
+    b[0] = (float)cos(angle / 2), b[1] = 0.0f, b[2] = (float)sin(angle / 2), b[3] = 0.0f;
+    if (chance(10)) { b[0] *= 1.1f; b[2] *= 1.1f; faults |= F_VALUE; }
+  } else if (which == 1) {
+    for (int r = 0; r < 3; ++r) a[r] = (float)uniform(-1.0, 1.0), b[r] = (float)uniform(-5.0, 5.0);
+  }
+  if (which < 2 && chance(10)) { (chance(50) ? a : b)[below(3)] = nasty_float(); faults |= F_VALUE; }
+  if (t.slot >= 0 && !m.bodies[t.slot].rigid) faults |= F_VALUE;
+  snprintf(what, sizeof what, "%s(%s, {%u, %u}) faults %u", names[which], world ? "A" : "NULL", t.a.index,
+           t.a.generation, faults);
+  ScStatus st;
+  switch (which) {
+    case 0: st = sc_body_set_transform(world, t.a, pa, pb); break;
+    case 1: st = sc_body_set_rigid_velocity(world, t.a, pa, pb); break;
+    case 2: st = sc_body_get_transform(world, t.a, pa, pb); break;
+    default: st = sc_body_get_rigid_velocity(world, t.a, pa, pb); break;
+  }
+  if (which >= 2 && st != SC_OK && pa && (a[0] != 0.0f || a[1] != 0.0f || a[2] != 0.0f))
+    violation("%sthe out-parameters were not cleared on failure", "");
+  if (after_a(st, faults, MAY_NOTHING) && which < 2)
+    twin_must_succeed(which == 0 ? sc_body_set_transform(m.b, t.b, pa, pb)
+                                 : sc_body_set_rigid_velocity(m.b, t.b, pa, pb));
+}
+
 /* sc_body_get_kind: the kind the model knows, or a refusal with out_kind cleared. */
 static void op_get_kind(void) {
   Target t = random_target();
@@ -503,6 +602,7 @@ static void op_get_kind(void) {
     const Body *b = &m.bodies[t.slot];
     ScBodyKind want = b->points_only ? SC_BODY_KINEMATIC_POINTS
                       : b->shell     ? SC_BODY_SHELL
+                      : b->rigid     ? SC_BODY_RIGID
                       : b->kinematic ? SC_BODY_KINEMATIC_MESH
                                      : SC_BODY_SOLID;
     if (kind != want) violation("%sthe kind differs from the model's", "");
@@ -628,6 +728,7 @@ static void op_set_points(void) {
     if (count != n) faults |= F_VALUE;
   }
   if (p && count == n && bad) faults |= F_VALUE;
+  if (t.slot >= 0 && m.bodies[t.slot].rigid && which < 2) faults |= F_VALUE; /* names the rigid setter */
   snprintf(what, sizeof what, "%s(%s, {%u, %u}, %s, %zu) faults %u (body has %zu)", names[which],
            world ? "A" : "NULL", t.a.index, t.a.generation, p ? "buffer" : "NULL", count, faults, n);
   ScStatus (*set[4])(ScWorld *, ScBodyId, const float *, size_t) = {
@@ -653,7 +754,7 @@ static void op_set_animated_vertices(void) {
   if (count > n) count = n;
   if (chance(10) && count > 1) { idx[1] = idx[0]; faults |= F_VALUE; }
   if (chance(10) && count > 0) { idx[0] = (uint32_t)n + below(4); faults |= F_VALUE; }
-  if (t.slot >= 0 && m.bodies[t.slot].kinematic) faults |= F_VALUE;
+  if (t.slot >= 0 && (m.bodies[t.slot].kinematic || m.bodies[t.slot].rigid)) faults |= F_VALUE;
   const uint32_t *list = idx;
   if (chance(4) && count > 0) { list = NULL; faults |= F_NULL; }
   snprintf(what, sizeof what, "sc_body_set_animated_vertices(A, {%u, %u}, %s, %zu) faults %u",
@@ -853,6 +954,7 @@ int main(int argc, char **argv) {
     else if (r < 130) op_add_sheet(0);
     else if (r < 145) op_add_sheet(1);
     else if (r < 155) op_add_points();
+    else if (r < 160) op_add_rigid();
     else if (r < 165) op_get_kind();
     else if (r < 205) op_remove_body();
     else if (r < 290) op_add_contact();
@@ -865,7 +967,8 @@ int main(int argc, char **argv) {
     else if (r < 890) op_save();
     else if (r < 930) op_restore();
     else if (r < 950) op_world_create_bad();
-    else if (r < 985) op_implicit_surface();
+    else if (r < 975) op_implicit_surface();
+    else if (r < 985) op_rigid_motion();
     else {
       snprintf(what, sizeof what, "destroy and recreate the worlds");
       destroy_worlds();
