@@ -9,7 +9,7 @@
  *
  * Checks: the glass rises with the fingertips, slipping less than 1 mm against the right
  * fingertip's front face from the end of the squeeze to the end (tests/grasp.rs measured
- * 1.3e-4 m); the glass's transform keeps its axis along z (it does not tip: within 0.05 rad).
+ * 2.7e-6 m); the glass's transform keeps its axis along z (it does not tip: within 0.05 rad).
  * Writes every 5th frame (glass and fingertips' surfaces) as OBJ files when given a
  * directory: grasp [DIR], and prints the glass's and the fingertips' heights per frame. */
 #include <math.h>

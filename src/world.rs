@@ -631,7 +631,8 @@ impl World {
     }
 
     /// Declares that the points of `point_body` are kept outside the surface of
-    /// `surface_body`: a solid's boundary vertices or a mesh's vertices as points, a
+    /// `surface_body`: a solid's boundary vertices, a rigid body's vertices on its triangles
+    /// (all of them for a point-sampled one) or a mesh's vertices as points, a
     /// solid's boundary or a mesh's triangles as the surface. An ordered pair may be
     /// declared once (declare the reverse too for two-way contact); a body with itself
     /// (self-contact is not supported) and two kinematic bodies are refused.
@@ -668,6 +669,13 @@ impl World {
         let surface = ContactSurface::new(s.rest_positions(), s.surface_triangles(), params)?;
         let points = match &p.kind {
             BodyKind::Solid(solid) => crate::alloc::copy(&solid.mesh.boundary_vertices, "the contact points")?,
+            // a rigid body with triangles: the vertices on them (a tet mesh's inner vertices,
+            // kept for the shape, never touch anything); without: every point
+            BodyKind::Rigid(r) if !r.mesh.triangles.is_empty() => {
+                let mut on = vec![false; p.vertex_count()];
+                r.mesh.triangles.iter().flatten().for_each(|&v| on[v as usize] = true);
+                crate::alloc::collect((0..p.vertex_count() as u32).filter(|&v| on[v as usize]), "the contact points")?
+            }
             BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Shell(_) | BodyKind::Rigid(_) => {
                 crate::alloc::collect(0..p.vertex_count() as u32, "the contact points")?
             }

@@ -227,17 +227,21 @@ fn mean_position(w: &World, id: BodyId) -> Vec3 {
 
 /// A rigid box and a very stiff solid (E = 1e9 Pa) of the same mesh give the same motion:
 /// sliding down a 35 degree incline for 0.4 s (0.13 m) and dropped 5 cm onto the ground
-/// (0.4 s, the landing included), their mean vertex positions within 1e-6 m at every step
-/// (measured at most 2.3e-7 m with 3^3 cells; 6^3 cells: see the ignored test below). What separates them is the solid's
-/// elastic strain (rho g L / E ~ 1e-9) and how far each solve is from converged: 1e-6 m is
-/// about 6 length tolerances (the default tolerance 1e-6 x the 0.17 m scene diagonal).
-/// Costs (time per step) are printed, not asserted.
+/// (0.4 s, the landing included), their mean vertex positions within 1e-6 m at every step,
+/// with 3^3 and 6^3 cells (measured at most 2.5e-7 m). What separates them is the solid's
+/// elastic strain (rho g L / E ~ 1e-9) and how far each solve is from converged: the length
+/// tolerance is 1.7e-7 m (the default tolerance 1e-6 x the 0.17 m scene diagonal), and
+/// 1e-6 m is 6 of them. (With 49 contacts and one friction round the rigid box lagged
+/// 2.5 cm: see `RIGID_FRICTION_ROUNDS` in src/step/friction_round.rs.) Costs (time per
+/// step) are printed, not asserted.
 #[test]
 fn rigid_and_very_stiff_solid_move_alike() {
     let theta = 35f64.to_radians();
     for (what, cells, lo, g, steps) in [
         ("incline", 3, Vec3::zeros(), tilted_gravity(theta), 40),
         ("drop", 3, Vec3::new(0.0, 0.05, 0.0), Vec3::new(0.0, -G, 0.0), 40),
+        ("incline", 6, Vec3::zeros(), tilted_gravity(theta), 40),
+        ("drop", 6, Vec3::new(0.0, 0.05, 0.0), Vec3::new(0.0, -G, 0.0), 40),
     ] {
         let (mut a, ra) = box_either_way(None, cells, lo, g, 0.5);
         let (mut b, sb) = box_either_way(Some(1e9), cells, lo, g, 0.5);
@@ -261,27 +265,6 @@ fn rigid_and_very_stiff_solid_move_alike() {
         );
         assert!(worst < 1e-6, "{what}, {cells}^3: the rigid box and the stiff solid are {worst:e} m apart");
     }
-}
-
-/// Known failure (docs/known-issues.md): the same comparison on the incline with 6^3 cells
-/// (49 bottom contacts). The stiff solid slides as it should (0.1319 m in 0.4 s); the
-/// rigid box, started at rest on the ground, spends its first 4 steps nearly stuck (its
-/// reported normal impulse reaches 1.5 and 4 x its weight x dt, the corrector is refused
-/// once for a 0.43 mm penetration) and then slides at the right acceleration, 2.5 cm
-/// behind. With friction_iterations = 3 it matches. Run with
-/// `cargo test --release --test rigid -- --ignored`.
-#[test]
-#[ignore]
-fn rigid_and_very_stiff_solid_slide_alike_with_many_contacts() {
-    let theta = 35f64.to_radians();
-    let (mut a, ra) = box_either_way(None, 6, Vec3::zeros(), tilted_gravity(theta), 0.5);
-    let (mut b, sb) = box_either_way(Some(1e9), 6, Vec3::zeros(), tilted_gravity(theta), 0.5);
-    for _ in 0..40 {
-        a.step(0.01).unwrap();
-        b.step(0.01).unwrap();
-    }
-    let d = (mean_position(&a, ra) - mean_position(&b, sb)).norm();
-    assert!(d < 1e-6, "the rigid box and the stiff solid are {d:e} m apart");
 }
 
 /// Saving and restoring covers the rigid motion: a box sliding on the incline, saved after

@@ -15,6 +15,10 @@ use crate::friction::{Delassus, FrictionSettings};
 use crate::math::Vec3;
 use crate::system::DofMap;
 
+/// The friction rounds of a substep whose friction touches a rigid body, at least (see
+/// `Substep::rigid_rounds`).
+const RIGID_FRICTION_ROUNDS: u32 = 3;
+
 /// Where a substep's friction stands between two solves.
 pub(super) enum FrictionRound {
     /// `rounds` friction projections done; the next solution gets another.
@@ -55,7 +59,7 @@ impl Substep<'_> {
         if outcome.contacts.is_empty() {
             return Ok(FrictionRound::Closed(None));
         }
-        if rounds < self.frame.settings.friction_iterations {
+        if rounds < self.frame.settings.friction_iterations.max(self.rigid_rounds(&outcome)) {
             // another round: the new friction becomes the forwarded force and the
             // elasticity solve runs again from here
             self.apply_as_force(&outcome);
@@ -156,6 +160,23 @@ impl Substep<'_> {
         self.report.max_penetration = penetration.depth;
         self.report.points_inside = penetration.points_inside;
         true
+    }
+
+    /// The rounds a friction projection on a rigid body needs at least: with one, the
+    /// corrector's response through the Newton matrix rocks a rigid body on its contacts'
+    /// barrier stiffness (its friction torque couples rotation and normal motion over all
+    /// of its contacts at once; a solid's vertices respond locally): a 0.1 m box with 49
+    /// contacts started at rest on a 35 degree slope stuck for 4 steps (normal impulses up
+    /// to 4 x its weight x dt). Re-solving with the friction as a force puts the torque
+    /// into the solve, where the normal impulses balance it.
+    fn rigid_rounds(&self, outcome: &FrictionOutcome) -> u32 {
+        let first_rigid = self.work.assembly.dofs.vertex_of.len() as u32;
+        let touches_rigid = outcome.contacts.iter().any(|c| c.nodes.iter().any(|(n, _)| *n >= first_rigid));
+        if touches_rigid {
+            RIGID_FRICTION_ROUNDS
+        } else {
+            0
+        }
     }
 
     /// Per node, its inverse mass (3 x 3): `I / m` for a vertex or a rigid body's centre,
