@@ -361,3 +361,90 @@ fn external_forces_are_a_net_force_and_a_torque() {
     let expect = Vec3::new(tau.x / i[0], tau.y / i[1], tau.z / i[2]) * h;
     assert!((omega - expect).norm() < 1e-3 * expect.norm(), "w = {omega}, expected {expect}");
 }
+
+/// A rigid 5 cm box (500 kg/m^3) dropped onto a 0.4 m sheet pinned along its rim (the shell
+/// scene of tests/shells.rs with a rigid cube), with contact both ways: the box's corners
+/// against the sheet's up faces, the sheet's vertices against the box's surface. At every
+/// step no corner is below the sheet and no sheet vertex inside the box (1e-5 m, by the
+/// faces' geometry); the sheet sags under the box and the box rests in the sag.
+#[test]
+fn rigid_box_lands_on_a_pinned_sheet() {
+    let mut w = World::new(WorldSettings::default()).unwrap();
+    let n = 12;
+    let (sp, st) = ground_grid(0.0, 0.0, 0.2, 0.0, n);
+    let params = smoothcontact::body::ShellParams { youngs_modulus: 1e6, damping: 0.01, ..Default::default() };
+    let sheet = w.add_shell(&params, sp, st).unwrap();
+    let rim: Vec<u32> = (0..(n + 1) * (n + 1))
+        .filter(|&k| {
+            let (i, j) = (k % (n + 1), k / (n + 1));
+            i == 0 || j == 0 || i == n || j == n
+        })
+        .map(|k| k as u32)
+        .collect();
+    w.set_animated_vertices(sheet, &rim).unwrap();
+    let (p, t) = box_triangles(Vec3::new(-0.025, 0.005, -0.025), Vec3::new(0.025, 0.055, 0.025));
+    let body = w.add_rigid(&RigidParams { density: 500.0, ..Default::default() }, p, t).unwrap();
+    w.add_contact(sheet, body, &ContactParams::default()).unwrap();
+    w.add_contact(body, sheet, &ContactParams::default()).unwrap();
+    let corners: Vec<usize> = (0..8).collect();
+    let sheet_vertices: Vec<usize> = (0..(n + 1) * (n + 1)).collect();
+    for step in 0..100 {
+        w.step(0.01).unwrap_or_else(|e| panic!("step {step}: {}", e.message()));
+        let below = common::interface_depth(&w, sheet, 1.0, body, &corners);
+        let into_box = common::interface_depth(&w, body, -1.0, sheet, &sheet_vertices);
+        assert!(below <= 1e-5, "step {step}: a box corner {below:e} m below the sheet");
+        assert!(into_box <= 1e-5, "step {step}: a sheet vertex {into_box:e} m inside the box");
+    }
+    let centre = w.positions(sheet).unwrap()[(n / 2) * (n + 1) + n / 2];
+    assert!(centre.y < -1e-4, "the sheet did not sag under the box: centre at y = {}", centre.y);
+    let low = w.positions(body).unwrap().iter().fold(f64::INFINITY, |m, p| m.min(p.y));
+    assert!(low < 0.0, "the box rests in the sag (lowest corner y = {low})");
+    let (v, _) = w.rigid_velocity(body).unwrap();
+    assert!(v.norm() < 1e-2, "still moving at {v}");
+}
+
+/// A rigid box of edge 0.1 m (1 kg) at `lo` with the surface of a 3^3-cell tet mesh (its
+/// 98 boundary vertices as contact points: a 12-triangle box's smooth surface is too round
+/// at its edges to stack on).
+fn rigid_tet_box(w: &mut World, lo: Vec3) -> BodyId {
+    let (p, t) = box_tets(lo, lo + Vec3::repeat(0.1), [3, 3, 3]);
+    let mut scratch = World::new(WorldSettings::default()).unwrap();
+    let s = scratch.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
+    let boundary = scratch.surface_triangles(s).unwrap().to_vec();
+    w.add_rigid(&RigidParams::default(), p, boundary).unwrap()
+}
+
+/// Two rigid 0.1 m boxes (1 kg each) stacked on a kinematic ground, the upper one offset
+/// 2 cm and 1 cm sideways and dropped 1 mm, contact between them both ways: both come to
+/// rest (under 1e-3 m/s), the contact impulses on each add up to its weight x dt (1%: the
+/// lower one gets 2 W dt from the ground and -W dt from the upper), and no vertex of either
+/// is inside the other (1e-5 m).
+#[test]
+fn rigid_boxes_stack() {
+    let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 1.0, 0.0, 20);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let lower = rigid_tet_box(&mut w, Vec3::zeros());
+    let upper = rigid_tet_box(&mut w, Vec3::new(0.02, 0.101, 0.01));
+    let params = ContactParams { friction: 0.5, ..Default::default() };
+    w.add_contact(ground, lower, &params).unwrap();
+    w.add_contact(lower, upper, &params).unwrap();
+    w.add_contact(upper, lower, &params).unwrap();
+    let all: Vec<usize> = (0..64).collect();
+    let dt = 0.01;
+    for step in 0..100 {
+        w.step(dt).unwrap_or_else(|e| panic!("step {step}: {}", e.message()));
+        let a = common::interface_depth(&w, lower, 1.0, upper, &all);
+        let b = common::interface_depth(&w, upper, -1.0, lower, &all);
+        assert!(a <= 1e-5 && b <= 1e-5, "step {step}: corners {a:e} / {b:e} m inside");
+    }
+    let weight_dt = G * dt;
+    let on_upper: Vec3 = w.contact_impulses(upper).unwrap().iter().sum();
+    let on_lower: Vec3 = w.contact_impulses(lower).unwrap().iter().sum();
+    assert!((on_upper.y - weight_dt).abs() < 0.01 * weight_dt, "upper: {} vs {weight_dt}", on_upper.y);
+    assert!((on_lower.y - weight_dt).abs() < 0.01 * weight_dt, "lower: {} vs {weight_dt}", on_lower.y);
+    for id in [lower, upper] {
+        let (v, wv) = w.rigid_velocity(id).unwrap();
+        assert!(v.norm() < 1e-3 && wv.norm() < 1e-2, "still moving: {v}, {wv}");
+    }
+}
