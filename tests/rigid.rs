@@ -448,3 +448,42 @@ fn rigid_boxes_stack() {
         assert!(v.norm() < 1e-3 && wv.norm() < 1e-2, "still moving: {v}, {wv}");
     }
 }
+
+/// A rigid plate (0.2 x 0.02 x 0.2 m, the surface of a 16 x 1 x 16-cell tet mesh: 289
+/// contacts on the ground, above the 256 at which friction switches to the lumped Delassus
+/// operator, here with the rigid body's 6 x 6 effective mass) slides down a 35 degree slope
+/// with g (sin - mu cos) within 1% (from the centre's velocity over the second half of
+/// 0.6 s, as the box's test) and sticks at 20 degrees (under 1e-4 m/s after 0.6 s).
+#[test]
+fn a_rigid_plate_on_many_contacts_slides_and_sticks_through_the_lumped_operator() {
+    for (deg, slides) in [(35.0f64, true), (20.0, false)] {
+        let theta = deg.to_radians();
+        let settings = WorldSettings { gravity: tilted_gravity(theta), thread_count: 2, ..Default::default() };
+        let mut w = World::new(settings).unwrap();
+        let (gp, gt) = ground_grid(0.1, 0.1, 2.0, 0.0, 40);
+        let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.2, 0.02, 0.2), [16, 1, 16]);
+        let mut scratch = World::new(WorldSettings::default()).unwrap();
+        let s = scratch.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
+        let boundary = scratch.surface_triangles(s).unwrap().to_vec();
+        let plate = w.add_rigid(&RigidParams::default(), p, boundary).unwrap();
+        w.add_contact(ground, plate, &ContactParams { friction: 0.5, ..Default::default() }).unwrap();
+        let mut v_mid = 0.0;
+        for k in 1..=60 {
+            w.step(0.01).unwrap_or_else(|e| panic!("{deg} deg step {k}: {}", e.message()));
+            if k == 30 {
+                v_mid = w.rigid_velocity(plate).unwrap().0.x;
+            }
+        }
+        assert!(w.step_stats().active_contacts > 256, "only {} contacts", w.step_stats().active_contacts);
+        let v = w.rigid_velocity(plate).unwrap().0;
+        if slides {
+            let expect = G * (theta.sin() - 0.5 * theta.cos());
+            let a = (v.x - v_mid) / 0.3;
+            eprintln!("plate slide: a = {a:.5} vs {expect:.5} m/s^2");
+            assert!((a - expect).abs() < 0.01 * expect, "a = {a}, expected {expect}");
+        } else {
+            assert!(v.norm() < 1e-4, "creeping at {v}");
+        }
+    }
+}
