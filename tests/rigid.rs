@@ -487,3 +487,47 @@ fn a_rigid_plate_on_many_contacts_slides_and_sticks_through_the_lumped_operator(
         }
     }
 }
+
+/// Two rigid boxes (3^3-cell surfaces, 1 kg each) collide off-centre without gravity, contact
+/// both ways with friction: the contact forces are internal, so the total linear momentum is
+/// kept to round-off (1e-9 kg m/s of 1), and the angular momentum about the origin
+/// (sum c x m v + R I R^T w) to 1% of the momentum's scale m |v| L = 0.1 kg m^2/s: not
+/// exact, the rotation's term is first order in the turn (measured 3.9e-4 at dt = 0.005 s,
+/// 1.2e-4 at 0.001 s: it shrinks with the step). Known answer for the surface side of a
+/// rigid contact: a wrong lever arm on the surface body would show as a torque from
+/// nothing that does not shrink with the step.
+#[test]
+fn an_off_centre_collision_keeps_the_momenta() {
+    let mut w = World::new(WorldSettings { gravity: Vec3::zeros(), thread_count: 2, ..Default::default() }).unwrap();
+    let a = rigid_tet_box(&mut w, Vec3::zeros());
+    let b = rigid_tet_box(&mut w, Vec3::new(0.102, 0.04, 0.02));
+    w.set_rigid_velocity(a, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros()).unwrap();
+    let params = ContactParams { friction: 0.5, ..Default::default() };
+    w.add_contact(a, b, &params).unwrap();
+    w.add_contact(b, a, &params).unwrap();
+    // a 0.1 m cube of 1 kg: I = m L^2 / 6
+    let inertia = 1.0 * 0.01 / 6.0;
+    let momenta = |w: &World| {
+        let (mut p, mut l) = (Vec3::zeros(), Vec3::zeros());
+        for (id, lo) in [(a, Vec3::zeros()), (b, Vec3::new(0.102, 0.04, 0.02))] {
+            let (t, q) = w.transform(id).unwrap();
+            let c = t + q * (lo + Vec3::repeat(0.05));
+            let (v, om) = w.rigid_velocity(id).unwrap();
+            p += v;
+            l += c.cross(&v) + om * inertia; // R I R^T = I for a cube
+        }
+        (p, l)
+    };
+    let (p0, l0) = momenta(&w);
+    let mut touched = false;
+    for step in 0..30 {
+        w.step(0.005).unwrap_or_else(|e| panic!("step {step}: {}", e.message()));
+        touched |= w.step_stats().active_contacts > 0;
+        let (p, l) = momenta(&w);
+        assert!((p - p0).norm() < 1e-9, "step {step}: momentum {p} vs {p0}");
+        assert!((l - l0).norm() < 1e-3, "step {step}: angular momentum {l} vs {l0}");
+    }
+    assert!(touched, "the boxes never touched");
+    let (vb, wb) = w.rigid_velocity(b).unwrap();
+    assert!(vb.x > 0.1 && wb.norm() > 0.1, "the hit box should move and turn: {vb}, {wb}");
+}
