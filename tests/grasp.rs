@@ -51,9 +51,8 @@ fn grasp(mu: f64) -> Grasp {
         let tip = w.add_solid(&SolidParams { youngs_modulus: 1e5, damping: 0.01, ..Default::default() }, p, t).unwrap();
         w.set_animated_vertices(tip, &back).unwrap();
         // one way: the fingertip's vertices against the glass. A slipping glass's top rim
-        // then passes through the fingertips; the held glass's rim never comes near them.
-        // (Both ways, the slippery grasp holds the glass, which friction cannot: an open
-        // question, docs/known-issues.md.)
+        // then passes through the fingertips (both ways, the slippery grasp fails cleanly
+        // at step 9, docs/known-issues.md); the held glass's rim never comes near them.
         w.add_contact(glass, tip, &ContactParams { friction: mu, ..Default::default() }).unwrap();
         tips.push(tip);
         backs.push((back, rest));
