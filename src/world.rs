@@ -394,18 +394,7 @@ impl World {
         self.insert(Self::at_rest(BodyKind::Rigid(Box::new(rigid)))?)
     }
 
-    fn rigid_mut(&mut self, id: BodyId, function: &str) -> Result<&mut Body> {
-        let body = self.body(id)?;
-        if body.kind() != Kind::Rigid {
-            let problem = Problem::Other(format!(
-                "is a {:?} body, not a rigid body: {function} is for rigid bodies",
-                body.kind()
-            ));
-            return Err(Error::bad_value(Subject::argument("body"), id, problem));
-        }
-        self.body_mut(id)
-    }
-
+    /// The rigid part of body `id`, or an error naming `function` for another kind.
     fn rigid_ref(&self, id: BodyId, function: &str) -> Result<&Rigid> {
         let body = self.body(id)?;
         body.rigid().ok_or_else(|| {
@@ -447,7 +436,7 @@ impl World {
         for c in self.contacts.iter_mut().filter(|c| c.surface_body == id || c.point_body == id) {
             c.forget();
         }
-        let body = self.rigid_mut(id, "set_transform")?;
+        let body = self.body_mut(id)?;
         let BodyKind::Rigid(r) = &mut body.kind else { unreachable!("checked rigid") };
         r.state.rotation = rotation;
         r.state.center = translation + rotation * r.center_body;
@@ -468,7 +457,7 @@ impl World {
         self.rigid_ref(id, "set_rigid_velocity")?;
         check_finite_points("linear", &[linear])?;
         check_finite_points("angular", &[angular])?;
-        let body = self.rigid_mut(id, "set_rigid_velocity")?;
+        let body = self.body_mut(id)?;
         let BodyKind::Rigid(r) = &mut body.kind else { unreachable!("checked rigid") };
         r.state.linear = linear;
         r.state.angular = angular;

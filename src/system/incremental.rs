@@ -201,7 +201,7 @@ pub fn scatter(bodies: &[Option<Body>], asm: &Assembly, rigid: &[RigidTerm], x: 
     }
 }
 
-/// The rotation vector of rigid node `nodes` in the unknowns `x`.
+/// The rotation vector (rad) of `term`'s rigid body in the unknowns `x`.
 fn theta_of(x: &[f64], term: &RigidTerm) -> Vec3 {
     let t = 3 * term.nodes.rotation as usize;
     Vec3::new(x[t], x[t + 1], x[t + 2])
