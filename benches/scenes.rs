@@ -96,11 +96,12 @@ fn run(mut s: Scene) -> (f64, Vec<u32>) {
     (t0.elapsed().as_secs_f64(), its)
 }
 
-/// CPU time of the calling thread (s).
-fn thread_cpu_seconds() -> f64 {
+/// CPU time of this process, all its threads (s): a 1-thread world runs its dense kernels on
+/// a thread of its own, and nothing else runs during a probe.
+fn process_cpu_seconds() -> f64 {
     let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: a valid timespec to write into
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
     t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
 }
 
@@ -126,7 +127,7 @@ fn bench_scenes(c: &mut Criterion) {
         if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
             continue;
         }
-        // SC_PROBE_RUNS=k: k probe runs, the least wall and thread CPU time, no criterion
+        // SC_PROBE_RUNS=k: k probe runs, the least wall and process CPU time, no criterion
         // (on a loaded machine CPU time varies less than wall time)
         let runs: Option<usize> = std::env::var("SC_PROBE_RUNS").ok().and_then(|v| v.parse().ok());
         let (mut seconds, mut cpu) = (f64::INFINITY, f64::INFINITY);
@@ -137,13 +138,13 @@ fn bench_scenes(c: &mut Criterion) {
             probe = make();
             before = probe.world.solver_counts();
             its.clear();
-            let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+            let (t0, c0) = (Instant::now(), process_cpu_seconds());
             for _ in 0..probe.steps {
                 probe.world.step(probe.dt).unwrap();
                 its.push(probe.world.step_stats().newton_iterations);
             }
             seconds = seconds.min(t0.elapsed().as_secs_f64());
-            cpu = cpu.min(thread_cpu_seconds() - c0);
+            cpu = cpu.min(process_cpu_seconds() - c0);
             after = probe.world.solver_counts();
         }
         let simulated = probe.dt * probe.steps as f64;

@@ -128,20 +128,16 @@ target_include_directories(reload PRIVATE
 target_link_libraries(reload PRIVATE Threads::Threads ${CMAKE_DL_LIBS} m)
 add_test(NAME reload COMMAND reload)
 set_tests_properties(reload PROPERTIES TIMEOUT 900)
-# Known failure (docs/known-issues.md): with an 8 x 8 x 8-cell cube (3072 tets) faer picks its
-# supernodal factorisation, whose dense kernels leave thread-local destructors on the host's
-# thread in the 1-thread world, and glibc then keeps the library mapped after dlclose.
-# WILL_FAIL: this test passes while that holds; flip it when it is fixed.
-# (Not in the sanitizer build, where any report would pass it.)
-if(NOT SC_SANITIZE)
-  add_test(NAME reload_large_scene COMMAND reload "${SMOOTHCONTACT_SHARED_LIBRARY_FILE}" 8)
-  set_tests_properties(reload_large_scene PROPERTIES TIMEOUT 900 WILL_FAIL TRUE)
-endif()
+# The same with an 8 x 8 x 8-cell cube (3072 tets): faer picks its supernodal factorisation,
+# whose dense kernels keep thread-local buffers with destructors; a 1-thread world runs them on
+# a thread of its own (joined at sc_world_destroy), not on the host's, so dlclose still unloads.
+add_test(NAME reload_large_scene COMMAND reload "${SMOOTHCONTACT_SHARED_LIBRARY_FILE}" 8)
+set_tests_properties(reload_large_scene PROPERTIES TIMEOUT 900)
 if(SMOOTHCONTACT_FROM STREQUAL "source")
   add_dependencies(reload smoothcontact_cargo)
 endif()
 if(SC_SANITIZE)
   # Each dlopen/dlclose cycle leaves the allocations the library's statics held (some 13 KB,
   # docs/known-issues.md); LeakSanitizer reports them once the library is unmapped.
-  set_tests_properties(reload PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  set_tests_properties(reload reload_large_scene PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 endif()

@@ -8,9 +8,11 @@
  *    run on its pool); while it lives the process has exactly 4 more threads, and right after
  *    sc_world_destroy returns the thread count is back where it was (the pool's threads have
  *    exited, not merely been told to);
- *  - the same scene in a 1-thread world starts no thread at all (also: nothing starts rayon's
- *    global pool) and ends bitwise equal to the 4-thread world (results do not depend on
- *    thread_count) and to round 0 (a reloaded library computes the same);
+ *  - the same scene in a 1-thread world starts no thread at sc_world_create (also: nothing
+ *    starts rayon's global pool) and at most one while it steps (its dense-kernel thread, for
+ *    a scene big enough for the supernodal factorisation: 8 cells; none at 2), gone again when
+ *    sc_world_destroy returns; it ends bitwise equal to the 4-thread world (results do not
+ *    depend on thread_count) and to round 0 (a reloaded library computes the same);
  *  - errors are made and their messages read on this thread and on a second thread that
  *    then exits: the last error message must not keep the library loaded;
  *  - a standalone implicit surface is made, queried and destroyed;
@@ -177,9 +179,16 @@ static int run_scene(const Api *api, uint32_t threads, float *out, size_t out_le
   api->world_destroy(world);
   int after = thread_count();
   char what[160];
-  snprintf(what, sizeof what, "%u-thread world: %d threads while alive (expected %d more than %d)", threads,
-           during, threads == 1 ? 0 : (int)threads, before);
-  check(during - before == (threads == 1 ? 0 : (int)threads), round, what);
+  /* A 1-thread world may have started its dense-kernel thread (docs/API.md, thread_count). */
+  if (threads == 1) {
+    snprintf(what, sizeof what, "1-thread world: %d threads while alive (expected 0 or 1 more than %d)", during,
+             before);
+    check(during - before == 0 || during - before == 1, round, what);
+  } else {
+    snprintf(what, sizeof what, "%u-thread world: %d threads while alive (expected %u more than %d)", threads,
+             during, threads, before);
+    check(during - before == (int)threads, round, what);
+  }
   snprintf(what, sizeof what, "%u-thread world: %d threads right after sc_world_destroy (expected %d)", threads,
            after, before);
   check(after == before, round, what);
@@ -237,7 +246,7 @@ int main(int argc, char **argv) {
     int n = run_scene(&api, POOL_THREADS, pooled, MAX_FLOATS, &extra, round);
     check(extra == POOL_THREADS, round, "sc_world_create started the pool's threads");
     int m = run_scene(&api, 1, inline_, MAX_FLOATS, &extra, round);
-    check(extra == 0, round, "a 1-thread world starts no thread");
+    check(extra == 0, round, "sc_world_create of a 1-thread world starts no thread");
     check(n > 0 && n == m && memcmp(pooled, inline_, 3 * (size_t)n * sizeof(float)) == 0, round,
           "1 and 4 threads give bitwise equal positions");
     if (round == 0) {

@@ -87,9 +87,11 @@ typedef struct ScWorldDef {
    */
   uint32_t friction_iterations;
   /**
-   * Threads of the world's own pool. 0: the machine's available parallelism; 1: the
-   * calling thread only (no pool); at most 1024. Default 0. Results are bitwise
-   * identical for every value.
+   * Threads of the world's own pool. 0: the machine's available parallelism; 1: no pool,
+   * the step runs on the calling thread (which waits while the sparse factorisation's
+   * dense kernels run on one thread of the world's own, started at the first step and
+   * joined by sc_world_destroy); at most 1024. Default 0. Results are bitwise identical
+   * for every value.
    */
   uint32_t thread_count;
   /**

@@ -3,7 +3,7 @@
 //! error message. The default panic hook would print that text (and a backtrace) to the
 //! host's stderr, so a process-wide hook is installed once, on the first call: it stays
 //! silent for panics inside [`catch`] (on the calling thread, or on one of the library's
-//! own worker threads, named `smoothcontact-N`) and records where they happened; every
+//! own threads, marked by `mark_library_thread`) and records where they happened; every
 //! other panic goes to the hook that was installed before (the host's, or the default).
 //! A host that installs its own hook later replaces this one; then panics are printed again
 //! but still reported in the error message (without the location).
@@ -63,8 +63,20 @@ thread_local! {
 /// panic is caught on another thread, the one rayon resumes it on).
 static WORKER_WHERE: Mutex<Where> = Mutex::new(Where::NONE);
 
+thread_local! {
+    /// Set on the threads the library starts (pool workers, the dense-kernel thread). A
+    /// `const` plain flag: no destructor, nothing that pins the library (`std::thread::current`
+    /// would not do: it knows no name for a thread std did not start).
+    static LIBRARY_THREAD: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Marks the calling thread as one of the library's own (called first thing on each).
+pub(crate) fn mark_library_thread() {
+    LIBRARY_THREAD.with(|f| f.set(true));
+}
+
 fn on_worker_thread() -> bool {
-    std::thread::current().name().is_some_and(|n| n.starts_with("smoothcontact-"))
+    LIBRARY_THREAD.try_with(|f| f.get()).unwrap_or(false)
 }
 
 fn install_hook() {

@@ -1,5 +1,6 @@
 //! Where a world's parallel work runs: on the world's own rayon pool, or, for
-//! `thread_count = 1`, inline on the calling thread (docs/API.md: "1: the calling thread only").
+//! `thread_count = 1`, inline on the calling thread (docs/API.md: "1: the calling thread
+//! runs the step"), except faer's dense kernels ([`DenseKernels`]).
 //!
 //! Nothing here ever uses rayon's global pool: its threads would never exit, and a host
 //! could then not unload the library. Outside a world's pool (a host thread calling a
@@ -18,7 +19,7 @@
 //! `sc_world_create` with a pool the host could never `dlclose` the library.
 
 use std::cell::Cell;
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use rayon::{ThreadBuilder, ThreadPool};
 
@@ -86,6 +87,7 @@ impl Worker {
                     unsafe { libc::pthread_setname_np(libc::pthread_self(), name.as_ptr()) };
                 }
             }
+            crate::panic::mark_library_thread();
             // rayon's worker loop does not panic (job panics are caught and handed to the
             // caller), but no unwind may cross this C frame.
             let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || thread.run()));
@@ -145,7 +147,12 @@ impl Worker {
         if let Some(size) = thread.stack_size() {
             builder = builder.stack_size(size);
         }
-        builder.spawn(move || thread.run()).map(Worker)
+        builder
+            .spawn(move || {
+                crate::panic::mark_library_thread();
+                thread.run()
+            })
+            .map(Worker)
     }
 
     fn join(self) {
@@ -156,40 +163,27 @@ impl Worker {
     fn detach(self) {}
 }
 
-/// A world's executor: its own pool, or none (one thread: the caller's).
+/// A world's executor: its own pool, or none (one thread: the caller's), and where the
+/// world's dense kernels run ([`DenseKernels`]).
 #[derive(Clone)]
-pub struct Executor(Option<Arc<Pool>>);
+pub struct Executor(Option<Arc<Pool>>, DenseKernels);
 
 impl Executor {
-    /// `threads` >= 1; one thread makes no pool. On an error every thread that was
-    /// started has exited when this returns.
+    /// `threads` >= 1; one thread makes no pool (a dense-kernel thread is started at its
+    /// first use, see [`DenseKernels`]). On an error every thread that was started has
+    /// exited when this returns.
     pub fn new(threads: usize) -> Result<Executor, rayon::ThreadPoolBuildError> {
         if threads == 1 {
-            return Ok(Executor(None));
+            return Ok(Executor(None, DenseKernels(Some(Arc::new(KernelSite::Own(OnceLock::new()))))));
         }
-        let handles: Arc<Mutex<Vec<Worker>>> = Arc::new(Mutex::new(Vec::with_capacity(threads)));
-        let record = Arc::clone(&handles);
-        let built = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("smoothcontact{i}"))
-            .spawn_handler(move |thread| {
-                let worker = Worker::spawn(thread)?;
-                record.lock().unwrap_or_else(PoisonError::into_inner).push(worker);
-                Ok(())
-            })
-            .build();
-        // The builder (and the closure's handle list clone) is gone once `build` returns.
-        let threads = std::mem::take(&mut *handles.lock().unwrap_or_else(PoisonError::into_inner));
-        match built {
-            Ok(pool) => Ok(Executor(Some(Arc::new(Pool { pool: Some(pool), threads })))),
-            Err(e) => {
-                // rayon stops the threads it started before the failure; wait for them.
-                join_all(threads);
-                Err(e)
-            }
-        }
+        let pool = Arc::new(Pool::start(threads)?);
+        Ok(Executor(Some(Arc::clone(&pool)), DenseKernels(Some(Arc::new(KernelSite::World(pool))))))
     }
 
+    /// Where this world's dense kernels run (a handle: clones share the site).
+    pub fn dense_kernels(&self) -> DenseKernels {
+        self.1.clone()
+    }
     pub fn threads(&self) -> usize {
         self.0.as_ref().and_then(|p| p.pool.as_ref()).map_or(1, |p| p.current_num_threads())
     }
@@ -198,8 +192,8 @@ impl Executor {
     /// (restored also when `f` panics).
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         match self.0.as_deref() {
-            Some(Pool { pool: Some(pool), .. }) => pool.install(f),
-            _ => {
+            Some(pool) => pool.install(f),
+            None => {
                 struct Restore(bool);
                 impl Drop for Restore {
                     fn drop(&mut self) {
@@ -210,5 +204,148 @@ impl Executor {
                 f()
             }
         }
+    }
+}
+
+impl Pool {
+    /// Starts a pool of `threads` threads of our own. On an error every thread that was
+    /// started has exited when this returns.
+    fn start(threads: usize) -> Result<Pool, rayon::ThreadPoolBuildError> {
+        let handles: Arc<Mutex<Vec<Worker>>> = Arc::new(Mutex::new(Vec::with_capacity(threads)));
+        let record = Arc::clone(&handles);
+        let built = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("smoothcontact-{i}"))
+            .spawn_handler(move |thread| {
+                let worker = Worker::spawn(thread)?;
+                record.lock().unwrap_or_else(PoisonError::into_inner).push(worker);
+                Ok(())
+            })
+            .build();
+        // The builder (and the closure's handle list clone) is gone once `build` returns.
+        let threads = std::mem::take(&mut *handles.lock().unwrap_or_else(PoisonError::into_inner));
+        match built {
+            Ok(pool) => Ok(Pool { pool: Some(pool), threads }),
+            Err(e) => {
+                // rayon stops the threads it started before the failure; wait for them.
+                join_all(threads);
+                Err(e)
+            }
+        }
+    }
+
+    /// Runs `f` on this pool (directly when called from one of its threads).
+    fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(pool) => pool.install(f),
+            None => f(),
+        }
+    }
+}
+
+/// Where a world runs faer's dense kernels: the supernodal Cholesky factorisation and
+/// solves, and the dense products of the Delassus operator.
+///
+/// Why not simply on the stepping thread: faer's matrix products (`gemm-common`,
+/// `private-gemm-x86`) keep thread-local packing buffers with destructors, and glibc does
+/// not unmap a shared library at `dlclose` while any thread has such a destructor pending.
+/// A world with a pool runs them on its own pool threads (joined at `sc_world_destroy`, so
+/// the destructors run then). A 1-thread world, whose steps run on the host's thread,
+/// starts one thread of its own at the first dense kernel and hands each kernel call to it
+/// while the calling thread waits (so there is still one thread at work at a time); the
+/// thread is joined when the world is destroyed. Small scenes (simplicial factors) never
+/// start it. If it cannot be started, the kernels run on the calling thread (correct, but
+/// the library then stays mapped after `dlclose` until that thread exits).
+///
+/// The results do not depend on the thread (the same sequential kernels run either way).
+/// `Default` runs every kernel on the calling thread (tests, and solves outside a world).
+#[derive(Clone, Default)]
+pub struct DenseKernels(Option<Arc<KernelSite>>);
+
+enum KernelSite {
+    /// The world's pool.
+    World(Arc<Pool>),
+    /// A 1-thread pool of the world's own, started at the first kernel (`None`: could not).
+    Own(OnceLock<Option<Pool>>),
+}
+
+impl DenseKernels {
+    /// Runs `f` where this world's dense kernels run, and returns its result (a panic in
+    /// `f` is resumed on the calling thread).
+    pub fn run<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        let site = match self.0.as_deref() {
+            Some(KernelSite::World(pool)) => Some(&**pool),
+            Some(KernelSite::Own(cell)) => cell.get_or_init(|| Pool::start(1).ok()).as_ref(),
+            None => None,
+        };
+        match site {
+            Some(pool) => pool.install(f),
+            None => f(),
+        }
+    }
+
+    /// Whether the dense-kernel thread of a 1-thread world has been started (for tests).
+    pub fn own_thread_started(&self) -> bool {
+        matches!(self.0.as_deref(), Some(KernelSite::Own(cell)) if matches!(cell.get(), Some(Some(_))))
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// Whether the thread `tid` of this process has exited (polled: the kernel removes its
+    /// entry just after the join returns).
+    fn thread_gone(tid: libc::pid_t) -> bool {
+        let path = format!("/proc/self/task/{tid}");
+        (0..200).any(|_| {
+            let gone = !std::path::Path::new(&path).exists();
+            if !gone {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            gone
+        })
+    }
+
+    fn tid() -> libc::pid_t {
+        // SAFETY: no arguments, no memory touched.
+        unsafe { libc::gettid() }
+    }
+
+    #[test]
+    fn a_one_thread_world_runs_dense_kernels_on_a_thread_of_its_own_and_joins_it() {
+        let executor = Executor::new(1).unwrap();
+        let kernels = executor.dense_kernels();
+        assert!(!kernels.own_thread_started(), "started before the first kernel");
+        let caller = tid();
+        let (on, again) = (kernels.run(tid), kernels.run(tid));
+        assert!(on != caller && on == again, "kernels ran on {on} and {again}, the caller is {caller}");
+        assert!(kernels.own_thread_started());
+        // a panic comes back to the caller, with where it happened (the thread is the library's)
+        let line = line!() + 1;
+        let e = crate::panic::catch(|| kernels.run(|| -> u32 { panic!("in a kernel") })).unwrap_err();
+        assert!(e.starts_with(&format!("panic at src/parallel.rs:{line}:")) && e.ends_with("in a kernel"), "{e}");
+        assert_eq!(kernels.run(tid), on, "the thread survives a panicking kernel");
+        drop(kernels);
+        assert_eq!(executor.dense_kernels().run(tid), on, "the executor still holds the thread");
+        drop(executor);
+        assert!(thread_gone(on), "the dense-kernel thread {on} is still alive after the last handle went");
+    }
+
+    #[test]
+    fn a_pooled_world_runs_dense_kernels_on_its_pool() {
+        let executor = Executor::new(2).unwrap();
+        let kernels = executor.dense_kernels();
+        let caller = tid();
+        let on = kernels.run(tid);
+        assert_ne!(on, caller);
+        // from inside the pool (a step), a kernel runs right there
+        assert!(executor.install(|| kernels.run(tid) == tid()));
+        let line = line!() + 1;
+        let e = crate::panic::catch(|| executor.install(|| -> u32 { panic!("in the pool") })).unwrap_err();
+        assert!(e.starts_with(&format!("panic at src/parallel.rs:{line}:")) && e.ends_with("in the pool"), "{e}");
+        assert!(!kernels.own_thread_started());
+        drop((kernels, executor));
+        assert!(thread_gone(on));
     }
 }

@@ -240,10 +240,12 @@ fn delassus_blocks_by_forward_solves(
     // W = Y^T Y / h^2, 3m x 3m column-major
     let mut w = vec![0.0; cols * cols];
     if chol.is_supernodal() {
-        // faer's product (its thread-local buffers are in use already, see FactorKind)
+        // faer's product, where the factor's dense kernels run (see DenseKernels)
         let yr = faer::MatRef::from_column_major_slice(&y, rows, cols);
         let wm = faer::MatMut::from_column_major_slice_mut(&mut w, cols, cols);
-        faer::linalg::matmul::matmul(wm, faer::Accum::Replace, yr.transpose(), yr, 1.0 / (h * h), faer::Par::Seq);
+        chol.kernels.run(|| {
+            faer::linalg::matmul::matmul(wm, faer::Accum::Replace, yr.transpose(), yr, 1.0 / (h * h), faer::Par::Seq)
+        });
     } else {
         // small factors: dot products over the rows where both columns may be nonzero
         let first: Vec<usize> =

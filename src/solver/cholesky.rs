@@ -12,6 +12,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::sparse::BlockSparseMatrix;
+use crate::parallel::DenseKernels;
 
 /// Why a factorisation failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,17 +40,14 @@ pub struct SolverCounts {
 
 /// Which numeric factorisation a [`SparseCholesky`] runs.
 ///
-/// Auto (faer's choice by the flop count per factor entry) is the default, and it picks
-/// the simplicial variant for small matrices although supernodal is faster at every size
+/// Auto (faer's choice by the flop count per factor entry) is the default; it picks the
+/// simplicial variant for small matrices although supernodal is faster at every size
 /// measured (benches/linear.rs, one thread, Newton matrices of soft cubes of 81 to 2187
-/// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise
-/// the 375 unknowns of the 384-tet cube; the 384-tet slide 1.7x to 2.2x faster; a
-/// dense factor was never faster). The reason is hot reload: the supernodal kernels run
-/// faer's dense matrix products, whose thread-local buffers have destructors, and a
-/// thread-local destructor keeps glibc from unmapping the shared library at `dlclose`
-/// until the thread exits (`examples_c/reload.c` fails for a 1-thread world, whose steps
-/// run on the host's thread). Scenes big enough for faer to choose supernodal should pin
-/// it already (not tested; docs/known-issues.md).
+/// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise the
+/// 375 unknowns of the 384-tet cube; a dense factor was never faster). Supernodal's dense
+/// kernels run where the world's [`DenseKernels`] say (not on a host's thread: their
+/// thread-local buffers would keep the library mapped after `dlclose`). It is not the
+/// default yet because one test's impulse balance depends on the rounding (docs/known-issues.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
     #[default]
@@ -61,9 +59,9 @@ pub enum FactorKind {
 /// A sparse LL^T factorisation. The symbolic part (AMD ordering, elimination tree,
 /// supernodes) is recomputed only when the block pattern changes.
 ///
-/// Factorisation and solves run sequentially (`Par::Seq`): the parallel work of a step is
-/// its assembly, and a sequential factorisation keeps results bitwise independent of the
-/// thread count.
+/// Factorisation and solves run sequentially (`Par::Seq`, on the thread [`DenseKernels`]
+/// names): the parallel work of a step is its assembly, and a sequential factorisation keeps
+/// results bitwise independent of the thread count.
 #[derive(Default)]
 pub struct SparseCholesky {
     /// Which numeric variant the symbolic analysis selects.
@@ -88,6 +86,10 @@ pub struct SparseCholesky {
     /// Scratch of the forward solves: the permuted columns, a supernode's update.
     permuted: Vec<f64>,
     update: Vec<f64>,
+    /// Where the supernodal kernels run (the world's, set by the stepper; the default runs
+    /// them on the calling thread). Simplicial factors and their solves run no dense kernel
+    /// and stay on the calling thread.
+    pub kernels: DenseKernels,
 }
 
 /// Makes `buf` hold a workspace of at least `req` (reallocating only to grow) and returns it.
@@ -154,16 +156,25 @@ impl SparseCholesky {
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
         self.factorization_count += 1;
         let mat = SparseColMatRef::new(Self::symbolic_mat(a), &a.values);
-        let stack = MemStack::new(self.factor_buf.as_mut().expect("factor workspace"));
-        match sym.factorize_numeric_llt(
-            &mut self.values,
-            mat,
-            Side::Upper,
-            LltRegularization::default(),
-            Par::Seq,
-            stack,
-            Default::default(),
-        ) {
+        let (values, buf) = (&mut self.values, self.factor_buf.as_mut().expect("factor workspace"));
+        let mut numeric = move || {
+            let stack = MemStack::new(buf);
+            sym.factorize_numeric_llt(
+                values,
+                mat,
+                Side::Upper,
+                LltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map(|_| ())
+        };
+        let outcome = match sym.raw() {
+            SymbolicCholeskyRaw::Supernodal(_) => self.kernels.run(numeric),
+            SymbolicCholeskyRaw::Simplicial(_) => numeric(),
+        };
+        match outcome {
             Ok(_) => {
                 self.factored = true;
                 Ok(())
@@ -180,8 +191,12 @@ impl SparseCholesky {
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let n = b.len();
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        let stack = MemStack::new(self.solve_buf.as_mut().expect("solve workspace"));
-        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+        let buf = self.solve_buf.as_mut().expect("solve workspace");
+        let solve = move || llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+        match sym.raw() {
+            SymbolicCholeskyRaw::Supernodal(_) => self.kernels.run(solve),
+            SymbolicCholeskyRaw::Simplicial(_) => solve(),
+        }
     }
 
     /// Solves A X = B in place for `k` right-hand sides stored column by column in `b`
@@ -197,7 +212,11 @@ impl SparseCholesky {
         let buf = grow(&mut self.many_buf, sym.solve_in_place_scratch::<f64>(k, Par::Seq));
         let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
         let rhs = MatMut::from_column_major_slice_mut(b, n, k);
-        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+        let solve = move || llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
+        match sym.raw() {
+            SymbolicCholeskyRaw::Supernodal(_) => self.kernels.run(solve),
+            SymbolicCholeskyRaw::Simplicial(_) => solve(),
+        }
     }
 
     /// The forward half of a solve for `k` right-hand sides stored column by column in
@@ -267,33 +286,37 @@ impl SparseCholesky {
             b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
         }
         let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, &self.values);
-        let mut rhs = MatMut::from_column_major_slice_mut(b, n, k);
-        let mut started = 0;
-        for s in 0..supernodal.n_supernodes() {
-            let node = llt.supernode(s);
-            let (ls, begin, pattern) = (node.val(), node.start(), node.pattern());
-            let size = ls.ncols();
-            while started < k && first[started].0 < begin + size {
-                started += 1;
-            }
-            if started == 0 {
-                continue;
-            }
-            let (top, bottom) = ls.split_at_row(size);
-            let mut x_top = rhs.rb_mut().subrows_mut(begin, size).subcols_mut(0, started);
-            faer::linalg::triangular_solve::solve_lower_triangular_in_place(top, x_top.rb_mut(), Par::Seq);
-            if pattern.is_empty() {
-                continue;
-            }
-            self.update.resize(pattern.len() * started, 0.0);
-            let mut tmp = MatMut::from_column_major_slice_mut(&mut self.update, pattern.len(), started);
-            faer::linalg::matmul::matmul(tmp.rb_mut(), faer::Accum::Replace, bottom, x_top.rb(), 1.0, Par::Seq);
-            for j in 0..started {
-                for (idx, &i) in pattern.iter().enumerate() {
-                    rhs[(i as usize, j)] -= tmp[(idx, j)];
+        let update = &mut self.update;
+        let first = &first;
+        self.kernels.run(|| {
+            let mut rhs = MatMut::from_column_major_slice_mut(&mut b[..], n, k);
+            let mut started = 0;
+            for s in 0..supernodal.n_supernodes() {
+                let node = llt.supernode(s);
+                let (ls, begin, pattern) = (node.val(), node.start(), node.pattern());
+                let size = ls.ncols();
+                while started < k && first[started].0 < begin + size {
+                    started += 1;
+                }
+                if started == 0 {
+                    continue;
+                }
+                let (top, bottom) = ls.split_at_row(size);
+                let mut x_top = rhs.rb_mut().subrows_mut(begin, size).subcols_mut(0, started);
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(top, x_top.rb_mut(), Par::Seq);
+                if pattern.is_empty() {
+                    continue;
+                }
+                update.resize(pattern.len() * started, 0.0);
+                let mut tmp = MatMut::from_column_major_slice_mut(update, pattern.len(), started);
+                faer::linalg::matmul::matmul(tmp.rb_mut(), faer::Accum::Replace, bottom, x_top.rb(), 1.0, Par::Seq);
+                for j in 0..started {
+                    for (idx, &i) in pattern.iter().enumerate() {
+                        rhs[(i as usize, j)] -= tmp[(idx, j)];
+                    }
                 }
             }
-        }
+        });
         // back to the callers' column order
         x[..n * k].copy_from_slice(b);
         for (from, &(_, to)) in first.iter().enumerate() {

@@ -220,6 +220,7 @@ impl Stepper {
             )));
         }
         let started = Instant::now();
+        self.work.chol.kernels = pool.dense_kernels();
         let Scene { bodies, contacts } = scene;
         let snapshot = Snapshot::take(bodies, contacts);
         for b in bodies.iter_mut().flatten() {

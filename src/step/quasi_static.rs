@@ -20,6 +20,7 @@ impl Stepper {
         topology: u64,
         pool: &Executor,
     ) -> Result<NewtonReport> {
+        self.work.chol.kernels = pool.dense_kernels();
         let Scene { bodies, contacts } = scene;
         let snapshot = Snapshot::take(bodies, contacts);
         let scale = scene_scale(bodies);
