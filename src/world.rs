@@ -308,6 +308,12 @@ impl World {
         self.pool.install(f)
     }
 
+    /// Where this world runs its dense kernels (for a [`crate::solver::SparseCholesky`] used
+    /// outside a step, e.g. in benches).
+    pub fn dense_kernels(&self) -> crate::parallel::DenseKernels {
+        self.pool.dense_kernels()
+    }
+
     fn insert(&mut self, body: Body) -> Result<BodyId> {
         let generation = next_generation()
             .ok_or_else(|| Error::internal("all 2^32 - 1 body generations of this process are used"))?;
