@@ -544,12 +544,24 @@ impl World {
                 crate::alloc::collect(0..p.vertex_count() as u32, "the contact points")?
             }
         };
+        let interior = match &p.kind {
+            BodyKind::Solid(_) => {
+                let mut boundary = crate::alloc::filled(p.vertex_count(), false, "the contact points")?;
+                points.iter().for_each(|&v| boundary[v as usize] = true);
+                let count = boundary.iter().filter(|&&b| !b).count();
+                let mut interior = crate::alloc::vec_with_capacity(count, "the contact points")?;
+                interior.extend((0..p.vertex_count() as u32).filter(|&v| !boundary[v as usize]));
+                interior
+            }
+            _ => Vec::new(),
+        };
         self.contacts.push(ContactPair {
             surface_body,
             point_body,
             params: *params,
             surface,
             points,
+            interior,
             memory: Default::default(),
         });
         Ok(())

@@ -4,7 +4,7 @@
 //! positions against the lower body's faces, not the solver's own statistic), or fails with
 //! a message and the world unchanged.
 
-use smoothcontact::contact::ContactParams;
+use smoothcontact::contact::{ContactParams, SurfaceModel};
 use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::{BodyId, SolidParams, World, WorldSettings};
@@ -68,12 +68,12 @@ fn stack(ratio: f64, steps: usize) -> Outcome {
     run(&mut w, steps, |w| inside_box(w, lower, &top, upper).max(below_ground(w, lower)))
 }
 
-/// One box with `params` dropped from 1 mm onto the ground.
-fn single(params: SolidParams, steps: usize) -> Outcome {
+/// One box with `params` dropped from 1 mm onto the ground (a `surface` one).
+fn single(params: SolidParams, surface: SurfaceModel, steps: usize) -> Outcome {
     let (mut w, ground) = world();
     let (p, t) = box_tets(Vec3::new(0.0, 0.001, 0.0), Vec3::new(0.1, 0.101, 0.1), [3, 3, 3]);
     let b = w.add_solid(&params, p, t).unwrap();
-    w.add_contact(ground, b, &ContactParams::default()).unwrap();
+    w.add_contact(ground, b, &ContactParams { surface, ..Default::default() }).unwrap();
     run(&mut w, steps, |w| below_ground(w, b))
 }
 
@@ -128,17 +128,21 @@ fn heavy_upper_boxes_stay_on_top() {
 }
 
 /// Collapsing materials: a jelly (E = 1 Pa) and a 1e9 kg/m^3 box are crushed flat by their
-/// weight; a step may fail, but one that succeeds must keep every vertex above the ground.
-/// Known failure: both end with vertices 1.67 m and 1.75 m below the ground over its
-/// square, every step `Ok`. `cargo test --release --test contact_loss -- --ignored`
+/// weight; a step may fail, but one that succeeds must keep every vertex, interior ones
+/// included, above the ground. (They used to end with vertices 1.67 m and 1.75 m below it,
+/// every step `Ok`: from step 8 the box's 8 interior vertices, no contact points, fell
+/// through its inverted bottom elements and on through the ground in free fall.) Measured
+/// now, either surface: every step `Ok` (60 each), the box a pancake 0.9 um (smooth) and 0.5 um (polygonal)
+/// thick, nothing below.
 #[test]
-#[ignore = "known failure: a jelly and a 1e9 kg/m^3 box go 1.7 m through the ground with every step Ok"]
 fn collapsing_materials_stay_above_the_ground_or_fail() {
-    for (name, params) in [
-        ("jelly", SolidParams { youngs_modulus: 1.0, ..Default::default() }),
-        ("dense", SolidParams { density: 1e9, ..Default::default() }),
-    ] {
-        let o = single(params, 60);
-        assert!(o.worst_inside <= LOST, "{name}: {o:?}");
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        for (name, params) in [
+            ("jelly", SolidParams { youngs_modulus: 1.0, ..Default::default() }),
+            ("dense", SolidParams { density: 1e9, ..Default::default() }),
+        ] {
+            let o = single(params, surface, 60);
+            assert!(o.worst_inside <= LOST, "{name}, {surface:?}: {o:?}");
+        }
     }
 }

@@ -103,14 +103,16 @@ fn a_step_failing_inside_a_surface_rebuild_leaves_no_trace() {
     }
 }
 
-/// A step the solver cannot do: gravity of 1e15 m/s^2 for one step (then back to g); the
-/// twin saw the two set_gravity calls but not the failed step.
+/// A step the solver cannot do: gravity of 1e100 m/s^2 for one step (then back to g; the
+/// line search finds no decrease in energies of 1e100 J, measured with both surfaces); the
+/// twin saw the two set_gravity calls but not the failed step. (At 1e15 m/s^2 the block
+/// now flattens into a pancake on the ground, every vertex kept out, and the step succeeds.)
 #[test]
 fn a_step_the_solver_cannot_do_leaves_no_trace() {
     for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
         for threads in [1, 2] {
             twin_check(surface, threads, |s| {
-                s.w.set_gravity(Vec3::new(0.0, -1e15, 0.0)).unwrap();
+                s.w.set_gravity(Vec3::new(0.0, -1e100, 0.0)).unwrap();
                 let kinds: Vec<ErrorKind> = s.w.step(0.01).err().map(|e| e.kind).into_iter().collect();
                 s.w.set_gravity(Vec3::new(0.0, -9.81, 0.0)).unwrap();
                 kinds

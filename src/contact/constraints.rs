@@ -55,7 +55,9 @@ impl ContactSet {
 /// slot). Vertices without a node (animated, kinematic) move to `end` during the solve,
 /// so their motion enters each row's constant. `margin[p]` inflates pair p's search
 /// radius by how far points and surface can approach each other in the step.
-/// Rows whose Jacobian touches no unknown are dropped. Each pair's surface is moved to `at`.
+/// Rows whose Jacobian touches no unknown are dropped; a pair's interior vertices
+/// (`ContactPair::interior`) get rows only when one of them reads within the margin. Each
+/// pair's surface is moved to `at`.
 /// Guard rows: see [`Guarding`].
 pub fn linearize(
     pairs: &mut [ContactPair],
@@ -101,11 +103,25 @@ pub fn linearize(
             }));
             rows
         };
+        // an interior vertex only once within reach of the surface (see `ContactPair::interior`)
+        let interior_rows_of = |scratch: &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), v: &u32| -> Vec<ContactRow> {
+            let rows = rows_of(scratch, v);
+            if rows.iter().any(|r| r.value <= m) {
+                rows
+            } else {
+                Vec::new()
+            }
+        };
         let rows: Vec<Vec<ContactRow>> = if crate::parallel::inline() {
             let mut scratch = (Vec::new(), Vec::new());
-            pair.points.iter().map(|v| rows_of(&mut scratch, v)).collect()
+            let boundary = pair.points.iter().map(|v| rows_of(&mut scratch, v)).collect::<Vec<_>>();
+            let interior = pair.interior.iter().map(|v| interior_rows_of(&mut scratch, v));
+            boundary.into_iter().chain(interior).collect()
         } else {
-            pair.points.par_iter().map_init(|| (Vec::new(), Vec::new()), rows_of).collect()
+            let mut rows: Vec<Vec<ContactRow>> =
+                pair.points.par_iter().map_init(|| (Vec::new(), Vec::new()), rows_of).collect();
+            rows.par_extend(pair.interior.par_iter().map_init(|| (Vec::new(), Vec::new()), interior_rows_of));
+            rows
         };
         for row in rows.into_iter().flatten() {
             let mut constant = row.value;
@@ -185,10 +201,11 @@ pub fn penetration(pairs: &mut [ContactPair], at: &[Vec<Vec3>], tol_len: f64) ->
             let own = surface.potential_in_range(&q).map_or(0.0, |phi| clean(offset - phi));
             (geometric, own)
         };
+        // interior vertices too: a body crushed through its own boundary carries them out
         let depths: Vec<(f64, f64)> = if crate::parallel::inline() {
-            pair.points.iter().map(depth).collect()
+            pair.points.iter().chain(&pair.interior).map(depth).collect()
         } else {
-            pair.points.par_iter().map(depth).collect()
+            pair.points.par_iter().chain(&pair.interior).map(depth).collect()
         };
         for (g, own) in depths {
             out.depth = out.depth.max(g);
@@ -267,6 +284,7 @@ mod tests {
                 params,
                 surface: ContactSurface::new(&sp, &st, &params).unwrap(),
                 points: vec![0, 1, 2],
+                interior: Vec::new(),
                 memory: Default::default(),
             }];
             let points = vec![Vec3::new(0.5, 0.3, 0.45), Vec3::new(0.4, 0.5, 0.5), Vec3::new(2.0, 0.5, 0.5)];
@@ -277,6 +295,28 @@ mod tests {
             assert_eq!(pen.points_inside, 2, "{surface:?}");
             assert!(pen.pass_depth >= pen.depth);
         }
+    }
+
+    /// Interior vertices of the point body count like contact points (a body crushed
+    /// through its own boundary carries them through the surface): one inside the cube whose
+    /// nearest face (x = 0) is 0.25 m away reports that depth.
+    #[test]
+    fn interior_vertices_are_checked() {
+        let (sp, st) = cube();
+        let params = ContactParams { surface: SurfaceModel::Smooth, ..Default::default() };
+        let mut pairs = vec![ContactPair {
+            surface_body: BodyId { index: 0, generation: 0 },
+            point_body: BodyId { index: 1, generation: 0 },
+            params,
+            surface: ContactSurface::new(&sp, &st, &params).unwrap(),
+            points: vec![0],
+            interior: vec![1],
+            memory: Default::default(),
+        }];
+        let at = vec![sp.clone(), vec![Vec3::new(2.0, 0.5, 0.5), Vec3::new(0.25, 0.5, 0.6)]];
+        let pen = penetration(&mut pairs, &at, 1e-6);
+        assert!((pen.depth - 0.25).abs() < 1e-12, "{pen:?}");
+        assert_eq!(pen.points_inside, 1);
     }
 
     /// A point below an open sheet, beside its open edge, is not through it; one under its
@@ -297,6 +337,7 @@ mod tests {
             params,
             surface: ContactSurface::new(&sp, &st, &params).unwrap(),
             points: vec![0],
+            interior: Vec::new(),
             memory: Default::default(),
         }];
         // beside the edge x = 1 (closest feature: the open edge), below the plane

@@ -87,6 +87,13 @@ pub struct ContactPair {
     pub surface: ContactSurface,
     /// The vertices of the point body that act as contact points.
     pub points: Vec<u32>,
+    /// A solid point body's interior vertices (empty for other kinds). A body keeping its
+    /// shape holds them an element's depth inside its own boundary, but one crushed
+    /// through it (a collapsing material, an extreme load: its elements invert) carries
+    /// them out through its bottom and on through the surface, which no boundary vertex
+    /// sees. So they get rows once within reach of the surface, and the penetration check
+    /// covers them.
+    pub interior: Vec<u32>,
     /// What the last committed substep left at each contact point (by point): the next
     /// solve's warm start and the friction carried into the next step.
     pub memory: HashMap<u32, PointMemory>,
