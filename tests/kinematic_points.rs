@@ -70,12 +70,12 @@ fn push(surface: SurfaceModel) {
     // (the Kuhn tets are not mirror-symmetric); 1e-3 rad bounds that tilt for a deflection
     // well under 0.1 mm on a 0.1 m face (measured 5e-5)
     assert!(p.x.abs() + p.z.abs() < 1e-3 * p.y, "{surface:?}: sideways momentum {p:?}");
-    // momentum balance. Polygonal: relative 1e-6, the accumulated round-off of 60 steps'
-    // solves. Smooth: 2e-4, because where a guard row (the mesh distance) and the smooth
-    // row both hold a point, the interior point stops on its primal step while the split of
-    // the two nearly parallel rows' multipliers is still settling (measured 1.0e-4; known
-    // issue: the reported impulses, not the motion, are off)
-    let tol = if surface == SurfaceModel::Smooth { 2e-4 } else { 1e-6 };
+    // momentum balance, relative 1e-9: the accumulated round-off of 60 steps' solves, whose
+    // barrier-weighted matrices (lambda / s over m / h^2 up to about 1e6) amplify the
+    // factorisation's 1e-16 (measured 1.5e-15 smooth, 6.7e-15 polygonal). It was 1.0e-4
+    // smooth while the barrier's floor ignored the points' prescribed motion: 1e-12 N in
+    // this scene without loads, which left the multipliers to solves of condition 1e20.
+    let tol = 1e-9;
     assert!((p - received).norm() <= tol * p.norm(), "{surface:?}: momentum {p:?} vs impulses {received:?}");
     // the points themselves take no impulse they could act on, but it is reported per point
     let on_points = total(w.contact_impulses(points).unwrap());

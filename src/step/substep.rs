@@ -148,7 +148,8 @@ impl<'a> Substep<'a> {
         let Scene { bodies, contacts } = scene;
         let h = span.t1 - span.t0;
         let config = prescribe(bodies, frame.start, span.t1, frame.dt);
-        let (x_ref, scales) = inertial_target(bodies, &work.assembly, frame.settings.gravity, h);
+        let (x_ref, scales) =
+            inertial_target(bodies, &work.assembly, frame.settings.gravity, h, prescribed_speed(bodies, &config, h));
         let tol_len = frame.settings.tolerance * frame.scale;
         let step_tol = newton_step_tolerance(bodies, &config, &x_ref, frame, h, tol_len);
         let terms = step_terms(bodies, &work.assembly, h, x_ref);
@@ -466,27 +467,44 @@ fn newton_step_tolerance(
     tol_len.min(frame.settings.tolerance * speed * h).max(resolution)
 }
 
+/// The fastest animated vertex over the substep (m/s): from its position to `config`.
+fn prescribed_speed(bodies: &[Option<Body>], config: &[Vec<Vec3>], h: f64) -> f64 {
+    let mut speed = 0.0f64;
+    for (slot, body) in bodies.iter().enumerate() {
+        let Some(body) = body else { continue };
+        for &v in &body.animated.vertices {
+            speed = speed.max((config[slot][v as usize] - body.positions[v as usize]).norm() / h);
+        }
+    }
+    speed
+}
+
 /// The force scales of a substep (N, each at least 1e-12).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct ForceScales {
     /// `sum m (|g| + |v0| / h) + |f|`: the loads and the force that stops every node
     /// within the substep (what a multiplier is negligible against).
     pub total: f64,
-    /// `sum m |g| + |f|`, the loads alone (or `total` when there are none): the scale of
-    /// the barrier's floor. Not the momenta: the floor leaves a resting contact a force
+    /// `sum m |g| + |f|`, the loads alone (or, when there are none, the larger of `total`
+    /// and `sum m V / h` for the fastest prescribed vertex speed V): the scale of the
+    /// barrier's floor. Not the momenta: the floor leaves a resting contact a force
     /// of about the floor's scale, and one that grew with `|v0| / h` would push a resting
     /// body by `h x` that force `/ m`, about `|v0|` again, doubling its velocity noise
-    /// every step at small h (a resting box reached 0.15 m/s at h = 1e-6 s).
+    /// every step at small h (a resting box reached 0.15 m/s at h = 1e-6 s). Without loads
+    /// a prescribed motion is what contact forces come from: a box at rest struck by moving
+    /// points had a floor of 1e-12 N, its barrier weights lambda / s reached 1e20, and the
+    /// multipliers the ill-conditioned solves returned were off by 2e-4 of the impulse.
     pub barrier: f64,
 }
 
 /// The inertial target `xhat = x0 + h v0 + h^2 (g + f / m)` (3 per node, m) and the force
-/// scales of the problem.
+/// scales of the problem; `prescribed_speed` (m/s) is the fastest animated vertex's.
 pub(super) fn inertial_target(
     bodies: &[Option<Body>],
     asm: &Assembly,
     gravity: Vec3,
     h: f64,
+    prescribed_speed: f64,
 ) -> (Vec<f64>, ForceScales) {
     let mut x_ref = vec![0.0; 3 * asm.node_count()];
     let (mut total, mut loads) = (0.0, 0.0);
@@ -502,7 +520,8 @@ pub(super) fn inertial_target(
         total += load + m * v0.norm() / h;
     }
     let total = f64::max(total, 1e-12);
-    let barrier = if loads > 0.0 { loads.max(1e-12) } else { total };
+    let driven = asm.node_mass.iter().sum::<f64>() * prescribed_speed / h;
+    let barrier = if loads > 0.0 { loads.max(1e-12) } else { total.max(driven) };
     (x_ref, ForceScales { total, barrier })
 }
 
