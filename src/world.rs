@@ -509,8 +509,10 @@ impl World {
     }
 
     /// Declares that the points of `point_body` are kept outside the surface of
-    /// `surface_body`: a solid's boundary vertices or a mesh's vertices as points, a
-    /// solid's boundary or a mesh's triangles as the surface. An ordered pair may be
+    /// `surface_body`: a solid's boundary vertices or a mesh's vertices as points (and a
+    /// solid's interior vertices once within reach of the surface: a body crushed through
+    /// its own boundary carries them out), a solid's boundary or a mesh's triangles as the
+    /// surface. An ordered pair may be
     /// declared once (declare the reverse too for two-way contact); a body with itself
     /// (self-contact is not supported) and two kinematic bodies are refused.
     pub fn add_contact(&mut self, surface_body: BodyId, point_body: BodyId, params: &ContactParams) -> Result<()> {

@@ -114,8 +114,11 @@ fn light_and_equal_upper_boxes_stay_on_top() {
 
 /// Known failures (issue 11 item 5), measured over 60 steps of 0.01 s: at a density ratio
 /// of 1e2 the upper box sank 2.0 cm into the lower one with every step `Ok` until the
-/// guard rows (mesh distance) came in; now it stays out (0 m) but 47 of 60 steps fail
-/// cleanly (`SolverFailed`); at 1e4, 51 of 60 steps fail. The goal is every step `Ok`.
+/// guard rows (mesh distance) came in; now it stays out (0 m) but from step 13 every step
+/// fails cleanly (`SolverFailed`: the outer contact passes alternate between the two faces
+/// of a folded edge under the upper box's bottom-centre vertex, 4.3e-6 m deep; the world is
+/// unchanged, so the same step fails again): 47 of 60; at 1e4 from step 9, 51 of 60
+/// (docs/known-issues.md, "A heavy box crushing a soft one"). The goal is every step `Ok`.
 /// `cargo test --release --test contact_loss -- --ignored`
 #[test]
 #[ignore = "known failure: heavy upper boxes (1e2, 1e4 x the lower box's density) fail most steps cleanly"]

@@ -94,12 +94,15 @@ pub struct StepStats {
     /// bounding-box diagonal; converged means newton_step <= tolerance. (The C field
     /// `ScStepStats.residual`.)
     pub newton_step: f64,
-    /// m: max over every contact point of every pair of max(0, offset - d), d the signed
-    /// distance to the surface mesh (pseudo-normal sign), committed positions, whatever
-    /// the surface model; points beside an open edge of a mesh do not count.
+    /// m: max over every contact point of every pair (a solid point body's interior
+    /// vertices included) of max(0, offset - d), d the signed distance to the surface mesh
+    /// (pseudo-normal sign), committed positions, whatever the surface model; points beside
+    /// an open edge of a mesh do not count.
     pub max_penetration: f64,
-    /// Contact points deeper than the length tolerance by that measure, committed
-    /// positions (non-zero only when a step could not push every point out). Rust-side only.
+    /// Contact points (interior vertices included) deeper than the length tolerance by that
+    /// measure, committed positions: the points that left through the surface's inside.
+    /// A substep that ends with any fails (`SolverFailed` once it cannot be split further),
+    /// so a successful step reports 0. Rust-side only.
     pub points_inside: u32,
     /// Wall time of the last step, all attempts (s).
     pub seconds: f64,
