@@ -46,8 +46,11 @@ pub struct SolverCounts {
 /// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise the
 /// 375 unknowns of the 384-tet cube; a dense factor was never faster). Supernodal's dense
 /// kernels run where the world's [`DenseKernels`] say (not on a host's thread: their
-/// thread-local buffers would keep the library mapped after `dlclose`). It is not the
-/// default yet because one test's impulse balance depends on the rounding (docs/known-issues.md).
+/// thread-local buffers would keep the library mapped after `dlclose`). In a 1-thread world
+/// that means a hand-off to the world's kernel thread per call, about 110 us on this
+/// machine (a sleeping thread's wake-up), which eats the gain on small scenes: the 384-tet
+/// slide takes 0.25-0.31 s per simulated s with supernodal through the hand-off, 0.185 s with
+/// supernodal on the calling thread (not unloadable), 0.29 s with Auto's simplicial factor.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
     #[default]
