@@ -318,6 +318,12 @@ impl World {
         self.pool.install(f)
     }
 
+    /// Where this world runs its dense kernels (for a [`crate::solver::SparseCholesky`] used
+    /// outside a step, e.g. in benches).
+    pub fn dense_kernels(&self) -> crate::parallel::DenseKernels {
+        self.pool.dense_kernels()
+    }
+
     fn insert(&mut self, body: Body) -> Result<BodyId> {
         let generation = next_generation()
             .ok_or_else(|| Error::internal("all 2^32 - 1 body generations of this process are used"))?;
@@ -621,8 +627,10 @@ impl World {
 
     /// Declares that the points of `point_body` are kept outside the surface of
     /// `surface_body`: a solid's boundary vertices, a rigid body's vertices on its triangles
-    /// (all of them for a point-sampled one) or a mesh's vertices as points, a
-    /// solid's boundary or a mesh's triangles as the surface. An ordered pair may be
+    /// (all of them for a point-sampled one) or a mesh's vertices as points (and a solid's
+    /// interior vertices once within reach of the surface: a body crushed through its own
+    /// boundary carries them out), a solid's boundary or a mesh's triangles as the surface.
+    /// An ordered pair may be
     /// declared once (declare the reverse too for two-way contact); a body with itself
     /// (self-contact is not supported) and two kinematic bodies are refused.
     pub fn add_contact(&mut self, surface_body: BodyId, point_body: BodyId, params: &ContactParams) -> Result<()> {
@@ -669,12 +677,24 @@ impl World {
                 crate::alloc::collect(0..p.vertex_count() as u32, "the contact points")?
             }
         };
+        let interior = match &p.kind {
+            BodyKind::Solid(_) => {
+                let mut boundary = crate::alloc::filled(p.vertex_count(), false, "the contact points")?;
+                points.iter().for_each(|&v| boundary[v as usize] = true);
+                let count = boundary.iter().filter(|&&b| !b).count();
+                let mut interior = crate::alloc::vec_with_capacity(count, "the contact points")?;
+                interior.extend((0..p.vertex_count() as u32).filter(|&v| !boundary[v as usize]));
+                interior
+            }
+            _ => Vec::new(),
+        };
         self.contacts.push(ContactPair {
             surface_body,
             point_body,
             params: *params,
             surface,
             points,
+            interior,
             memory: Default::default(),
         });
         Ok(())
