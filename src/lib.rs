@@ -23,6 +23,7 @@ pub mod math;
 pub mod mesh;
 mod panic;
 pub mod parallel;
+pub mod scenes;
 pub mod solver;
 pub mod state;
 pub mod step;

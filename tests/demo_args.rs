@@ -66,16 +66,27 @@ fn out_dir_receives_every_frame_and_the_stats() {
     // Only the asked-for folder is made.
     assert_eq!(entries(&dir), vec!["frames".to_string()]);
     let files = entries(&dir.join("frames/here"));
-    // 60 frames at 30 frames/s plus the initial one, each as OBJ and VTK; the ground; stats.
-    let frames = 61;
-    assert_eq!(files.len(), 2 * frames + 2, "{files:?}");
+    // The grasp: 80 steps of 0.01 s, every other one a frame, plus the initial one; the
+    // glass and the fingertips as OBJ, the fingertips' tets as VTK; stats.
+    let frames = 41;
+    assert_eq!(files.len(), 3 * frames + 1, "{files:?}");
     for f in 0..frames {
-        for ext in ["obj", "vtk"] {
-            assert!(files.contains(&format!("cube_{f:04}.{ext}")), "cube_{f:04}.{ext} is missing");
+        for name in [format!("glass_{f:04}.obj"), format!("fingertips_{f:04}.obj"), format!("fingertips_{f:04}.vtk")] {
+            assert!(files.contains(&name), "{name} is missing");
         }
     }
-    assert!(files.contains(&"ground.obj".to_string()));
-    // One line per step (60 frames x 2 substeps) after the header.
+    // One line per step after the header; the last step's glass is as high as the
+    // fingertip's face less its sag in the squeeze (slip under 2 mm since t = 0; the
+    // firm grasp's slip over the lift is 2.7e-6 m, tests/grasp.rs), 10 cm up.
     let stats = std::fs::read_to_string(dir.join("frames/here/stats.csv")).unwrap();
-    assert_eq!(stats.lines().count(), 1 + 60 * 2);
+    assert_eq!(stats.lines().count(), 1 + 80);
+    let header: Vec<&str> = stats.lines().next().unwrap().split(',').collect();
+    let last: Vec<f64> = stats.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let column = |name: &str| last[header.iter().position(|h| *h == name).unwrap()];
+    assert!((column("time") - 0.8).abs() < 1e-9, "{}", column("time"));
+    assert!(column("glass_height") > 0.095, "the glass is at {} m", column("glass_height"));
+    assert!(column("slip").abs() < 2e-3, "slip {} m", column("slip"));
+    // The summary names the rise and the slip.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("the glass rose") && stdout.contains("slip"), "{stdout}");
 }

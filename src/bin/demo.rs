@@ -1,30 +1,35 @@
-//! The demo scene (the README's main job): a soft cube is thrown onto a kinematic ground
-//! with friction (mu = 0.5): it lands, slides, tips a little and comes to rest. Writes
-//! each frame as OBJ (the cube's surface and the ground) and VTK (the cube's tets), plus
+//! The demo scene (the README's main job): the grasp of `smoothcontact::scenes::grasp`.
+//! Two soft fingertips whose back faces are animated squeeze a rigid glass and lift it
+//! 10 cm (friction mu = 1: the glass rises with them). Writes every other step as a frame,
+//! OBJ (the glass's and the fingertips' surfaces) and VTK (the fingertips' tets), plus
 //! per-step statistics (CSV), under `out/demo/` (or the folder given with `--out DIR`).
 
 use std::ffi::OsString;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use smoothcontact::contact::ContactParams;
 use smoothcontact::math::Vec3;
-use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::mesh::write::{write_obj, write_vtk_tets};
-use smoothcontact::{SolidParams, World, WorldSettings};
+use smoothcontact::scenes::grasp::{Grasp, DT, SQUEEZE_STEPS, STEPS};
 
 const USAGE: &str = "\
 usage: demo [--out DIR] [--help]
 
-Throws a soft cube (0.1 m, 384 tets) onto a rough kinematic ground (mu = 0.5) for 2 s at
-30 frames/s and writes each frame as OBJ (cube_NNNN.obj, ground.obj) and VTK (cube_NNNN.vtk),
-with per-step statistics in stats.csv.
+The grasp: two soft fingertips (3^3-cell tet boxes, E 1e5 Pa) squeeze a rigid glass (r 3 cm,
+10 cm tall, 57 g) for 0.2 s, lift it 10 cm in 0.5 s and hold it 0.1 s (mu = 1, dt 0.01 s).
+Writes 41 frames at 50 frames/s as OBJ (glass_NNNN.obj, fingertips_NNNN.obj) and VTK
+(fingertips_NNNN.vtk), with per-step statistics, heights and slip in stats.csv.
 
   --out DIR   the folder to write into (created if missing; default out/demo)
   -h, --help  print this and exit
 ";
+
+/// Friction between the fingertips and the glass (the firm grasp of tests/grasp.rs).
+const FRICTION: f64 = 1.0;
+/// Steps per written frame (50 frames/s at dt 0.01 s).
+const STEPS_PER_FRAME: usize = 2;
 
 /// What the command line asks for.
 #[derive(Debug, PartialEq)]
@@ -80,69 +85,79 @@ fn main() -> ExitCode {
     }
 }
 
+/// Writes one frame: the glass's and the fingertips' surfaces as OBJ, their tets as VTK.
+fn write_frame(out: &Path, frame: usize, g: &Grasp) -> Result<(), Box<dyn std::error::Error>> {
+    let w = &g.world;
+    let glass = File::create(out.join(format!("glass_{frame:04}.obj")))?;
+    write_obj(&mut BufWriter::new(glass), "glass", w.positions(g.glass)?, w.surface_triangles(g.glass)?)?;
+    // both fingertips in one mesh: the second's indices after the first's vertices
+    let (mut points, mut triangles, mut tets) = (Vec::<Vec3>::new(), Vec::<[u32; 3]>::new(), Vec::<[u32; 4]>::new());
+    for tip in g.tips {
+        let base = points.len() as u32;
+        triangles.extend(w.surface_triangles(tip)?.iter().map(|t| t.map(|i| i + base)));
+        tets.extend(g.tets.iter().map(|t| t.map(|i| i + base)));
+        points.extend_from_slice(w.positions(tip)?);
+    }
+    let obj = File::create(out.join(format!("fingertips_{frame:04}.obj")))?;
+    write_obj(&mut BufWriter::new(obj), "fingertips", &points, &triangles)?;
+    write_vtk_tets(&mut BufWriter::new(File::create(out.join(format!("fingertips_{frame:04}.vtk")))?), &points, &tets)?;
+    Ok(())
+}
+
 fn run(out: PathBuf) -> Result<(), Box<dyn std::error::Error>> {
     fs::create_dir_all(&out).map_err(|e| format!("cannot create the output folder {}: {e}", out.display()))?;
-    let mut world = World::new(WorldSettings::default())?;
-    let (gp, gt) = ground_grid(0.5, 0.0, 1.0, 0.0, 20);
-    let ground = world.add_kinematic_mesh(gp.clone(), gt.clone())?;
-    let (positions, tets) = box_tets(Vec3::new(0.0, 0.15, -0.05), Vec3::new(0.1, 0.25, 0.05), [4, 4, 4]);
-    let cube = world.add_solid(&SolidParams::default(), positions.clone(), tets.clone())?;
-    world.set_velocities(cube, &vec![Vec3::new(1.5, 0.0, 0.0); positions.len()])?;
-    world.add_contact(ground, cube, &ContactParams { friction: 0.5, ..Default::default() })?;
-    write_obj(&mut BufWriter::new(File::create(out.join("ground.obj"))?), "ground", &gp, &gt)?;
-
-    let (fps, frames, substeps) = (30.0, 60, 2);
-    let dt = 1.0 / (fps * substeps as f64);
+    let mut g = Grasp::new(FRICTION, 0)?;
     let mut stats = BufWriter::new(File::create(out.join("stats.csv"))?);
     writeln!(
         stats,
-        "frame,step,newton_iterations,substeps,active_contacts,max_penetration,residual,seconds,centre_x,centre_y"
+        "frame,step,time,newton_iterations,substeps,active_contacts,max_penetration,residual,seconds,\
+         glass_height,fingertip_height,slip"
     )?;
-    let triangles = world.surface_triangles(cube)?.to_vec();
-    let mut total = 0.0;
-    let mut worst_penetration: f64 = 0.0;
-    let centre = |w: &World| -> Result<Vec3, smoothcontact::Error> {
-        let x = w.positions(cube)?;
-        Ok(x.iter().sum::<Vec3>() / x.len() as f64)
-    };
+    // slip: how much further the fingertip's front face has risen than the glass since t = 0
+    let offset0 = g.fingertip_height()? - g.glass_height()?;
+    let (glass0, tip0) = (g.glass_height()?, g.fingertip_height()?);
+    let (mut total, mut worst_penetration, mut lift_start) = (0.0, 0.0f64, (0.0, 0.0));
+    let frames = STEPS / STEPS_PER_FRAME;
     for frame in 0..=frames {
-        let x = world.positions(cube)?;
-        write_obj(&mut BufWriter::new(File::create(out.join(format!("cube_{frame:04}.obj")))?), "cube", x, &triangles)?;
-        write_vtk_tets(&mut BufWriter::new(File::create(out.join(format!("cube_{frame:04}.vtk")))?), x, &tets)?;
+        write_frame(&out, frame, &g)?;
         if frame == frames {
             break;
         }
-        for s in 0..substeps {
-            world.step(dt)?;
-            let st = world.step_stats();
+        for s in 0..STEPS_PER_FRAME {
+            g.step()
+                .map_err(|e| format!("step {} (t = {:.2} s) failed: {}", g.steps() + 1, g.time() + DT, e.message()))?;
+            let st = g.world.step_stats();
             total += st.seconds;
             worst_penetration = worst_penetration.max(st.max_penetration);
-            let c = centre(&world)?;
+            let (glass, tip) = (g.glass_height()?, g.fingertip_height()?);
+            if g.steps() == SQUEEZE_STEPS {
+                lift_start = (glass, tip);
+            }
             writeln!(
                 stats,
-                "{frame},{s},{},{},{},{:e},{:e},{:e},{},{}",
+                "{frame},{s},{:.4},{},{},{},{:e},{:e},{:e},{glass:.9},{tip:.9},{:e}",
+                g.time(),
                 st.newton_iterations,
                 st.substeps,
                 st.active_contacts,
                 st.max_penetration,
                 st.newton_step,
                 st.seconds,
-                c.x,
-                c.y
+                tip - glass - offset0
             )?;
         }
     }
-    let c = centre(&world)?;
+    let (glass, tip) = (g.glass_height()?, g.fingertip_height()?);
+    let slip = (tip - lift_start.1) - (glass - lift_start.0);
     println!(
-        "demo: {} tets, {} frames ({} steps) in {:.3} s of stepping; the cube came to rest at x = {:.3} m, \
-         centre height {:.4} m; worst penetration {:.2e} m; frames and stats.csv in {}",
-        tets.len(),
-        frames,
-        frames * substeps,
-        total,
-        c.x,
-        c.y,
-        worst_penetration,
+        "demo: grasp (mu {FRICTION}, {} tets): the glass rose {:.4} m with the fingertips ({:.4} m), slip over the lift \
+         and hold {slip:.2e} m; {} steps in {total:.2} s of stepping; worst penetration {worst_penetration:.2e} m; \
+         {} frames and stats.csv in {}",
+        2 * g.tets.len(),
+        glass - glass0,
+        tip - tip0,
+        STEPS,
+        frames + 1,
         out.display()
     );
     Ok(())
