@@ -9,10 +9,12 @@
 //! the known answer a = g (sin t - mu cos t); an icosphere of known radius for phi queries;
 //! a block sliding over a UV sphere and a fan-capped cylinder for the mesh-resolution chart.
 
+mod grasp;
 mod kernel;
 mod memory;
 mod plot;
 mod resolution;
+mod rigid;
 mod scaling;
 mod slide;
 
@@ -87,7 +89,7 @@ fn main() {
             "--out" => out = PathBuf::from(args.next().expect("--out DIR")),
             "--only" => only.push(args.next().expect("--only NAME")),
             "-h" | "--help" => {
-                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution|scaling]...");
+                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution|scaling|grasp|rigid_stiff]...");
                 return;
             }
             other => panic!("unknown argument {other}"),
@@ -101,7 +103,7 @@ fn main() {
     let mut ctx = Ctx { out: out.clone(), quick, summary: String::new() };
     let start = Instant::now();
     type Chart = fn(&mut Ctx);
-    let charts: [(&str, Chart); 7] = [
+    let charts: [(&str, Chart); 9] = [
         ("timestep", slide::chart_timestep),
         ("isotropy", slide::chart_isotropy),
         ("friction_iterations", slide::chart_friction_iterations),
@@ -109,6 +111,8 @@ fn main() {
         ("kernel", kernel::chart_kernel),
         ("resolution", resolution::chart_resolution),
         ("scaling", scaling::chart_scaling),
+        ("grasp", grasp::chart_grasp),
+        ("rigid_stiff", rigid::chart_rigid_stiff),
     ];
     for (name, f) in charts {
         if !only.is_empty() && !only.iter().any(|o| o == name) {

@@ -217,7 +217,8 @@ fn legend_corner(series: &[Series], x: (f64, f64, bool), y: (f64, f64, bool)) ->
 /// Compact tick labels (plotters prints f64 in full: 3.0000000000000004e-5).
 pub fn tick(v: &f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
+    // a linear axis's tick at zero comes out as round-off (-1.4e-17)
+    if a < 1e-12 {
         "0".into()
     } else if (1e-2..1e4).contains(&a) {
         let s = format!("{v:.3}");
