@@ -65,6 +65,8 @@ struct Run {
     fall_error: f64,
     /// Wall milliseconds per step.
     ms_per_step: f64,
+    /// Newton iterations per step (all substeps and friction rounds).
+    newton_per_step: f64,
     failed: bool,
 }
 
@@ -77,7 +79,7 @@ fn run(stiff: Option<f64>, cells: usize, drop: bool) -> Run {
     };
     let (mut w, body) = box_on_ground(stiff, cells, lo, g);
     let y0 = mean(&w, body).0.y;
-    let (mut wall, mut fall_error, mut failed) = (0.0, 0.0f64, false);
+    let (mut wall, mut fall_error, mut failed, mut newton) = (0.0, 0.0f64, false, 0usize);
     let mut samples = vec![];
     for k in 1..=STEPS {
         let t0 = Instant::now();
@@ -87,6 +89,7 @@ fn run(stiff: Option<f64>, cells: usize, drop: bool) -> Run {
             failed = true;
             break;
         }
+        newton += w.step_stats().newton_iterations as usize;
         let (x, v) = mean(&w, body);
         if k > STEPS / 2 {
             samples.push((k as f64 * DT, v.x));
@@ -98,7 +101,7 @@ fn run(stiff: Option<f64>, cells: usize, drop: bool) -> Run {
             fall_error = fall_error.max((x.y - free).abs());
         }
     }
-    let steps = samples.len().max(1) + STEPS / 2;
+    let steps = if failed { samples.len() + STEPS / 2 } else { STEPS };
     let (value, error) = if drop {
         let h = mean(&w, body).0.y;
         (h, (h - 0.05).abs())
@@ -107,7 +110,14 @@ fn run(stiff: Option<f64>, cells: usize, drop: bool) -> Run {
         let expect = coulomb(theta, MU);
         (a, (a - expect).abs() / expect)
     };
-    Run { error, value, fall_error, ms_per_step: 1e3 * wall / steps as f64, failed }
+    Run {
+        error,
+        value,
+        fall_error,
+        ms_per_step: 1e3 * wall / steps.max(1) as f64,
+        newton_per_step: newton as f64 / steps.max(1) as f64,
+        failed,
+    }
 }
 
 pub fn chart_rigid_stiff(ctx: &mut Ctx) {
@@ -122,17 +132,18 @@ pub fn chart_rigid_stiff(ctx: &mut Ctx) {
                 let r = run(stiff, n, drop);
                 let unknowns = if stiff.is_some() { 3 * (n + 1).pow(3) } else { 6 };
                 rows.push(format!(
-                    "{scene},{name},{n},{unknowns},{:.9e},{:.6e},{:.3e},{:.4},{}",
-                    r.value, r.error, r.fall_error, r.ms_per_step, r.failed
+                    "{scene},{name},{n},{unknowns},{:.9e},{:.6e},{:.3e},{:.4},{:.2},{}",
+                    r.value, r.error, r.fall_error, r.ms_per_step, r.newton_per_step, r.failed
                 ));
                 let what = if drop { "rest height" } else { "acceleration" };
                 let unit = if drop { "m" } else { "m/s^2" };
                 let err = if drop { format!("{:.2e} m", r.error) } else { format!("{:.2e} (relative)", r.error) };
                 ctx.note(format!(
-                    "{scene:7} {name:13} {n}^3 cells ({unknowns} unknowns): {what} {:.7} {unit}, error {err}{}; {:.2} ms per step{}",
+                    "{scene:7} {name:13} {n}^3 cells ({unknowns} unknowns): {what} {:.7} {unit}, error {err}{}; {:.2} ms and {:.1} Newton iterations per step{}",
                     r.value,
                     if drop { format!(", free fall off by {:.1e} m", r.fall_error) } else { String::new() },
                     r.ms_per_step,
+                    r.newton_per_step,
                     if r.failed { " (a step failed)" } else { "" }
                 ));
                 // errors here are 1e-9 .. 1e-4: only an exact zero needs a floor on the log axis
@@ -154,5 +165,5 @@ pub fn chart_rigid_stiff(ctx: &mut Ctx) {
             &series,
         );
     }
-    ctx.write_csv("rigid_stiff.csv", "scene,body,cells,unknowns,value,error,fall_error,ms_per_step,failed", &rows);
+    ctx.write_csv("rigid_stiff.csv", "scene,body,cells,unknowns,value,error,fall_error,ms_per_step,newton_per_step,failed", &rows);
 }
