@@ -11,6 +11,7 @@
 
 mod grasp;
 mod kernel;
+mod kinds;
 mod memory;
 mod plot;
 mod resolution;
@@ -89,7 +90,7 @@ fn main() {
             "--out" => out = PathBuf::from(args.next().expect("--out DIR")),
             "--only" => only.push(args.next().expect("--only NAME")),
             "-h" | "--help" => {
-                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution|scaling|grasp|rigid_stiff]...");
+                println!("charts [--quick] [--out DIR] [--only timestep|isotropy|friction_iterations|tolerance|kernel|resolution|scaling|grasp|rigid_stiff|body_kinds]...");
                 return;
             }
             other => panic!("unknown argument {other}"),
@@ -103,7 +104,7 @@ fn main() {
     let mut ctx = Ctx { out: out.clone(), quick, summary: String::new() };
     let start = Instant::now();
     type Chart = fn(&mut Ctx);
-    let charts: [(&str, Chart); 9] = [
+    let charts: [(&str, Chart); 10] = [
         ("timestep", slide::chart_timestep),
         ("isotropy", slide::chart_isotropy),
         ("friction_iterations", slide::chart_friction_iterations),
@@ -113,6 +114,7 @@ fn main() {
         ("scaling", scaling::chart_scaling),
         ("grasp", grasp::chart_grasp),
         ("rigid_stiff", rigid::chart_rigid_stiff),
+        ("body_kinds", kinds::chart_body_kinds),
     ];
     for (name, f) in charts {
         if !only.is_empty() && !only.iter().any(|o| o == name) {

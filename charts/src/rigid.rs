@@ -165,5 +165,9 @@ pub fn chart_rigid_stiff(ctx: &mut Ctx) {
             &series,
         );
     }
-    ctx.write_csv("rigid_stiff.csv", "scene,body,cells,unknowns,value,error,fall_error,ms_per_step,newton_per_step,failed", &rows);
+    ctx.write_csv(
+        "rigid_stiff.csv",
+        "scene,body,cells,unknowns,value,error,fall_error,ms_per_step,newton_per_step,failed",
+        &rows,
+    );
 }
