@@ -8,6 +8,8 @@
 //! kinematic ground grid, the slope made by tilting gravity (as in tests/friction.rs), with
 //! the known answer a = g (sin t - mu cos t); an icosphere of known radius for phi queries;
 //! a block sliding over a UV sphere and a fan-capped cylinder for the mesh-resolution chart.
+//! Besides: the grasp (the demo's scene), a rigid box against an E = 1e9 solid of the same mesh,
+//! and one box as each body kind on a soft slab.
 
 mod grasp;
 mod kernel;
