@@ -89,9 +89,9 @@ typedef struct ScWorldDef {
   /**
    * Threads of the world's own pool. 0: the machine's available parallelism; 1: no pool,
    * the step runs on the calling thread (which waits while the sparse factorisation's
-   * dense kernels run on one thread of the world's own, started at the first step and
-   * joined by sc_world_destroy); at most 1024. Default 0. Results are bitwise identical
-   * for every value.
+   * dense kernels run on one thread of the world's own, started at the first supernodal
+   * factorisation and joined by sc_world_destroy); at most 1024. Default 0. Results are
+   * bitwise identical for every value.
    */
   uint32_t thread_count;
   /**

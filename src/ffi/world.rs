@@ -32,9 +32,9 @@ pub struct ScWorldDef {
     pub friction_iterations: u32,
     /// Threads of the world's own pool. 0: the machine's available parallelism; 1: no pool,
     /// the step runs on the calling thread (which waits while the sparse factorisation's
-    /// dense kernels run on one thread of the world's own, started at the first step and
-    /// joined by sc_world_destroy); at most 1024. Default 0. Results are bitwise identical
-    /// for every value.
+    /// dense kernels run on one thread of the world's own, started at the first supernodal
+    /// factorisation and joined by sc_world_destroy); at most 1024. Default 0. Results are
+    /// bitwise identical for every value.
     pub thread_count: u32,
     /// Set by sc_default_world_def; do not touch.
     pub internal_cookie: u32,
