@@ -1,6 +1,7 @@
-//! Where a world's work runs (docs/API.md "Threads"): `thread_count = 1` is the calling thread
-//! only; more threads are the world's own pool; the results are bitwise the same for every
-//! thread count, contact and friction included.
+//! Where a world's work runs (docs/API.md "Threads"): `thread_count = 1` steps on the calling
+//! thread (its supernodal kernels, then whole steps, on one thread of its own); more threads
+//! are the world's own pool; the results are bitwise the same for every thread count,
+//! contact and friction included.
 
 use smoothcontact::contact::ContactParams;
 use smoothcontact::math::Vec3;
@@ -19,7 +20,8 @@ fn one_thread_is_the_calling_thread() {
 }
 
 /// A soft block sliding on a rough slope (contact, friction, damping): positions after 15
-/// steps for 1, 2 and 3 threads.
+/// steps for 1, 2 and 3 threads. Its 192 unknowns get a supernodal factor, so the 1-thread
+/// world runs its steps after the first on its kernel thread.
 #[test]
 fn contact_and_friction_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
@@ -39,6 +41,9 @@ fn contact_and_friction_do_not_depend_on_the_thread_count() {
             w.step(0.01).unwrap();
         }
         assert!(w.step_stats().active_contacts > 0, "the block must be in contact");
+        if threads == 1 {
+            assert!(w.dense_kernels().own_thread_started(), "the 1-thread world's kernel thread did not start");
+        }
         (w.positions(block).unwrap().to_vec(), w.contact_impulses(block).unwrap().to_vec())
     };
     let one = run(1);

@@ -40,17 +40,20 @@ pub struct SolverCounts {
 
 /// Which numeric factorisation a [`SparseCholesky`] runs.
 ///
-/// Auto (faer's choice by the flop count per factor entry) is the default; it picks the
-/// simplicial variant for small matrices although supernodal is faster at every size
-/// measured (benches/linear.rs, one thread, Newton matrices of soft cubes of 81 to 2187
-/// unknowns: factorisation 1.3x to 7x, solves 1.5x to 3x; 0.20 vs 0.58 ms to factorise the
-/// 375 unknowns of the 384-tet cube; a dense factor was never faster). Supernodal's dense
-/// kernels run where the world's [`DenseKernels`] say (not on a host's thread: their
-/// thread-local buffers would keep the library mapped after `dlclose`). In a 1-thread world
-/// that means a hand-off to the world's kernel thread per call, about 110 us on this
-/// machine (a sleeping thread's wake-up), which eats the gain on small scenes: the 384-tet
-/// slide takes 0.25-0.31 s per simulated s with supernodal through the hand-off, 0.185 s with
-/// supernodal on the calling thread (not unloadable), 0.29 s with Auto's simplicial factor.
+/// `Auto`, the default, is supernodal from [`SUPERNODAL_FROM`] unknowns on and faer's own
+/// choice below (by the flop count per factor entry: simplicial for small matrices).
+/// Supernodal is faster at every size measured (benches/linear.rs, one thread, Newton
+/// matrices of soft cubes of 81 to 2187 unknowns: factorisation 1.3x to 7x, solves 1.5x to
+/// 3x; 0.20 vs 0.58 ms to factorise the 375 unknowns of the 384-tet cube; a dense factor was
+/// never faster), but its dense kernels run where the world's [`DenseKernels`] say (not on
+/// a host's thread: their thread-local buffers would keep the library mapped after
+/// `dlclose`), and in a 1-thread world that is a hand-off to another thread (about 0.1 ms
+/// here, once per step: see `Stepper::step`), which small scenes would not earn back.
+/// The matrix size (unknowns) from which [`FactorKind::Auto`] is supernodal: the 384-tet
+/// cube's 375 unknowns step 1.5x faster supernodal even with the hand-off; a 48-tet cube
+/// (81 unknowns) steps in well under a millisecond, of which a hand-off would be a tenth.
+pub const SUPERNODAL_FROM: usize = 192;
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
     #[default]
@@ -128,6 +131,7 @@ impl SparseCholesky {
                 SymmetricOrdering::Amd,
                 CholeskySymbolicParams {
                     supernodal_flop_ratio_threshold: match self.kind {
+                        FactorKind::Auto if a.dim() >= SUPERNODAL_FROM => SupernodalThreshold::FORCE_SUPERNODAL,
                         FactorKind::Auto => SupernodalThreshold::AUTO,
                         FactorKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
                         FactorKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,

@@ -232,16 +232,26 @@ impl Stepper {
         let mut stats = StepStats::default();
         let frame = StepFrame { settings, start: &snapshot, dt, scale: scene_scale(bodies) };
         let whole = Span { t0: 0.0, t1: dt, depth: 0 };
+        // A 1-thread world whose factor is supernodal runs the whole step on its dense-kernel
+        // thread: one hand-off per step instead of one per kernel call (each costs a sleeping
+        // thread's wake-up, about 0.1 ms here). Not with an interrupt poll installed: that is
+        // called on the calling thread (docs/API.md). Results do not depend on the thread.
+        let kernels = pool.dense_kernels();
+        let on_kernel_thread =
+            pool.threads() == 1 && self.work.chol.is_supernodal() && !self.work.interior.interrupt.is_set();
         // A panic inside must not leave the world half-stepped: caught here, rolled back below.
-        let result = pool.install(|| {
-            crate::panic::catch(|| {
-                if INJECT_PANIC.swap(false, std::sync::atomic::Ordering::Relaxed) {
-                    panic!("a panic injected for a test");
-                }
-                self.advance(Scene { bodies, contacts }, &frame, whole, topology, &mut stats)
+        let mut body = || {
+            pool.install(|| {
+                crate::panic::catch(|| {
+                    if INJECT_PANIC.swap(false, std::sync::atomic::Ordering::Relaxed) {
+                        panic!("a panic injected for a test");
+                    }
+                    self.advance(Scene { bodies, contacts }, &frame, whole, topology, &mut stats)
+                })
+                .unwrap_or_else(|text| Err(Error::internal(format!("{text} (inside the step)"))))
             })
-            .unwrap_or_else(|text| Err(Error::internal(format!("{text} (inside the step)"))))
-        });
+        };
+        let result = if on_kernel_thread { kernels.run(body) } else { body() };
         // a step whose result a float cannot hold is refused like one that did not converge
         let result = result.and_then(|()| check_representable(bodies, contacts, dt));
         match result {
