@@ -1,10 +1,8 @@
 //! The step's linear algebra on the real Newton matrices of soft cubes (E 1e5, nu 0.4,
 //! rho 1000, h = 0.01 s, at rest): numeric factorisation simplicial vs supernodal vs dense,
-//! and solving the friction round's right-hand sides (3 per bottom-face vertex); then the
-//! supernodal factorisation of larger cubes on 1 and 2 threads (issue 12 item 4: faer's
-//! parallel dense kernels inside the sequential supernodal sweep, bitwise the same factor).
+//! and solving the friction round's right-hand sides (3 per bottom-face vertex).
 //!
-//! `cargo bench --bench linear` (`-- parallel` for the second part alone)
+//! `cargo bench --bench linear`
 
 use std::time::Instant;
 
@@ -36,60 +34,27 @@ fn median(mut f: impl FnMut()) -> f64 {
     t[reps / 2]
 }
 
-/// The Newton matrix of a soft cube of `n^3` Kuhn cells at rest (h = 0.01 s).
-fn cube_matrix(n: usize) -> BlockSparseMatrix {
-    let w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
-    cube_system(w, n).0
-}
-
-fn cube_system(mut w: World, n: usize) -> (BlockSparseMatrix, Vec<Vec3>) {
-    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [n, n, n]);
-    let params = SolidParams { youngs_modulus: 1e5, poisson_ratio: 0.4, density: 1000.0, ..Default::default() };
-    w.add_solid(&params, p.clone(), t).unwrap();
-    let asm = Assembly::new(w.body_slots());
-    let x_ref: Vec<f64> = p.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
-    let terms = StepTerms { h: 0.01, inertia: true, x_ref: x_ref.clone(), x0: vec![p.clone()], ..Default::default() };
-    let mut config = vec![p.clone()];
-    let mut obj =
-        IncrementalPotential { bodies: w.body_slots(), asm: &asm, terms: &terms, config: &mut config, projected: true };
-    let mut h: BlockSparseMatrix = asm.new_matrix();
-    let mut g = vec![0.0; x_ref.len()];
-    obj.gradient_hessian(&x_ref, &mut g, &mut h);
-    (h, p)
-}
-
-/// Supernodal factorisation time on 1 and 2 threads for larger cubes.
-fn parallel_factorisation() {
-    for n in [12usize, 16, 20, 24] {
-        let h = cube_matrix(n);
-        let mut line = format!("parallel n {n}: dim {};", h.dim());
-        let mut factors: Vec<Vec<u64>> = Vec::new();
-        for threads in [1usize, 2] {
-            let pool = World::new(WorldSettings { thread_count: threads, ..Default::default() }).unwrap();
-            let mut chol = SparseCholesky::new();
-            chol.kind = FactorKind::Supernodal;
-            chol.kernels = pool.dense_kernels();
-            pool.install(|| chol.factorize(&h)).unwrap();
-            let t = median(|| pool.install(|| chol.factorize(&h)).unwrap());
-            // the factor's bits, through a solve (the values are private)
-            let mut x: Vec<f64> = (0..h.dim()).map(|i| (i as f64).sin()).collect();
-            chol.solve_in_place(&mut x);
-            factors.push(x.iter().map(|v| v.to_bits()).collect());
-            line += &format!(" {threads} thread(s): factor {:.1} ms;", t * 1e3);
-        }
-        line += if factors[0] == factors[1] { " bitwise equal" } else { " DIFFERENT" };
-        println!("{line}");
-    }
-}
-
 fn main() {
-    if std::env::args().skip(1).any(|a| a == "parallel") {
-        parallel_factorisation();
-        return;
-    }
     for n in [2usize, 3, 4, 5, 6, 8] {
-        let w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
-        let (h, p) = cube_system(w, n);
+        let mut w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
+        let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [n, n, n]);
+        let params = SolidParams { youngs_modulus: 1e5, poisson_ratio: 0.4, density: 1000.0, ..Default::default() };
+        w.add_solid(&params, p.clone(), t).unwrap();
+        let asm = Assembly::new(w.body_slots());
+        let x_ref: Vec<f64> = p.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
+        let terms =
+            StepTerms { h: 0.01, inertia: true, x_ref: x_ref.clone(), x0: vec![p.clone()], ..Default::default() };
+        let mut config = vec![p.clone()];
+        let mut obj = IncrementalPotential {
+            bodies: w.body_slots(),
+            asm: &asm,
+            terms: &terms,
+            config: &mut config,
+            projected: true,
+        };
+        let mut h: BlockSparseMatrix = asm.new_matrix();
+        let mut g = vec![0.0; x_ref.len()];
+        obj.gradient_hessian(&x_ref, &mut g, &mut h);
         let dim = h.dim();
         // right-hand sides: unit vectors on the bottom face's vertices (the friction contacts)
         let bottom: Vec<usize> = (0..p.len()).filter(|&i| p[i].y == 0.0).collect();
@@ -146,5 +111,4 @@ fn main() {
         line += &format!(" dense factor {:.3} ms", tf * 1e3);
         println!("{line}");
     }
-    parallel_factorisation();
 }

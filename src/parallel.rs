@@ -284,18 +284,6 @@ impl DenseKernels {
         }
     }
 
-    /// The parallelism the kernels may use where they run: the world's pool threads, or one
-    /// thread (`Par::Seq`) for a 1-thread world and the default.
-    pub fn par(&self) -> faer::Par {
-        match self.0.as_deref() {
-            Some(KernelSite::World(pool)) => match &pool.pool {
-                Some(p) if p.current_num_threads() > 1 => faer::Par::rayon(p.current_num_threads()),
-                _ => faer::Par::Seq,
-            },
-            _ => faer::Par::Seq,
-        }
-    }
-
     /// Whether the dense-kernel thread of a 1-thread world has been started (for tests).
     pub fn own_thread_started(&self) -> bool {
         matches!(self.0.as_deref(), Some(KernelSite::Own(cell)) if matches!(cell.get(), Some(Some(_))))

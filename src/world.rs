@@ -319,7 +319,7 @@ impl World {
     }
 
     /// Where this world runs its dense kernels (for a [`crate::solver::SparseCholesky`] used
-    /// outside a step, e.g. in benches).
+    /// outside a step, and to see whether a 1-thread world started its kernel thread).
     pub fn dense_kernels(&self) -> crate::parallel::DenseKernels {
         self.pool.dense_kernels()
     }

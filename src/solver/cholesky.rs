@@ -96,8 +96,6 @@ pub struct SparseCholesky {
     /// them on the calling thread). Simplicial factors and their solves run no dense kernel
     /// and stay on the calling thread.
     pub kernels: DenseKernels,
-    /// The parallelism `factor_buf` was sized for.
-    factor_par: Option<Par>,
 }
 
 /// Makes `buf` hold a workspace of at least `req` (reallocating only to grow) and returns it.
@@ -149,7 +147,7 @@ impl SparseCholesky {
             self.factor_buf = None;
             self.solve_buf = None;
             self.values = Vec::new();
-            let req = sym.factorize_numeric_llt_scratch::<f64>(self.kernels.par(), Default::default());
+            let req = sym.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
             let oom = |req: faer::dyn_stack::StackReq| CholeskyError::OutOfMemory(Some(req.size_bytes()));
             self.factor_buf = Some(MemBuffer::try_new(req).map_err(|_| oom(req))?);
             let req = sym.solve_in_place_scratch::<f64>(1, Par::Seq);
@@ -161,17 +159,6 @@ impl SparseCholesky {
             self.values = values;
             self.symbolic = Some((a.pattern.clone(), sym));
             self.symbolic_count += 1;
-            self.factor_par = Some(self.kernels.par());
-        }
-        // the factorisation's workspace depends on its parallelism (fixed for a world's stepper)
-        let par = self.kernels.par();
-        if Some(par) != self.factor_par || self.factor_buf.is_none() {
-            let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
-            let req = sym.factorize_numeric_llt_scratch::<f64>(par, Default::default());
-            self.factor_buf = None;
-            self.factor_buf =
-                Some(MemBuffer::try_new(req).map_err(|_| CholeskyError::OutOfMemory(Some(req.size_bytes())))?);
-            self.factor_par = Some(par);
         }
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
         self.factorization_count += 1;
@@ -184,7 +171,7 @@ impl SparseCholesky {
                 mat,
                 Side::Upper,
                 LltRegularization::default(),
-                par,
+                Par::Seq,
                 stack,
                 Default::default(),
             )
@@ -398,67 +385,6 @@ mod tests {
             }
         }
         assert_eq!(chol.symbolic_count, 1);
-    }
-
-    /// A 3D grid of `n^3` nodes coupled to their 6 neighbours (a Laplacian of 3x3 blocks,
-    /// shifted to be positive definite): its nested-dissection-like supernodes are large
-    /// enough (the top separators hold n^2 nodes) for faer's dense kernels to split work.
-    fn grid_matrix(n: u32) -> BlockSparseMatrix {
-        let id = |i: u32, j: u32, k: u32| i + n * (j + n * k);
-        let mut stencils: Vec<[u32; 2]> = Vec::new();
-        for k in 0..n {
-            for j in 0..n {
-                for i in 0..n {
-                    if i + 1 < n {
-                        stencils.push([id(i, j, k), id(i + 1, j, k)]);
-                    }
-                    if j + 1 < n {
-                        stencils.push([id(i, j, k), id(i, j + 1, k)]);
-                    }
-                    if k + 1 < n {
-                        stencils.push([id(i, j, k), id(i, j, k + 1)]);
-                    }
-                }
-            }
-        }
-        let nodes = (n * n * n) as usize;
-        let mut a = BlockSparseMatrix::new(BlockPattern::from_stencils(nodes, stencils.iter().map(|s| &s[..])));
-        for (e, s) in stencils.iter().enumerate() {
-            // uneven couplings, so that no two entries round alike by symmetry
-            let w = 1.0 + 0.1 * ((e as f64) * 0.37).sin();
-            let k = Mat3::new(2.0, 0.3, 0.0, 0.3, 1.0, 0.1, 0.0, 0.1, 1.5) * w;
-            a.add_block(s[0], s[0], &k);
-            a.add_block(s[1], s[1], &k);
-            a.add_block(s[0], s[1], &(-k));
-        }
-        for i in 0..nodes as u32 {
-            a.add_block(i, i, &(Mat3::identity() * 0.05));
-        }
-        a
-    }
-
-    #[test]
-    fn a_parallel_factorisation_is_bitwise_the_sequential_one() {
-        let a = grid_matrix(14);
-        let mut sequential = SparseCholesky { kind: FactorKind::Supernodal, ..Default::default() };
-        sequential.factorize(&a).unwrap();
-        for threads in [2, 3] {
-            let pool = crate::parallel::Executor::new(threads).unwrap();
-            let mut parallel = SparseCholesky { kind: FactorKind::Supernodal, ..Default::default() };
-            parallel.kernels = pool.dense_kernels();
-            assert_eq!(parallel.kernels.par(), Par::rayon(threads));
-            // twice: from the host's thread and from inside the pool (as a step does)
-            parallel.factorize(&a).unwrap();
-            let bits = |c: &SparseCholesky| c.values.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
-            assert!(bits(&parallel) == bits(&sequential), "{threads} threads: the factor differs");
-            pool.install(|| parallel.factorize(&a)).unwrap();
-            assert!(bits(&parallel) == bits(&sequential), "{threads} threads, inside the pool: the factor differs");
-            let rhs: Vec<f64> = (0..a.dim()).map(|i| (i as f64 * 0.7).sin()).collect();
-            let (mut x, mut y) = (rhs.clone(), rhs);
-            sequential.solve_in_place(&mut x);
-            parallel.solve_in_place(&mut y);
-            assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()), "{threads} threads: the solve differs");
-        }
     }
 
     #[test]
