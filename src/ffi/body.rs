@@ -371,3 +371,45 @@ pub unsafe extern "C" fn sc_body_get_surface_triangles(
         Ok(())
     })
 }
+
+/// What `sc_world_add_shell` and `sc_world_add_rigid` share: a def and a triangle mesh,
+/// checked in the documented order (NULLs and buffers, the def's cookie and fields, the
+/// vertex count, the coordinates left to right, then the triangle count) before `add` makes
+/// the body from the def's parameters.
+///
+/// # Safety
+/// As for the two callers: `world` and `def` NULL or valid, `positions` NULL or valid for
+/// `3 * vertex_count` reads, `triangles` for `3 * triangle_count`, `out_body` NULL or valid.
+#[allow(clippy::too_many_arguments)] // the C signature's arguments, plus the two kinds' parts
+pub(crate) unsafe fn add_triangle_body<D: super::defs::Def + Copy, P>(
+    function: &str,
+    world: *mut ScWorld,
+    def: *const D,
+    positions: *const f32,
+    vertex_count: usize,
+    triangles: *const u32,
+    triangle_count: usize,
+    out_body: *mut ScBodyId,
+    params_of: impl FnOnce(D) -> crate::Result<P>,
+    add: impl FnOnce(&mut World, &P, Vec<crate::math::Vec3>, Vec<[u32; 3]>) -> crate::Result<BodyId>,
+) -> ScStatus {
+    clear(out_body, ScBodyId::default());
+    guard(function, || {
+        let w = opaque::get_mut(world, "world")?;
+        require(def, "def")?;
+        require_buffer(positions, vertex_count, "positions", "vertex_count")?;
+        require_buffer(triangles, triangle_count, "triangles", "triangle_count")?;
+        require(out_body, "out_body")?;
+        let def = *def;
+        super::defs::check_def(&def, "def")?;
+        let params = params_of(def)?;
+        super::args::check_point_count(vertex_count, "vertex_count")?;
+        let points = read_points(positions, vertex_count, "positions")?;
+        crate::error::check_finite_points("positions", &points)?;
+        super::args::check_element_count::<3>(triangle_count, "triangle_count")?;
+        let elements = super::args::read_elements(triangles, triangle_count, "triangles")?;
+        let id = add(w, &params, points, elements)?;
+        out_body.write(id.into());
+        Ok(())
+    })
+}

@@ -1,8 +1,8 @@
 //! Rigid bodies: `ScRigidDef`, `sc_world_add_rigid`, the transform and the rigid velocity.
 
-use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
+use super::args::{clear, read_points, require};
 use super::body::{check_body, ScBodyId};
-use super::defs::{check_def, Def};
+use super::defs::Def;
 use super::opaque;
 use super::status::{guard, guard_query, ScStatus};
 use super::world::ScWorld;
@@ -99,25 +99,22 @@ pub unsafe extern "C" fn sc_world_add_rigid(
     triangle_count: usize,
     out_body: *mut ScBodyId,
 ) -> ScStatus {
-    clear(out_body, ScBodyId::default());
-    guard("sc_world_add_rigid", || {
-        let w = opaque::get_mut(world, "world")?;
-        require(def, "def")?;
-        require_buffer(positions, vertex_count, "positions", "vertex_count")?;
-        require_buffer(triangles, triangle_count, "triangles", "triangle_count")?;
-        require(out_body, "out_body")?;
-        let def = *def;
-        check_def(&def, "def")?;
-        let params = def.to_params();
-        params.validate()?;
-        check_point_count(vertex_count, "vertex_count")?;
-        let points = read_points(positions, vertex_count, "positions")?;
-        crate::error::check_finite_points("positions", &points)?;
-        check_element_count::<3>(triangle_count, "triangle_count")?;
-        let id = w.add_rigid(&params, points, read_elements(triangles, triangle_count, "triangles")?)?;
-        out_body.write(id.into());
-        Ok(())
-    })
+    super::body::add_triangle_body(
+        "sc_world_add_rigid",
+        world,
+        def,
+        positions,
+        vertex_count,
+        triangles,
+        triangle_count,
+        out_body,
+        |def| {
+            let params = def.to_params();
+            params.validate()?;
+            Ok(params)
+        },
+        |w, params, points, elements| w.add_rigid(params, points, elements),
+    )
 }
 
 /// A rigid body's transform: `x_i = R p_i + t` for the vertices `p_i` as given at creation.

@@ -1,10 +1,8 @@
 //! Shells and cloth: `ScShellDef`, `sc_world_add_shell`.
 
-use super::args::{check_element_count, check_point_count, clear, read_elements, read_points, require, require_buffer};
 use super::body::ScBodyId;
-use super::defs::{check_def, Def};
-use super::opaque;
-use super::status::{guard, guard_query, ScStatus};
+use super::defs::Def;
+use super::status::{guard_query, ScStatus};
 use super::world::ScWorld;
 use crate::body::ShellParams;
 
@@ -101,24 +99,20 @@ pub unsafe extern "C" fn sc_world_add_shell(
     triangle_count: usize,
     out_body: *mut ScBodyId,
 ) -> ScStatus {
-    clear(out_body, ScBodyId::default());
-    guard("sc_world_add_shell", || {
-        let w = opaque::get_mut(world, "world")?;
-        require(def, "def")?;
-        require_buffer(positions, vertex_count, "positions", "vertex_count")?;
-        require_buffer(triangles, triangle_count, "triangles", "triangle_count")?;
-        require(out_body, "out_body")?;
-        let def = *def;
-        check_def(&def, "def")?;
-        let params = def.to_params();
-        params.validate()?;
-        check_point_count(vertex_count, "vertex_count")?;
-        // arguments left to right: the coordinates are checked before the element count
-        let points = read_points(positions, vertex_count, "positions")?;
-        crate::error::check_finite_points("positions", &points)?;
-        check_element_count::<3>(triangle_count, "triangle_count")?;
-        let id = w.add_shell(&params, points, read_elements(triangles, triangle_count, "triangles")?)?;
-        out_body.write(id.into());
-        Ok(())
-    })
+    super::body::add_triangle_body(
+        "sc_world_add_shell",
+        world,
+        def,
+        positions,
+        vertex_count,
+        triangles,
+        triangle_count,
+        out_body,
+        |def| {
+            let params = def.to_params();
+            params.validate()?;
+            Ok(params)
+        },
+        |w, params, points, elements| w.add_shell(params, points, elements),
+    )
 }
