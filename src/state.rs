@@ -123,18 +123,28 @@ pub fn layout_fingerprint(world: &World) -> u64 {
     h.0
 }
 
-/// Appends little-endian values.
-struct Writer(Vec<u8>);
+/// Writes little-endian values into a buffer of the exact size, or (without one) only
+/// counts them: the size and the bytes come from the same code.
+struct Writer<'b> {
+    out: Option<&'b mut [u8]>,
+    at: usize,
+}
 
-impl Writer {
+impl Writer<'_> {
+    fn put(&mut self, b: &[u8]) {
+        if let Some(out) = self.out.as_deref_mut() {
+            out[self.at..self.at + b.len()].copy_from_slice(b);
+        }
+        self.at += b.len();
+    }
     fn u8(&mut self, v: u8) {
-        self.0.push(v);
+        self.put(&[v]);
     }
     fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
+        self.put(&v.to_le_bytes());
     }
     fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
+        self.put(&v.to_bits().to_le_bytes());
     }
     fn vec3(&mut self, v: &Vec3) {
         (0..3).for_each(|k| self.f64(v[k]));
@@ -144,9 +154,11 @@ impl Writer {
     }
 }
 
-/// The state of `world` as bytes (see the module documentation for the layout).
-pub fn save(world: &World) -> Vec<u8> {
-    let mut p = Writer(Vec::new());
+/// The payload of `world`'s state into `p`. Writing, the contact memory goes by ascending
+/// point (the map's own order is not deterministic), sorted in `order` (room for the
+/// largest map reserved by the caller, so nothing is allocated here); counting, in the
+/// map's order, without touching `order`.
+fn payload<'w>(world: &'w World, p: &mut Writer, order: &mut Vec<(u32, &'w PointMemory)>) {
     p.vec3(&world.settings.gravity);
     let s = &world.stats;
     p.u32(s.newton_iterations);
@@ -179,44 +191,89 @@ pub fn save(world: &World) -> Vec<u8> {
         }
     }
     for c in &world.contacts {
-        // by ascending point: the map's own order is not deterministic
-        let mut points: Vec<(&u32, &PointMemory)> = c.memory.iter().collect();
-        points.sort_unstable_by_key(|(k, _)| **k);
-        p.u32(points.len() as u32);
-        for (&point, m) in points {
-            p.u32(point);
-            for row in m.rows() {
-                p.f64(row.multiplier);
-                match &row.friction {
-                    None => p.u8(0),
-                    Some(f) => {
-                        p.u8(1);
-                        p.vec3(&f.force);
-                        p.vec3(&f.normal);
-                    }
-                }
+        p.u32(c.memory.len() as u32);
+        if p.out.is_some() {
+            order.clear();
+            order.extend(c.memory.iter().map(|(&k, m)| (k, m)));
+            order.sort_unstable_by_key(|(k, _)| *k);
+            order.iter().for_each(|&(point, m)| point_memory(p, point, m));
+        } else {
+            c.memory.iter().for_each(|(&point, m)| point_memory(p, point, m));
+        }
+    }
+}
+
+/// One contact point's memory: the point, then each row's multiplier and carried friction.
+fn point_memory(p: &mut Writer, point: u32, m: &PointMemory) {
+    p.u32(point);
+    for row in m.rows() {
+        p.f64(row.multiplier);
+        match &row.friction {
+            None => p.u8(0),
+            Some(f) => {
+                p.u8(1);
+                p.vec3(&f.force);
+                p.vec3(&f.normal);
             }
         }
     }
-    let payload = p.0;
-    let mut out = Writer(Vec::with_capacity(HEADER_BYTES + payload.len()));
-    out.0.extend_from_slice(&MAGIC);
-    out.u32(FORMAT_VERSION);
-    for v in library_version() {
-        out.0.extend_from_slice(&v.to_le_bytes());
+}
+
+/// The room [`payload`] needs to sort the largest contact memory, reserved fallibly.
+fn sort_room(world: &World) -> Result<Vec<(u32, &PointMemory)>> {
+    let most = world.contacts.iter().map(|c| c.memory.len()).max().unwrap_or(0);
+    crate::alloc::vec_with_capacity(most, "the saved state's contact order")
+}
+
+/// The size in bytes of `world`'s state (what [`save`] returns), computed without a buffer.
+pub fn size(world: &World) -> usize {
+    // counting sorts nothing: the order is never touched
+    let mut p = Writer { out: None, at: 0 };
+    payload(world, &mut p, &mut Vec::new());
+    HEADER_BYTES + p.at
+}
+
+/// Writes the state of `world` (see the module documentation for the layout) into `out`,
+/// which must be exactly [`size`] bytes long (else `InvalidArgument`, `out` unwritten).
+/// Allocates only the room to sort the largest contact memory (`OutOfMemory`, `out`
+/// unwritten, when it does not fit).
+pub fn save_into(world: &World, out: &mut [u8]) -> Result<()> {
+    let total = size(world);
+    if out.len() != total {
+        return Err(Error::invalid_argument(format!(
+            "the state's buffer is {} bytes, not the state's size of {total} bytes",
+            out.len()
+        )));
     }
-    out.0.extend_from_slice(&[0, 0]);
-    out.0.extend_from_slice(&layout_fingerprint(world).to_le_bytes());
-    out.u32(world.bodies.len() as u32);
-    out.u32(world.contacts.len() as u32);
-    out.0.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    debug_assert_eq!(out.0.len(), CHECKSUM_AT);
+    let mut order = sort_room(world)?;
+    let mut h = Writer { out: Some(&mut *out), at: 0 };
+    h.put(&MAGIC);
+    h.u32(FORMAT_VERSION);
+    for v in library_version() {
+        h.put(&v.to_le_bytes());
+    }
+    h.put(&[0, 0]);
+    h.put(&layout_fingerprint(world).to_le_bytes());
+    h.u32(world.bodies.len() as u32);
+    h.u32(world.contacts.len() as u32);
+    h.put(&((total - HEADER_BYTES) as u64).to_le_bytes());
+    debug_assert_eq!(h.at, CHECKSUM_AT);
+    let mut p = Writer { out: Some(&mut out[HEADER_BYTES..]), at: 0 };
+    payload(world, &mut p, &mut order);
+    debug_assert_eq!(HEADER_BYTES + p.at, total);
     let mut sum = Fnv::new();
-    sum.bytes(&out.0);
-    sum.bytes(&payload);
-    out.0.extend_from_slice(&sum.0.to_le_bytes());
-    out.0.extend_from_slice(&payload);
-    out.0
+    sum.bytes(&out[..CHECKSUM_AT]);
+    sum.bytes(&out[HEADER_BYTES..]);
+    out[CHECKSUM_AT..HEADER_BYTES].copy_from_slice(&sum.0.to_le_bytes());
+    Ok(())
+}
+
+/// The state of `world` as a new buffer (see the module documentation for the layout);
+/// `OutOfMemory` when the buffer does not fit.
+pub fn save(world: &World) -> Result<Vec<u8>> {
+    let mut out = crate::alloc::filled(size(world), 0u8, "the saved state")?;
+    save_into(world, &mut out)?;
+    Ok(out)
 }
 
 /// Reads little-endian values; running out is a truncated (or corrupted) buffer.
@@ -516,11 +573,11 @@ mod tests {
         w.contacts[0].memory.insert(3, m);
         w.contacts[0].memory.insert(1, PointMemory { row: row(5.0, false), ..Default::default() });
         w.stats.points_inside = 7;
-        let bytes = save(&w);
+        let bytes = save(&w).unwrap();
         let mut twin = world();
         restore(&mut twin, &bytes).unwrap();
         assert_eq!(twin.contacts[0].memory, w.contacts[0].memory);
         assert_eq!(twin.stats.points_inside, 7);
-        assert_eq!(save(&twin), bytes);
+        assert_eq!(save(&twin).unwrap(), bytes);
     }
 }

@@ -14,8 +14,10 @@ use super::world::ScWorld;
 ///
 /// `out_size` is required; `*out_size` gets the size in bytes. With `out_bytes` NULL only
 /// `*out_size` is written (`capacity` is ignored). Otherwise `capacity` (bytes) below the
-/// size is SC_ERROR_INVALID_ARGUMENT and the message says the size needed. On failure
-/// `*out_size` is 0 and `out_bytes` is not written.
+/// size is SC_ERROR_INVALID_ARGUMENT and the message says the size needed. No buffer of
+/// the state's size is allocated (the size is computed, the state written in place); only
+/// room to order the largest contact memory, SC_ERROR_OUT_OF_MEMORY when that does not fit.
+/// On failure `*out_size` is 0 and `out_bytes` is not written.
 ///
 /// # Safety
 /// `world` is NULL or a live world; `out_bytes` is NULL or valid for writing `capacity`
@@ -31,17 +33,18 @@ pub unsafe extern "C" fn sc_world_save_state(
     guard("sc_world_save_state", || {
         let w = opaque::get(world, "world")?;
         require(out_size, "out_size")?;
-        let bytes = w.save_state();
+        // the size is computed and the state written into the caller's buffer: no
+        // buffer of the state's size is allocated here
+        let size = w.state_size();
         if !out_bytes.is_null() {
-            if capacity < bytes.len() {
+            if capacity < size {
                 return Err(Failure::invalid_argument(format!(
-                    "capacity = {capacity} is below the state's size of {} bytes (call with out_bytes NULL to get it)",
-                    bytes.len()
+                    "capacity = {capacity} is below the state's size of {size} bytes (call with out_bytes NULL to get it)"
                 )));
             }
-            std::ptr::copy_nonoverlapping(bytes.as_ptr(), out_bytes, bytes.len());
+            w.save_state_into(std::slice::from_raw_parts_mut(out_bytes, size))?;
         }
-        out_size.write(bytes.len());
+        out_size.write(size);
         Ok(())
     })
 }
