@@ -30,6 +30,21 @@ pub fn vec_with_capacity<T>(count: usize, what: &str) -> Result<Vec<T>> {
     Ok(v)
 }
 
+/// An empty hash map with room for at least `count` entries (`HashMap::with_capacity`,
+/// fallibly).
+pub fn hash_map<K: Eq + std::hash::Hash, V>(count: usize, what: &str) -> Result<std::collections::HashMap<K, V>> {
+    let mut m = std::collections::HashMap::new();
+    m.try_reserve(count).map_err(|_| out_of_memory::<(K, V)>(what, count))?;
+    Ok(m)
+}
+
+/// Room for `total` elements in all (`Vec::reserve`, fallibly): pushes and resizes up to
+/// that length then allocate nothing.
+pub fn reserve<T>(v: &mut Vec<T>, total: usize, what: &str) -> Result<()> {
+    let more = total.saturating_sub(v.len());
+    v.try_reserve(more).map_err(|_| out_of_memory::<T>(what, total))
+}
+
 /// `count` copies of `value` (`vec![value; count]`, fallibly).
 pub fn filled<T: Clone>(count: usize, value: T, what: &str) -> Result<Vec<T>> {
     let mut v = vec_with_capacity(count, what)?;

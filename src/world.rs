@@ -692,7 +692,7 @@ impl World {
             // a rigid body with triangles: the vertices on them (a tet mesh's inner vertices,
             // kept for the shape, never touch anything); without: every point
             BodyKind::Rigid(r) if !r.mesh.triangles.is_empty() => {
-                let mut on = vec![false; p.vertex_count()];
+                let mut on = crate::alloc::filled(p.vertex_count(), false, "the contact points")?;
                 r.mesh.triangles.iter().flatten().for_each(|&v| on[v as usize] = true);
                 crate::alloc::collect((0..p.vertex_count() as u32).filter(|&v| on[v as usize]), "the contact points")?
             }

@@ -406,7 +406,7 @@ fn a_contact_surface_that_does_not_fit_is_refused_and_changes_nothing() {
             assert_eq!(sc_world_add_contact(w, big, block, &def), SC_OK);
         });
         assert!(peak > 64 << 20, "the surface maps {peak} bytes");
-        sweep("add_contact, 320k triangles", peak, &[0.05, 0.3, 0.6, 0.9, 1.5], |headroom| {
+        sweep("add_contact, 320k triangles", peak, &[0.05, 0.1, 0.15, 0.2, 0.3, 0.6, 1.5], |headroom| {
             limit_address_space(headroom);
             let status = sc_world_add_contact(w, big, block, &def);
             if status == SC_OK {

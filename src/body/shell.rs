@@ -99,8 +99,8 @@ impl Shell {
                 Problem::Empty { need },
             ));
         }
-        let mut membranes = Vec::with_capacity(triangles.len());
-        let mut mass = vec![0.0; mesh.positions.len()];
+        let mut membranes = crate::alloc::vec_with_capacity(triangles.len(), "the shell's membranes")?;
+        let mut mass = crate::alloc::filled(mesh.positions.len(), 0.0, "the shell's vertex masses")?;
         for (t, tri) in triangles.iter().enumerate() {
             let corners = tri.map(|v| mesh.positions[v as usize]);
             let Some(m) = Membrane::new(&corners) else {
@@ -117,7 +117,8 @@ impl Shell {
             return Err(Error::invalid_mesh(format!("vertex {v} is in no triangle: every shell vertex needs mass")));
         }
         // directed edge -> (triangle, opposite corner)
-        let mut directed: HashMap<(u32, u32), (usize, u32)> = HashMap::with_capacity(3 * triangles.len());
+        let mut directed: HashMap<(u32, u32), (usize, u32)> =
+            crate::alloc::hash_map(3 * triangles.len(), "the shell's edge map")?;
         for (t, tri) in triangles.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
@@ -130,7 +131,9 @@ impl Shell {
                 directed.insert((a, b), (t, tri[(k + 2) % 3]));
             }
         }
-        let mut hinges = Vec::new();
+        // one hinge per edge with a twin: counted first, so the list is allocated once
+        let interior = directed.keys().filter(|&&(a, b)| a < b && directed.contains_key(&(b, a))).count();
+        let mut hinges = crate::alloc::vec_with_capacity(interior, "the shell's hinges")?;
         for (&(a, b), &(t, c)) in &directed {
             if a < b {
                 if let Some(&(_, d)) = directed.get(&(b, a)) {

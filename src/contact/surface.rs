@@ -37,12 +37,15 @@ impl ContactSurface {
     /// open edges and fins (edges shared by one or by more than two triangles): phi stays
     /// well defined there (a weighted mean of the nearby samples' plane distances), but a
     /// surface that does not enclose a volume has no inside to keep points out of.
+    ///
+    /// `OutOfMemory` when the surface, or the room its updates need (reserved here, so
+    /// that [`ContactSurface::update`] allocates nothing), does not fit.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> Result<ContactSurface> {
         let base = crate::implicit::base_radius(positions, triangles);
         if triangles.is_empty() {
             return Err(Error::invalid_argument("the surface has no triangles: nothing to contact"));
         }
-        if let (_, Some((a, b))) = crate::implicit::duplicate_triangles(positions, triangles) {
+        if let (_, Some((a, b))) = crate::implicit::duplicate_triangles(positions, triangles)? {
             let [i, j, k] = triangles[a as usize];
             return Err(Error::invalid_mesh(format!(
                 "triangles {a} and {b} have the same vertices ({i}, {j}, {k}) in opposite orders: which \
@@ -71,11 +74,11 @@ impl ContactSurface {
         };
         Ok(match params.surface {
             SurfaceModel::Smooth => ContactSurface::Smooth {
-                surface: ImplicitSurface::new(positions, triangles, kernel),
-                guard: PolygonalSurface::new(positions, triangles),
+                surface: ImplicitSurface::try_new(positions, triangles, kernel)?,
+                guard: PolygonalSurface::try_new(positions, triangles)?,
             },
             SurfaceModel::Polygonal => {
-                ContactSurface::Polygonal { range: radius, surface: PolygonalSurface::new(positions, triangles) }
+                ContactSurface::Polygonal { range: radius, surface: PolygonalSurface::try_new(positions, triangles)? }
             }
         })
     }

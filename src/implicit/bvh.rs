@@ -25,9 +25,11 @@ pub(crate) struct Bvh {
     nodes: Vec<Node>,
     /// Primitive indices in leaf order.
     prims: Vec<u32>,
+    /// The build's scratch (empty between builds; its room is kept, see [`Bvh::reserve`]).
+    items: Vec<Item>,
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 struct Item {
     lo: [f64; 3],
     hi: [f64; 3],
@@ -38,20 +40,41 @@ struct Item {
 impl Bvh {
     /// Builds over the boxes `(lo, hi)` of primitives `ids` (primitives not listed are skipped).
     pub(crate) fn build(boxes: impl Iterator<Item = (u32, Vec3, Vec3)>) -> Bvh {
-        let mut items: Vec<Item> = boxes
-            .map(|(id, lo, hi)| Item {
-                lo: [lo.x, lo.y, lo.z],
-                hi: [hi.x, hi.y, hi.z],
-                c: [(lo.x + hi.x) * 0.5, (lo.y + hi.y) * 0.5, (lo.z + hi.z) * 0.5],
-                id,
-            })
-            .collect();
-        let mut bvh =
-            Bvh { nodes: Vec::with_capacity(2 * items.len() / LEAF + 1), prims: Vec::with_capacity(items.len()) };
-        if !items.is_empty() {
-            bvh.build_node(&mut items);
-        }
+        let mut bvh = Bvh::default();
+        bvh.rebuild(boxes);
+        // a one-off tree keeps no scratch
+        bvh.items = Vec::new();
         bvh
+    }
+
+    /// Room to build over up to `count` primitives without allocating (`OutOfMemory`
+    /// otherwise): the tree, the leaf order and the build's scratch. Each leaf holds at
+    /// least 2 primitives (a split halves more than `LEAF`), so there are at most
+    /// `count` nodes.
+    pub(crate) fn reserve(&mut self, count: usize) -> crate::error::Result<()> {
+        crate::alloc::reserve(&mut self.nodes, count.max(1), "the bounding volume hierarchy")?;
+        crate::alloc::reserve(&mut self.prims, count, "the bounding volume hierarchy's leaves")?;
+        crate::alloc::reserve(&mut self.items, count, "the bounding volume hierarchy's build")
+    }
+
+    /// Rebuilds over new boxes in place: allocates nothing within the room of
+    /// [`Bvh::reserve`].
+    pub(crate) fn rebuild(&mut self, boxes: impl Iterator<Item = (u32, Vec3, Vec3)>) {
+        let mut items = std::mem::take(&mut self.items);
+        items.clear();
+        items.extend(boxes.map(|(id, lo, hi)| Item {
+            lo: [lo.x, lo.y, lo.z],
+            hi: [hi.x, hi.y, hi.z],
+            c: [(lo.x + hi.x) * 0.5, (lo.y + hi.y) * 0.5, (lo.z + hi.z) * 0.5],
+            id,
+        }));
+        self.nodes.clear();
+        self.prims.clear();
+        if !items.is_empty() {
+            self.build_node(&mut items);
+        }
+        items.clear();
+        self.items = items;
     }
 
     fn build_node(&mut self, items: &mut [Item]) -> usize {

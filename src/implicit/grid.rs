@@ -33,7 +33,16 @@ impl PointGrid {
         g
     }
 
-    /// Rebuilds in place (keeps the allocations). Every size is computed in f64 and capped
+    /// Room for rebuilds over up to `count` points that allocate nothing (`OutOfMemory`
+    /// otherwise): the cell starts at their cap and the permutation.
+    pub(crate) fn reserve(&mut self, count: usize) -> crate::error::Result<()> {
+        let cells = MAX_CELLS_PER_POINT.saturating_mul(count).saturating_add(MAX_CELLS_EXTRA + 1);
+        crate::alloc::reserve(&mut self.starts, cells, "the point grid's cells")?;
+        crate::alloc::reserve(&mut self.order, count, "the point grid's order")
+    }
+
+    /// Rebuilds in place (keeps the allocations; none within the room of
+    /// [`PointGrid::reserve`]). Every size is computed in f64 and capped
     /// before it becomes an index, so no extent overflows: a point set wider than
     /// [`MAX_CELLS_PER_POINT`] cells per point gets larger cells, and one whose extent is not
     /// finite (or whose cells would not be) gets a single cell that every query scans. A
@@ -75,28 +84,27 @@ impl PointGrid {
         self.dims = dims;
         let ncells = dims[0] * dims[1] * dims[2];
         self.starts.resize(ncells + 1, 0);
-        let mut cells: Vec<u32> = Vec::with_capacity(points.len());
-        for p in points {
-            if finite(p) {
-                let c = self.cell_of(p);
-                cells.push(c as u32);
-                self.starts[c + 1] += 1;
-            } else {
-                cells.push(u32::MAX);
-            }
+        // counting sort in place: counts, prefix sums, then each point advances its cell's
+        // start (so start c becomes start c + 1), and the starts are shifted back
+        for p in points.iter().filter(|p| finite(p)) {
+            let c = self.cell_of(p);
+            self.starts[c + 1] += 1;
         }
         for c in 0..ncells {
             self.starts[c + 1] += self.starts[c];
         }
         self.order.resize(self.starts[ncells] as usize, 0);
-        let mut fill: Vec<u32> = self.starts[..ncells].to_vec();
-        for (i, &c) in cells.iter().enumerate() {
-            if c != u32::MAX {
-                let slot = &mut fill[c as usize];
-                self.order[*slot as usize] = i as u32;
-                *slot += 1;
+        for (i, p) in points.iter().enumerate() {
+            if finite(p) {
+                let c = self.cell_of(p);
+                self.order[self.starts[c] as usize] = i as u32;
+                self.starts[c] += 1;
             }
         }
+        for c in (1..=ncells).rev() {
+            self.starts[c] = self.starts[c - 1];
+        }
+        self.starts[0] = 0;
     }
 
     /// Linear index of the (clamped) cell containing p.

@@ -96,21 +96,25 @@ pub fn closest_point_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec
 
 /// Incidence lists in compressed rows: for `count` items and (item, triangle) pairs,
 /// (start, triangles) with item i's triangles at `triangles[start[i]..start[i + 1]]`.
-fn incidence(count: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) -> (Vec<u32>, Vec<u32>) {
-    let mut start = vec![0u32; count + 1];
+/// `OutOfMemory` when they do not fit.
+fn incidence(
+    count: usize,
+    pairs: impl Iterator<Item = (u32, u32)> + Clone,
+) -> crate::error::Result<(Vec<u32>, Vec<u32>)> {
+    let mut start = crate::alloc::filled(count + 1, 0u32, "the incidence lists")?;
     for (i, _) in pairs.clone() {
         start[i as usize + 1] += 1;
     }
     for i in 0..count {
         start[i + 1] += start[i];
     }
-    let mut fill = start.clone();
-    let mut tris = vec![0u32; start[count] as usize];
+    let mut fill = crate::alloc::copy(&start, "the incidence lists")?;
+    let mut tris = crate::alloc::filled(start[count] as usize, 0u32, "the incidence lists")?;
     for (i, t) in pairs {
         tris[fill[i as usize] as usize] = t;
         fill[i as usize] += 1;
     }
-    (start, tris)
+    Ok((start, tris))
 }
 
 /// The result of a closest-point query.
@@ -154,26 +158,45 @@ pub struct PolygonalSurface {
 }
 
 impl PolygonalSurface {
-    /// `triangles` must index `positions` (validated by the caller).
+    /// `triangles` must index `positions` (validated by the caller). Aborts like any `Vec`
+    /// when the allocator refuses; [`PolygonalSurface::try_new`] reports that.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> PolygonalSurface {
-        let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3 / 2 + 1);
-        let tri_edges = triangles
-            .iter()
-            .map(|t| {
-                [0, 1, 2].map(|k| {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    let key = (a.min(b), a.max(b));
-                    let next = edges.len() as u32;
-                    *edges.entry(key).or_insert(next)
-                })
+        Self::try_new(positions, triangles).unwrap_or_else(|_| {
+            std::alloc::handle_alloc_error(std::alloc::Layout::array::<Vec3>(positions.len().max(1)).expect("a layout"))
+        })
+    }
+
+    /// [`PolygonalSurface::new`], with `OutOfMemory` when the surface, or the room its
+    /// updates need (reserved here, so that [`PolygonalSurface::update`] allocates
+    /// nothing), does not fit.
+    pub fn try_new(positions: &[Vec3], triangles: &[[u32; 3]]) -> crate::error::Result<PolygonalSurface> {
+        use crate::alloc::{collect, filled, reserve};
+        // an edge is in one triangle at least, so there are at most 3 per triangle
+        let mut edges: HashMap<(u32, u32), u32> = crate::alloc::hash_map(triangles.len() * 3 / 2 + 1, "the edge map")?;
+        let edge_of = |t: &[u32; 3], edges: &mut HashMap<(u32, u32), u32>| {
+            [0, 1, 2].map(|k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let key = (a.min(b), a.max(b));
+                let next = edges.len() as u32;
+                *edges.entry(key).or_insert(next)
             })
-            .collect::<Vec<[u32; 3]>>();
-        let mut uses = vec![0u32; edges.len()];
+        };
+        let mut tri_edges: Vec<[u32; 3]> = crate::alloc::vec_with_capacity(triangles.len(), "the triangles' edges")?;
+        for t in triangles {
+            if edges.len() + 3 > edges.capacity() {
+                // the map grows past its first guess (an open mesh): fallibly, as it would
+                edges.try_reserve(edges.len()).map_err(|_| {
+                    crate::alloc::out_of_memory::<((u32, u32), u32)>("the edge map", 2 * edges.len())
+                })?;
+            }
+            tri_edges.push(edge_of(t, &mut edges));
+        }
+        let mut uses = filled(edges.len(), 0u32, "the edge uses")?;
         for e in tri_edges.iter().flatten() {
             uses[*e as usize] += 1;
         }
-        let boundary_edges: Vec<bool> = uses.iter().map(|&u| u == 1).collect();
-        let mut boundary_vertices = vec![false; positions.len()];
+        let boundary_edges: Vec<bool> = collect(uses.iter().map(|&u| u == 1), "the open edges")?;
+        let mut boundary_vertices = filled(positions.len(), false, "the open edges' vertices")?;
         for (t, tri) in triangles.iter().enumerate() {
             for k in 0..3 {
                 if boundary_edges[tri_edges[t][k] as usize] {
@@ -183,11 +206,11 @@ impl PolygonalSurface {
             }
         }
         let (edge_start, edge_tris) =
-            incidence(edges.len(), tri_edges.iter().enumerate().flat_map(|(t, es)| es.map(|e| (e, t as u32))));
+            incidence(edges.len(), tri_edges.iter().enumerate().flat_map(|(t, es)| es.map(|e| (e, t as u32))))?;
         let (vertex_start, vertex_tris) =
-            incidence(positions.len(), triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))));
+            incidence(positions.len(), triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))))?;
         let mut me = PolygonalSurface {
-            triangles: triangles.to_vec(),
+            triangles: crate::alloc::copy(triangles, "the surface's triangles")?,
             positions: Vec::new(),
             tri_edges,
             edge_count: edges.len(),
@@ -203,15 +226,22 @@ impl PolygonalSurface {
             bvh: Bvh::default(),
             leaf_corners: Vec::new(),
         };
-        me.positions = vec![Vec3::zeros(); positions.len()];
+        me.positions = filled(positions.len(), Vec3::zeros(), "the surface's positions")?;
+        let nt = triangles.len();
+        reserve(&mut me.face_normals, nt, "the face normals")?;
+        reserve(&mut me.edge_normals, me.edge_count, "the edge normals")?;
+        reserve(&mut me.vertex_normals, positions.len(), "the vertex normals")?;
+        reserve(&mut me.leaf_corners, nt, "the triangles in leaf order")?;
+        me.bvh.reserve(nt)?;
         me.update(positions);
-        me
+        Ok(me)
     }
 
-    /// Moves the surface (same topology): recomputes the pseudo-normals, rebuilds the BVH.
+    /// Moves the surface (same topology): recomputes the pseudo-normals, rebuilds the BVH
+    /// (in place: no allocation).
     pub fn update(&mut self, positions: &[Vec3]) {
         self.update_normals(positions);
-        self.bvh = Bvh::build(self.triangles.iter().enumerate().map(|(t, tri)| {
+        self.bvh.rebuild(self.triangles.iter().enumerate().map(|(t, tri)| {
             let [a, b, c] = tri.map(|i| positions[i as usize]);
             (t as u32, a.inf(&b).inf(&c), a.sup(&b).sup(&c))
         }));

@@ -3,6 +3,8 @@
 //! barycentric coordinates, radii, area weights and radius classes; and the mesh checks
 //! the surfaces share (area, duplicate triangles, base radius).
 
+use crate::alloc::{collect, filled, vec_with_capacity};
+use crate::error::Result;
 use crate::math::Vec3;
 
 /// The target sample spacing is at most the bounding-box diagonal of the triangle's
@@ -43,9 +45,13 @@ pub fn base_radius(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
 /// vertex set and the same cyclic order (`Some(earlier)`); and the first pair of triangles of
 /// positive area with the same vertex set in opposite orders, if any. (A zero-area triangle
 /// has no orientation and carries no sample: it is never a duplicate.)
-pub fn duplicate_triangles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<Option<u32>>, Option<(u32, u32)>) {
-    let mut seen = std::collections::HashMap::with_capacity(triangles.len());
-    let mut dup = vec![None; triangles.len()];
+/// `OutOfMemory` when its map and list do not fit.
+pub fn duplicate_triangles(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+) -> Result<(Vec<Option<u32>>, Option<(u32, u32)>)> {
+    let mut seen = crate::alloc::hash_map::<[u32; 3], u32>(triangles.len(), "the duplicate-triangle map")?;
+    let mut dup = filled(triangles.len(), None, "the duplicate-triangle list")?;
     let mut opposite = None;
     for (t, tri) in triangles.iter().enumerate() {
         let [a, b, c] = tri.map(|i| positions[i as usize]);
@@ -70,13 +76,13 @@ pub fn duplicate_triangles(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<O
             }
         }
     }
-    (dup, opposite)
+    Ok((dup, opposite))
 }
 
 /// Per triangle: the bounding-box diagonal (m) of its connected component (triangles sharing
 /// vertices), at `positions`.
-fn component_diagonals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
-    let mut parent: Vec<u32> = (0..positions.len() as u32).collect();
+fn component_diagonals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<Vec<f64>> {
+    let mut parent: Vec<u32> = collect(0..positions.len() as u32, "the mesh's components")?;
     fn find(p: &mut [u32], mut i: u32) -> u32 {
         while p[i as usize] != i {
             let g = p[p[i as usize] as usize];
@@ -94,9 +100,9 @@ fn component_diagonals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
             }
         }
     }
-    let mut lo = vec![Vec3::repeat(f64::INFINITY); positions.len()];
-    let mut hi = vec![Vec3::repeat(f64::NEG_INFINITY); positions.len()];
-    let roots: Vec<u32> = triangles.iter().map(|t| find(&mut parent, t[0])).collect();
+    let mut lo = filled(positions.len(), Vec3::repeat(f64::INFINITY), "the components' boxes")?;
+    let mut hi = filled(positions.len(), Vec3::repeat(f64::NEG_INFINITY), "the components' boxes")?;
+    let roots: Vec<u32> = collect(triangles.iter().map(|t| find(&mut parent, t[0])), "the components' roots")?;
     for (t, &r) in triangles.iter().zip(&roots) {
         for &v in t {
             let p = positions[v as usize];
@@ -104,7 +110,7 @@ fn component_diagonals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<f64> {
             hi[r as usize] = hi[r as usize].sup(&p);
         }
     }
-    roots.iter().map(|&r| (hi[r as usize] - lo[r as usize]).norm()).collect()
+    collect(roots.iter().map(|&r| (hi[r as usize] - lo[r as usize]).norm()), "the components' diagonals")
 }
 
 /// One leaf of the bisection: barycentric coordinates (in the parent) of its vertices.
@@ -112,8 +118,8 @@ type Leaf = [[f64; 3]; 3];
 
 /// Splits the triangle `bary` (rest positions `x`) by longest-edge bisection until every
 /// piece's longest edge is <= h, pushing the leaves. Returns false once `out` would exceed
-/// `limit` (then `out` is incomplete).
-fn bisect(x: [Vec3; 3], bary: Leaf, h: f64, depth: u32, limit: usize, out: &mut Vec<Leaf>) -> bool {
+/// `limit` (then `out` is incomplete); `OutOfMemory` when `out` cannot grow.
+fn bisect(x: [Vec3; 3], bary: Leaf, h: f64, depth: u32, limit: usize, out: &mut Vec<Leaf>) -> Result<bool> {
     let e = [(x[1] - x[0]).norm_squared(), (x[2] - x[1]).norm_squared(), (x[0] - x[2]).norm_squared()];
     let i = if e[0] >= e[1] && e[0] >= e[2] {
         0
@@ -126,10 +132,14 @@ fn bisect(x: [Vec3; 3], bary: Leaf, h: f64, depth: u32, limit: usize, out: &mut 
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(e[i] > h * h * (1.0 + 1e-9)) || depth >= 48 {
         if out.len() >= limit {
-            return false;
+            return Ok(false);
+        }
+        if out.len() == out.capacity() {
+            // doubling, as push would, but fallibly
+            crate::alloc::reserve(out, 2 * out.len().max(8), "the sample leaves")?;
         }
         out.push(bary);
-        return true;
+        return Ok(true);
     }
     let (j, k) = ((i + 1) % 3, (i + 2) % 3);
     let xm = (x[i] + x[j]) * 0.5;
@@ -141,7 +151,7 @@ fn bisect(x: [Vec3; 3], bary: Leaf, h: f64, depth: u32, limit: usize, out: &mut 
     c2.0[i] = xm;
     c2.1[i] = bm;
     let _ = k;
-    bisect(c1.0, c1.1, h, depth + 1, limit, out) && bisect(c2.0, c2.1, h, depth + 1, limit, out)
+    Ok(bisect(c1.0, c1.1, h, depth + 1, limit, out)? && bisect(c2.0, c2.1, h, depth + 1, limit, out)?)
 }
 
 /// The rest samples of a mesh, grouped by parent triangle in triangle order.
@@ -160,14 +170,16 @@ pub(crate) struct RestSamples {
 }
 
 /// The samples of the rest mesh (see [`ImplicitSurface::new`](super::ImplicitSurface::new)).
-pub(crate) fn rest_samples(positions: &[Vec3], triangles: &[[u32; 3]], radius_multiplier: f64) -> RestSamples {
-    let (dup, _) = duplicate_triangles(positions, triangles);
-    let diag = component_diagonals(positions, triangles);
+/// `OutOfMemory` when they do not fit.
+pub(crate) fn rest_samples(positions: &[Vec3], triangles: &[[u32; 3]], radius_multiplier: f64) -> Result<RestSamples> {
+    let (dup, _) = duplicate_triangles(positions, triangles)?;
+    let diag = component_diagonals(positions, triangles)?;
     let nt = triangles.len();
     let limit = nt.saturating_add(SAMPLE_BUDGET_EXTRA);
     let mut factor = 1.0;
-    let mut leaves: Vec<Leaf> = Vec::new();
-    let mut first: Vec<u32> = Vec::with_capacity(nt + 1);
+    // one leaf per triangle at least (room for more is added as the bisection needs it)
+    let mut leaves: Vec<Leaf> = vec_with_capacity(nt, "the sample leaves")?;
+    let mut first: Vec<u32> = vec_with_capacity(nt + 1, "the samples per triangle")?;
     'retry: loop {
         leaves.clear();
         first.clear();
@@ -181,7 +193,7 @@ pub(crate) fn rest_samples(positions: &[Vec3], triangles: &[[u32; 3]], radius_mu
             let cap = factor * diag[t] / SPACING_DIVISOR;
             let h = if cap.is_finite() && cap > 0.0 { lmax.min(cap) } else { lmax };
             let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-            if !bisect(x, id, h, 0, limit, &mut leaves) {
+            if !bisect(x, id, h, 0, limit, &mut leaves)? {
                 factor *= 2.0;
                 continue 'retry;
             }
@@ -190,10 +202,10 @@ pub(crate) fn rest_samples(positions: &[Vec3], triangles: &[[u32; 3]], radius_mu
         break;
     }
     let ns = leaves.len();
-    let mut parent = Vec::with_capacity(ns);
-    let mut beta = Vec::with_capacity(ns);
-    let mut radius = Vec::with_capacity(ns);
-    let mut area = Vec::with_capacity(ns);
+    let mut parent = vec_with_capacity(ns, "the samples' parents")?;
+    let mut beta = vec_with_capacity(ns, "the samples' coordinates")?;
+    let mut radius = vec_with_capacity(ns, "the samples' radii")?;
+    let mut area = vec_with_capacity(ns, "the samples' areas")?;
     for t in 0..nt {
         let x = triangles[t].map(|i| positions[i as usize]);
         for leaf in &leaves[first[t] as usize..first[t + 1] as usize] {
@@ -210,19 +222,17 @@ pub(crate) fn rest_samples(positions: &[Vec3], triangles: &[[u32; 3]], radius_mu
     let amax = area.iter().fold(0.0f64, |m, &a| m.max(a));
     // relative weights: a leaf too small to weigh (area / amax below ~1e-300) keeps the
     // smallest positive weight rather than none
-    let weight: Vec<f64> = area.iter().map(|&a| (a / amax).max(f64::MIN_POSITIVE)).collect();
+    let weight: Vec<f64> = collect(area.iter().map(|&a| (a / amax).max(f64::MIN_POSITIVE)), "the samples' weights")?;
     let rmax = radius.iter().fold(0.0f64, |m, &r| m.max(r));
     // class c: radii in (rmax / 2^(c+1), rmax / 2^c]
-    let class: Vec<u8> = radius
-        .iter()
-        .map(|&r| {
-            let c = (rmax / r).log2().floor();
-            if c.is_finite() && c > 0.0 {
-                c.min(255.0) as u8
-            } else {
-                0
-            }
-        })
-        .collect();
-    RestSamples { first, parent, beta, radius, weight, class }
+    let class_of = |&r: &f64| {
+        let c = (rmax / r).log2().floor();
+        if c.is_finite() && c > 0.0 {
+            c.min(255.0) as u8
+        } else {
+            0
+        }
+    };
+    let class: Vec<u8> = collect(radius.iter().map(class_of), "the samples' radius classes")?;
+    Ok(RestSamples { first, parent, beta, radius, weight, class })
 }

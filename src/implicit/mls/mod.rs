@@ -75,6 +75,10 @@ pub struct ImplicitSurface {
     srec: Vec<SampleRec>,
     srad: Vec<f64>,
     sid: Vec<u32>,
+    /// The grid rebuild's scratch: per radius class its active samples, and their positions
+    /// (room for every sample of the class, reserved at construction).
+    members: Vec<Vec<u32>>,
+    pts: Vec<Vec3>,
     /// Built on the first query with an empty neighbourhood after construction or `update`.
     background: OnceLock<Bvh>,
 }
@@ -96,7 +100,7 @@ impl std::fmt::Debug for ImplicitSurface {
             .field("largest radius", &self.radius())
             .field("triangles", &self.triangles.len())
             .field("samples", &self.parent.len())
-            .field("radius classes", &self.classes.len())
+            .field("radius classes", &self.radius_class_count())
             .finish()
     }
 }
@@ -135,8 +139,18 @@ impl ImplicitSurface {
     /// twice); [`ContactSurface::new`](crate::contact::ContactSurface::new) refuses a triangle
     /// repeated with the opposite orientation.
     ///
-    /// Panics when `radius_multiplier` or `tolerance` is not positive and finite.
+    /// Panics when `radius_multiplier` or `tolerance` is not positive and finite. Aborts
+    /// like any `Vec` when the allocator refuses; [`ImplicitSurface::try_new`] reports that.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: KernelParams) -> ImplicitSurface {
+        Self::try_new(positions, triangles, params).unwrap_or_else(|_| {
+            std::alloc::handle_alloc_error(std::alloc::Layout::array::<Vec3>(positions.len().max(1)).expect("a layout"))
+        })
+    }
+
+    /// [`ImplicitSurface::new`], with `OutOfMemory` when the samples, their grids or the
+    /// room the later updates need (reserved here, so that [`ImplicitSurface::update`]
+    /// allocates nothing) do not fit.
+    pub fn try_new(positions: &[Vec3], triangles: &[[u32; 3]], params: KernelParams) -> crate::error::Result<Self> {
         assert!(
             params.radius_multiplier > 0.0 && params.radius_multiplier.is_finite(),
             "radius_multiplier must be > 0, got {}",
@@ -148,12 +162,12 @@ impl ImplicitSurface {
             params.tolerance
         );
         let RestSamples { first, parent, beta, radius, weight, class } =
-            rest_samples(positions, triangles, params.radius_multiplier);
+            rest_samples(positions, triangles, params.radius_multiplier)?;
         let mut me = ImplicitSurface {
             params,
             kernel: Kernel::new(&params, 1.0),
             cells_per_radius: 1,
-            triangles: triangles.to_vec(),
+            triangles: crate::alloc::copy(triangles, "the surface's triangles")?,
             positions: Vec::new(),
             normals: Vec::new(),
             area2: Vec::new(),
@@ -169,10 +183,40 @@ impl ImplicitSurface {
             srec: Vec::new(),
             srad: Vec::new(),
             sid: Vec::new(),
+            members: Vec::new(),
+            pts: Vec::new(),
             background: OnceLock::new(),
         };
+        me.reserve(positions.len())?;
         me.update(positions);
-        me
+        Ok(me)
+    }
+
+    /// Room for every buffer [`ImplicitSurface::update`] fills, so that it allocates
+    /// nothing (the background search, built on demand, aside).
+    fn reserve(&mut self, vertices: usize) -> crate::error::Result<()> {
+        use crate::alloc::reserve;
+        let (nt, ns) = (self.triangles.len(), self.parent.len());
+        reserve(&mut self.positions, vertices, "the surface's positions")?;
+        reserve(&mut self.normals, nt, "the surface's normals")?;
+        reserve(&mut self.area2, nt, "the surface's areas")?;
+        reserve(&mut self.spos, ns, "the sample positions")?;
+        reserve(&mut self.active, ns, "the active samples")?;
+        reserve(&mut self.srec, ns, "the samples in grid order")?;
+        reserve(&mut self.srad, ns, "the samples in grid order")?;
+        reserve(&mut self.sid, ns, "the samples in grid order")?;
+        let nclass = self.class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+        let mut size = crate::alloc::filled(nclass, 0usize, "the radius classes")?;
+        self.class.iter().for_each(|&c| size[c as usize] += 1);
+        reserve(&mut self.members, nclass, "the radius classes")?;
+        reserve(&mut self.classes, nclass, "the radius classes")?;
+        for &n in &size {
+            self.members.push(crate::alloc::vec_with_capacity(n, "the radius classes' samples")?);
+            let mut class = Class::default();
+            class.grid.reserve(n)?;
+            self.classes.push(class);
+        }
+        reserve(&mut self.pts, size.iter().copied().max().unwrap_or(0), "the radius classes' positions")
     }
 
     /// Moves the surface (same topology, same vertex count, finite positions): recomputes
@@ -212,7 +256,9 @@ impl ImplicitSurface {
 
     fn rebuild_grid(&mut self) {
         let nclass = self.class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
-        let mut members: Vec<Vec<u32>> = vec![Vec::new(); nclass];
+        let mut members = std::mem::take(&mut self.members);
+        members.resize_with(nclass, Vec::new);
+        members.iter_mut().for_each(|m| m.clear());
         for &s in &self.active {
             members[self.class[s as usize] as usize].push(s);
         }
@@ -221,7 +267,7 @@ impl ImplicitSurface {
         self.srec.clear();
         self.srad.clear();
         self.sid.clear();
-        let mut pts = Vec::new();
+        let mut pts = std::mem::take(&mut self.pts);
         for (class, list) in classes.iter_mut().zip(&members) {
             class.rmax = list.iter().fold(0.0f64, |m, &s| m.max(self.radius[s as usize]));
             class.offset = self.srec.len();
@@ -242,9 +288,11 @@ impl ImplicitSurface {
                 self.sid.push(s as u32);
             }
         }
-        // keep only the classes with samples (fewer grids to visit per query)
-        classes.retain(|c| c.rmax > 0.0);
+        // a class without samples stays (with its grid's room, for when its samples come
+        // back); its empty grid visits nothing
         self.classes = classes;
+        self.members = members;
+        self.pts = pts;
     }
 
     /// Grid cells per class radius (default 1: a ball query scans 3 x 3 x 3 cells as 9 rows
@@ -269,7 +317,7 @@ impl ImplicitSurface {
 
     /// The number of radius classes (grids) the neighbour search visits.
     pub fn radius_class_count(&self) -> usize {
-        self.classes.len()
+        self.classes.iter().filter(|c| c.rmax > 0.0).count()
     }
 
     pub fn params(&self) -> &KernelParams {
