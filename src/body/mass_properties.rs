@@ -59,7 +59,8 @@ impl MassProperties {
 
 /// Every undirected edge is used exactly twice, once in each direction.
 fn check_closed(triangles: &[[u32; 3]]) -> Result<()> {
-    let mut directed: HashMap<(u32, u32), usize> = crate::alloc::hash_map(3 * triangles.len(), "the edge map of the closed mesh")?;
+    let mut directed: HashMap<(u32, u32), usize> =
+        crate::alloc::hash_map(3 * triangles.len(), "the edge map of the closed mesh")?;
     for (t, tri) in triangles.iter().enumerate() {
         for k in 0..3 {
             let edge = (tri[k], tri[(k + 1) % 3]);

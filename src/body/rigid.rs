@@ -168,7 +168,8 @@ impl Rigid {
         let inertia = (props.inertia + props.inertia.transpose()) * 0.5;
         let inverse = inertia.try_inverse().expect("positive definite");
         let second_moment = Mat3::identity() * (0.5 * inertia.trace()) - inertia;
-        let offsets = crate::alloc::collect(mesh.positions.iter().map(|p| p - props.center), "the rigid body's vertex offsets")?;
+        let offsets =
+            crate::alloc::collect(mesh.positions.iter().map(|p| p - props.center), "the rigid body's vertex offsets")?;
         let state = RigidState {
             center: props.center,
             rotation: UnitQuaternion::identity(),

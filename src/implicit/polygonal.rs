@@ -185,9 +185,9 @@ impl PolygonalSurface {
         for t in triangles {
             if edges.len() + 3 > edges.capacity() {
                 // the map grows past its first guess (an open mesh): fallibly, as it would
-                edges.try_reserve(edges.len()).map_err(|_| {
-                    crate::alloc::out_of_memory::<((u32, u32), u32)>("the edge map", 2 * edges.len())
-                })?;
+                edges
+                    .try_reserve(edges.len())
+                    .map_err(|_| crate::alloc::out_of_memory::<((u32, u32), u32)>("the edge map", 2 * edges.len()))?;
             }
             tri_edges.push(edge_of(t, &mut edges));
         }

@@ -225,7 +225,8 @@ impl Stepper {
         let started = Instant::now();
         self.work.chol.kernels = pool.dense_kernels();
         let Scene { bodies, contacts } = scene;
-        let snapshot = Snapshot::take(bodies, contacts);
+        // the first allocation of the step, before anything changes
+        let snapshot = Snapshot::take(bodies, contacts)?;
         for b in bodies.iter_mut().flatten() {
             b.contact_impulses.iter_mut().for_each(|r| *r = Vec3::zeros());
         }
@@ -289,8 +290,8 @@ impl Stepper {
         stats: &mut StepStats,
     ) -> Result<()> {
         let Scene { bodies, contacts } = scene;
-        let before = (span.depth < MAX_SPLIT_DEPTH).then(|| Snapshot::take(bodies, contacts));
-        self.ensure_assembly(bodies, topology);
+        let before = if span.depth < MAX_SPLIT_DEPTH { Some(Snapshot::take(bodies, contacts)?) } else { None };
+        self.ensure_assembly(bodies, topology)?;
         match Substep::run(Scene { bodies, contacts }, &mut self.work, frame, span) {
             Ok(report) => {
                 stats.newton_iterations += report.newton_iterations;
@@ -304,7 +305,7 @@ impl Stepper {
             }
             Err(failure) => {
                 stats.newton_iterations += failure.iterations();
-                if let Some(e) = failure.newton().and_then(out_of_memory) {
+                if let Some(e) = failure.newton().and_then(out_of_memory).or_else(|| failure.out_of_memory()) {
                     return Err(e); // the caller rolls the whole step back
                 }
                 if failure.interrupted() {
@@ -345,14 +346,16 @@ impl Stepper {
     }
 
     /// Rebuilds the assembly (node numbering, element stencils, matrix pattern) when the
-    /// unknowns changed; the Cholesky and solver buffers are kept.
-    fn ensure_assembly(&mut self, bodies: &[Option<Body>], topology: u64) {
+    /// unknowns changed; the Cholesky and solver buffers are kept. `OutOfMemory` (the old
+    /// assembly kept) when the node numbering or the element list does not fit.
+    fn ensure_assembly(&mut self, bodies: &[Option<Body>], topology: u64) -> Result<()> {
         if self.built_for == Some(topology) {
-            return;
+            return Ok(());
         }
-        self.work.assembly = Assembly::new(bodies);
+        self.work.assembly = Assembly::try_new(bodies)?;
         self.work.matrix = self.work.assembly.new_matrix();
         self.built_for = Some(topology);
+        Ok(())
     }
 }
 
@@ -367,27 +370,56 @@ struct Snapshot {
 }
 
 impl Snapshot {
-    fn take(bodies: &[Option<Body>], contacts: &[ContactPair]) -> Snapshot {
-        Snapshot {
-            memory: contacts.iter().map(|c| c.memory.clone()).collect(),
-            rigid: bodies.iter().map(|b| b.as_ref().and_then(|b| b.rigid()).map(|r| r.state)).collect(),
-            positions: bodies.iter().map(|b| b.as_ref().map(|b| b.positions.clone())).collect(),
-            velocities: bodies.iter().map(|b| b.as_ref().map(|b| b.velocities.clone())).collect(),
-            impulses: bodies.iter().map(|b| b.as_ref().map(|b| b.contact_impulses.clone())).collect(),
+    /// Copies of the state a step changes; `OutOfMemory` (nothing changed) when they do not
+    /// fit.
+    fn take(bodies: &[Option<Body>], contacts: &[ContactPair]) -> Result<Snapshot> {
+        use crate::alloc::{collect, copy, vec_with_capacity};
+        let mut memory = vec_with_capacity(contacts.len(), "the step's snapshot of the contact memory")?;
+        for c in contacts {
+            // the same hasher: the copy is the map, not a reshuffled one
+            let mut m = HashMap::with_hasher(c.memory.hasher().clone());
+            m.try_reserve(c.memory.len()).map_err(|_| {
+                crate::alloc::out_of_memory::<(u32, PointMemory)>(
+                    "the step's snapshot of the contact memory",
+                    c.memory.len(),
+                )
+            })?;
+            m.extend(c.memory.iter().map(|(&k, v)| (k, *v)));
+            memory.push(m);
         }
+        let per_body = |what: &str, of: fn(&Body) -> &Vec<Vec3>| -> Result<Vec<Option<Vec<Vec3>>>> {
+            let mut out = vec_with_capacity(bodies.len(), what)?;
+            for b in bodies {
+                out.push(b.as_ref().map(|b| copy(of(b), what)).transpose()?);
+            }
+            Ok(out)
+        };
+        Ok(Snapshot {
+            memory,
+            rigid: collect(
+                bodies.iter().map(|b| b.as_ref().and_then(|b| b.rigid()).map(|r| r.state)),
+                "the step's snapshot of the rigid bodies",
+            )?,
+            positions: per_body("the step's snapshot of the positions", |b| &b.positions)?,
+            velocities: per_body("the step's snapshot of the velocities", |b| &b.velocities)?,
+            impulses: per_body("the step's snapshot of the contact impulses", |b| &b.contact_impulses)?,
+        })
     }
 
-    fn restore(&self, bodies: &mut [Option<Body>], contacts: &mut [ContactPair]) {
-        for (c, m) in contacts.iter_mut().zip(&self.memory) {
-            c.memory.clone_from(m);
+    /// Puts the copies back, moving them (no allocation: a rollback cannot fail).
+    fn restore(self, bodies: &mut [Option<Body>], contacts: &mut [ContactPair]) {
+        let Snapshot { memory, rigid, positions, velocities, impulses } = self;
+        for (c, m) in contacts.iter_mut().zip(memory) {
+            c.memory = m;
         }
-        for (i, b) in bodies.iter_mut().enumerate() {
+        let copies = positions.into_iter().zip(velocities).zip(impulses).zip(rigid);
+        for (b, (((x, v), r), state)) in bodies.iter_mut().zip(copies) {
             if let Some(b) = b {
-                b.positions.clone_from(self.positions[i].as_ref().expect("same bodies"));
-                b.velocities.clone_from(self.velocities[i].as_ref().expect("same bodies"));
-                b.contact_impulses.clone_from(self.impulses[i].as_ref().expect("same bodies"));
-                if let (crate::body::BodyKind::Rigid(r), Some(state)) = (&mut b.kind, self.rigid[i]) {
-                    r.state = state;
+                b.positions = x.expect("same bodies");
+                b.velocities = v.expect("same bodies");
+                b.contact_impulses = r.expect("same bodies");
+                if let (crate::body::BodyKind::Rigid(rb), Some(state)) = (&mut b.kind, state) {
+                    rb.state = state;
                 }
             }
         }

@@ -22,25 +22,25 @@ impl Stepper {
     ) -> Result<NewtonReport> {
         self.work.chol.kernels = pool.dense_kernels();
         let Scene { bodies, contacts } = scene;
-        let snapshot = Snapshot::take(bodies, contacts);
+        let snapshot = Snapshot::take(bodies, contacts)?;
         let scale = scene_scale(bodies);
-        self.ensure_assembly(bodies, topology);
+        self.ensure_assembly(bodies, topology)?;
         let Workspace { assembly: asm, matrix, chol, newton, .. } = &mut self.work;
-        let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(bodies.len());
+        let mut config: Vec<Vec<Vec3>> = crate::alloc::vec_with_capacity(bodies.len(), "the configuration")?;
         for body in bodies.iter() {
             let Some(body) = body else {
                 config.push(Vec::new());
                 continue;
             };
-            let mut c = body.positions.clone();
+            let mut c = crate::alloc::copy(&body.positions, "the configuration")?;
             for (&v, t) in body.animated.vertices.iter().zip(&body.animated.targets) {
                 c[v as usize] = *t;
             }
             config.push(c);
         }
         let n = asm.node_count();
-        let mut x_ref = vec![0.0; 3 * n];
-        let mut force = vec![0.0; 3 * n];
+        let mut x_ref = crate::alloc::filled(3 * n, 0.0, "the rest pose's target")?;
+        let mut force = crate::alloc::filled(3 * n, 0.0, "the rest pose's forces")?;
         for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
             let body = bodies[s as usize].as_ref().expect("live body");
             let f = body.external_forces.as_ref().map_or(Vec3::zeros(), |f| f[v as usize])
@@ -55,7 +55,7 @@ impl Stepper {
             step_tolerance: settings.tolerance * scale,
             ..Default::default()
         };
-        let mut x = terms.x_ref.clone();
+        let mut x = crate::alloc::copy(&terms.x_ref, "the unknowns")?;
         let result = pool.install(|| {
             let bodies = &*bodies;
             let mut objective =

@@ -49,6 +49,17 @@ pub(super) enum SubstepFailure {
         reason: String,
         iterations: u32,
     },
+    /// A buffer of the substep could not be allocated (`ErrorKind::OutOfMemory`).
+    OutOfMemory {
+        error: crate::error::Error,
+        iterations: u32,
+    },
+}
+
+impl From<crate::error::Error> for SubstepFailure {
+    fn from(error: crate::error::Error) -> Self {
+        SubstepFailure::OutOfMemory { error, iterations: 0 }
+    }
 }
 
 impl SubstepFailure {
@@ -56,7 +67,16 @@ impl SubstepFailure {
         match self {
             SubstepFailure::Newton { iterations, .. }
             | SubstepFailure::Penetration { iterations, .. }
-            | SubstepFailure::Friction { iterations, .. } => *iterations,
+            | SubstepFailure::Friction { iterations, .. }
+            | SubstepFailure::OutOfMemory { iterations, .. } => *iterations,
+        }
+    }
+
+    /// The out-of-memory error, when it is one (splitting would not help).
+    pub(super) fn out_of_memory(&self) -> Option<crate::error::Error> {
+        match self {
+            SubstepFailure::OutOfMemory { error, .. } => Some(error.clone()),
+            _ => None,
         }
     }
 
@@ -80,6 +100,7 @@ impl SubstepFailure {
                 format!("points still penetrate by {depth:e} m after {MAX_CONTACT_PASSES} contact passes")
             }
             SubstepFailure::Friction { reason, .. } => format!("the friction problem was refused: {reason}"),
+            SubstepFailure::OutOfMemory { error, .. } => error.message().to_string(),
         }
     }
 }
@@ -129,7 +150,7 @@ impl<'a> Substep<'a> {
         frame: &'a StepFrame<'a>,
         span: Span,
     ) -> Result<SubstepReport, SubstepFailure> {
-        let mut s = Substep::new(scene, work, frame, span);
+        let mut s = Substep::new(scene, work, frame, span)?;
         s.linearise_contacts();
         s.start_point();
         let mut round = FrictionRound::Open { rounds: 0 };
@@ -140,20 +161,26 @@ impl<'a> Substep<'a> {
                 break friction;
             }
         };
-        Ok(s.commit(friction))
+        s.commit(friction)
     }
 
     /// Prescribe and inertial target: the configuration, `xhat`, damping and the force scale.
-    fn new(scene: Scene<'a>, work: &'a mut Workspace, frame: &'a StepFrame<'a>, span: Span) -> Substep<'a> {
+    /// `OutOfMemory` when its buffers of O(vertices) do not fit.
+    fn new(
+        scene: Scene<'a>,
+        work: &'a mut Workspace,
+        frame: &'a StepFrame<'a>,
+        span: Span,
+    ) -> crate::error::Result<Substep<'a>> {
         let Scene { bodies, contacts } = scene;
         let h = span.t1 - span.t0;
-        let config = prescribe(bodies, frame.start, span.t1, frame.dt);
+        let config = prescribe(bodies, frame.start, span.t1, frame.dt)?;
         let (x_ref, scales) =
-            inertial_target(bodies, &work.assembly, frame.settings.gravity, h, prescribed_speed(bodies, &config, h));
+            inertial_target(bodies, &work.assembly, frame.settings.gravity, h, prescribed_speed(bodies, &config, h))?;
         let tol_len = frame.settings.tolerance * frame.scale;
         let step_tol = newton_step_tolerance(bodies, &config, &x_ref, frame, h, tol_len);
-        let terms = step_terms(bodies, &work.assembly, h, x_ref);
-        Substep {
+        let terms = step_terms(bodies, &work.assembly, h, x_ref)?;
+        Ok(Substep {
             bodies,
             contacts,
             work,
@@ -173,7 +200,7 @@ impl<'a> Substep<'a> {
             forwarded: HashMap::new(),
             x: Vec::new(),
             report: SubstepReport::default(),
-        }
+        })
     }
 
     /// Linearise contacts at x0 (the search widened by how far each body can move in the
@@ -356,8 +383,16 @@ impl<'a> Substep<'a> {
 
     /// Commit: the contact memory (multipliers and carried friction), the impulses, and
     /// positions and velocities of every vertex.
-    fn commit(self, friction: Option<FrictionOutcome>) -> SubstepReport {
+    /// `OutOfMemory` (before anything is committed) when the impulses do not fit.
+    fn commit(self, friction: Option<FrictionOutcome>) -> Result<SubstepReport, SubstepFailure> {
         let Substep { bodies, contacts, work, h, tol_len, force_scale, set, lambda, x, config, mut report, .. } = self;
+        // impulses: the normal ones of the solve, plus friction (the tangential projection
+        // keeps the normal impulses, so friction adds tangential ones only)
+        let mut impulses: Vec<Vec<Vec3>> = crate::alloc::vec_with_capacity(bodies.len(), "the contact impulses")?;
+        for b in bodies.iter() {
+            let copy = b.as_ref().map(|b| crate::alloc::copy(&b.contact_impulses, "the contact impulses"));
+            impulses.push(copy.transpose()?.unwrap_or_default());
+        }
         let asm = &work.assembly;
         report.active_contacts =
             active_rows(&set, &x, &lambda, NEGLIGIBLE_MULTIPLIER * force_scale, tol_len).iter().filter(|&&a| a).count()
@@ -368,10 +403,6 @@ impl<'a> Substep<'a> {
         for (r, &l) in set.rows.iter().zip(&lambda) {
             contacts[r.pair as usize].memory.entry(r.point).or_default().of_mut(r.kind).multiplier = l;
         }
-        // impulses: the normal ones of the solve, plus friction (the tangential projection
-        // keeps the normal impulses, so friction adds tangential ones only)
-        let mut impulses: Vec<Vec<Vec3>> =
-            bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.contact_impulses.clone())).collect();
         contact::constraints::add_impulses(&set, contacts, &lambda, h, &mut impulses);
         if let Some(f) = &friction {
             f.commit(contacts, h, &mut impulses);
@@ -406,7 +437,7 @@ impl<'a> Substep<'a> {
             state.rotation = nalgebra::UnitQuaternion::new_normalize((turn * state.rotation).into_inner());
             rigid.write_vertices(&mut body.positions, &mut body.velocities);
         }
-        report
+        Ok(report)
     }
 
     /// Wall time since `started` into the friction stat.
@@ -418,21 +449,27 @@ impl<'a> Substep<'a> {
 /// Prescribe: the configuration buffer holds every vertex; animated ones at the position
 /// they must reach at step time `t_end` (linear from the step's start, exactly the target
 /// at `t_end = dt`).
-pub(super) fn prescribe(bodies: &[Option<Body>], start: &Snapshot, t_end: f64, dt: f64) -> Vec<Vec<Vec3>> {
-    let mut config: Vec<Vec<Vec3>> = Vec::with_capacity(bodies.len());
+/// `OutOfMemory` when it does not fit.
+pub(super) fn prescribe(
+    bodies: &[Option<Body>],
+    start: &Snapshot,
+    t_end: f64,
+    dt: f64,
+) -> crate::error::Result<Vec<Vec<Vec3>>> {
+    let mut config: Vec<Vec<Vec3>> = crate::alloc::vec_with_capacity(bodies.len(), "the configuration")?;
     for (slot, body) in bodies.iter().enumerate() {
         let Some(body) = body else {
             config.push(Vec::new());
             continue;
         };
-        let mut c = body.positions.clone();
+        let mut c = crate::alloc::copy(&body.positions, "the configuration")?;
         let step_start = start.positions(slot);
         for (&v, target) in body.animated.vertices.iter().zip(&body.animated.targets) {
             c[v as usize] = prescribed(&step_start[v as usize], target, t_end, dt);
         }
         config.push(c);
     }
-    config
+    Ok(config)
 }
 
 /// Where an animated vertex must be at time `t` of a step of length `dt` that started at
@@ -517,14 +554,15 @@ pub(super) struct ForceScales {
 
 /// The inertial target `xhat = x0 + h v0 + h^2 (g + f / m)` (3 per node, m) and the force
 /// scales of the problem; `prescribed_speed` (m/s) is the fastest animated vertex's.
+/// `OutOfMemory` when the target does not fit.
 pub(super) fn inertial_target(
     bodies: &[Option<Body>],
     asm: &Assembly,
     gravity: Vec3,
     h: f64,
     prescribed_speed: f64,
-) -> (Vec<f64>, ForceScales) {
-    let mut x_ref = vec![0.0; 3 * asm.node_count()];
+) -> crate::error::Result<(Vec<f64>, ForceScales)> {
+    let mut x_ref = crate::alloc::filled(3 * asm.node_count(), 0.0, "the inertial target")?;
     let (mut total, mut loads) = (0.0, 0.0);
     for (node, &(s, v)) in asm.dofs.vertex_of.iter().enumerate() {
         let body = bodies[s as usize].as_ref().expect("live body");
@@ -558,7 +596,7 @@ pub(super) fn inertial_target(
     let total = f64::max(total, 1e-12);
     let driven = asm.node_mass.iter().sum::<f64>() * prescribed_speed / h;
     let barrier = if loads > 0.0 { loads.max(1e-12) } else { total.max(driven) };
-    (x_ref, ForceScales { total, barrier })
+    Ok((x_ref, ForceScales { total, barrier }))
 }
 
 /// A rigid body's velocities at the start of a substep of length `h`: damped (divided by
@@ -596,13 +634,22 @@ fn rigid_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64) -> Vec<crate::sy
 }
 
 /// The backward Euler terms of the substep: `xhat`, the start positions and, when a solid
-/// is damped, the damping Hessians at the start.
-fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) -> StepTerms {
+/// is damped, the damping Hessians at the start. `OutOfMemory` when the start positions do
+/// not fit.
+fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) -> crate::error::Result<StepTerms> {
     let damped = bodies.iter().flatten().any(|b| crate::system::ElementRef::damping(b) > 0.0);
-    let x0: Vec<Vec<Vec3>> = bodies.iter().map(|b| b.as_ref().map_or(Vec::new(), |b| b.positions.clone())).collect();
+    let mut x0: Vec<Vec<Vec3>> = crate::alloc::vec_with_capacity(bodies.len(), "the start positions")?;
+    for b in bodies {
+        x0.push(
+            b.as_ref()
+                .map(|b| crate::alloc::copy(&b.positions, "the start positions"))
+                .transpose()?
+                .unwrap_or_default(),
+        );
+    }
     let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
     let rigid = rigid_terms(bodies, asm, h);
-    StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0, rigid }
+    Ok(StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0, rigid })
 }
 
 /// `beta / h` times each element's projected elastic Hessian at the start of the step.

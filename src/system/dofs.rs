@@ -36,31 +36,47 @@ impl DofMap {
     /// Numbers the free vertices of all solids and shells, slot by slot, vertex by vertex,
     /// then the rigid bodies' nodes.
     pub fn new(bodies: &[Option<Body>]) -> DofMap {
+        Self::try_new(bodies).unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<DofMap>()))
+    }
+
+    /// [`DofMap::new`], with `OutOfMemory` when the numbering does not fit.
+    pub fn try_new(bodies: &[Option<Body>]) -> crate::error::Result<DofMap> {
+        use crate::alloc::{filled, vec_with_capacity};
         let mut map = DofMap::default();
+        let free: usize = bodies
+            .iter()
+            .flatten()
+            .filter(|b| matches!(b.kind, BodyKind::Solid(_) | BodyKind::Shell(_)))
+            .map(|b| b.vertex_count() - b.animated.len())
+            .sum();
+        map.vertex_of = vec_with_capacity(free, "the node numbering")?;
+        map.node_of = vec_with_capacity(bodies.len(), "the node numbering")?;
         for (slot, body) in bodies.iter().enumerate() {
             let Some(body) = body else {
                 map.node_of.push(Vec::new());
                 continue;
             };
             let nodes = match &body.kind {
-                BodyKind::Solid(_) | BodyKind::Shell(_) => (0..body.vertex_count())
-                    .map(|v| {
+                BodyKind::Solid(_) | BodyKind::Shell(_) => {
+                    let mut nodes = vec_with_capacity(body.vertex_count(), "the node numbering")?;
+                    nodes.extend((0..body.vertex_count()).map(|v| {
                         if body.animated.is_animated(v) {
                             NO_NODE
                         } else {
                             map.vertex_of.push((slot as u32, v as u32));
                             (map.vertex_of.len() - 1) as u32
                         }
-                    })
-                    .collect(),
+                    }));
+                    nodes
+                }
                 BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => {
-                    vec![NO_NODE; body.vertex_count()]
+                    filled(body.vertex_count(), NO_NODE, "the node numbering")?
                 }
             };
             map.node_of.push(nodes);
         }
         let first = map.vertex_of.len() as u32;
-        map.rigid_of = vec![None; bodies.len()];
+        map.rigid_of = filled(bodies.len(), None, "the node numbering")?;
         for (slot, body) in bodies.iter().enumerate() {
             if let Some(BodyKind::Rigid(_)) = body.as_ref().map(|b| &b.kind) {
                 let k = map.rigid.len() as u32;
@@ -68,7 +84,7 @@ impl DofMap {
                 map.rigid.push(RigidNodes { slot: slot as u32, center: first + 2 * k, rotation: first + 2 * k + 1 });
             }
         }
-        map
+        Ok(map)
     }
 
     pub fn node_count(&self) -> usize {

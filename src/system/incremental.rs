@@ -36,8 +36,24 @@ pub struct Assembly {
 
 impl Assembly {
     pub fn new(bodies: &[Option<Body>]) -> Assembly {
-        let dofs = DofMap::new(bodies);
-        let mut elements = Vec::new();
+        Self::try_new(bodies).unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<Assembly>()))
+    }
+
+    /// [`Assembly::new`], with `OutOfMemory` when the node numbering, the element list or
+    /// the node masses do not fit (the pattern and the colouring still allocate
+    /// infallibly: docs/known-issues.md).
+    pub fn try_new(bodies: &[Option<Body>]) -> crate::error::Result<Assembly> {
+        let dofs = DofMap::try_new(bodies)?;
+        let count: usize = bodies
+            .iter()
+            .flatten()
+            .map(|b| match &b.kind {
+                BodyKind::Solid(solid) => solid.mesh.tets.len(),
+                BodyKind::Shell(shell) => shell.mesh.triangles.len() + shell.hinges.len(),
+                BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => 0,
+            })
+            .sum();
+        let mut elements = crate::alloc::vec_with_capacity(count, "the element list")?;
         for (slot, body) in bodies.iter().enumerate() {
             let Some(body) = body else { continue };
             let node_of = &dofs.node_of[slot];
@@ -65,11 +81,12 @@ impl Assembly {
             }
         }
         let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
-        let mut node_mass: Vec<f64> = dofs
-            .vertex_of
-            .iter()
-            .map(|&(s, v)| bodies[s as usize].as_ref().and_then(|b| b.vertex_mass(v as usize)).unwrap_or(0.0))
-            .collect();
+        let mut node_mass: Vec<f64> = crate::alloc::vec_with_capacity(dofs.node_count(), "the node masses")?;
+        node_mass.extend(
+            dofs.vertex_of
+                .iter()
+                .map(|&(s, v)| bodies[s as usize].as_ref().and_then(|b| b.vertex_mass(v as usize)).unwrap_or(0.0)),
+        );
         // a rigid body: its mass on the centre's node; the rotation's inertia is its RigidTerm
         for r in &dofs.rigid {
             let m = bodies[r.slot as usize].as_ref().and_then(|b| b.rigid()).map_or(0.0, |b| b.mass);
@@ -85,7 +102,7 @@ impl Assembly {
             extra_stencils: Vec::new(),
         };
         asm.build_layout();
-        asm
+        Ok(asm)
     }
 
     /// Adds coupling stencils beyond the elements' (contact constraints couple a point's
