@@ -924,8 +924,10 @@ ScStatus sc_implicit_surface_potential(const struct ScImplicitSurface *surface,
  *
  * `out_size` is required; `*out_size` gets the size in bytes. With `out_bytes` NULL only
  * `*out_size` is written (`capacity` is ignored). Otherwise `capacity` (bytes) below the
- * size is SC_ERROR_INVALID_ARGUMENT and the message says the size needed. On failure
- * `*out_size` is 0 and `out_bytes` is not written.
+ * size is SC_ERROR_INVALID_ARGUMENT and the message says the size needed. No buffer of
+ * the state's size is allocated (the size is computed, the state written in place); only
+ * room to order the largest contact memory, SC_ERROR_OUT_OF_MEMORY when that does not fit.
+ * On failure `*out_size` is 0 and `out_bytes` is not written.
  *
  * # Safety
  * `world` is NULL or a live world; `out_bytes` is NULL or valid for writing `capacity`

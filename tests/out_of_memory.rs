@@ -263,61 +263,69 @@ fn a_step_whose_factor_does_not_fit_fails_with_a_status_and_changes_nothing() {
     assert_eq!(code, 0, "step of a 24576-tet solid");
 }
 
-/// The exit code of a sweep child whose call succeeded (and whose result checked out).
+/// The exit code of a sweep point whose call succeeded (and whose result checked out).
 const SUCCEEDED: i32 = 10;
 
-/// The address space (bytes) `call` maps at its peak beyond what is mapped when it starts,
-/// run in a forked child (whose peak starts at what it inherits, so the parent's history does
-/// not count). Build what the call needs before: the child shares it.
-fn peak_of(name: &str, call: impl FnOnce()) -> u64 {
-    let mut fds = [0; 2];
-    assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
-    let code = in_child(name, || {
-        let start = mapped_bytes();
-        call();
-        let status = std::fs::read_to_string("/proc/self/status").expect("procfs");
-        let line = status.lines().find(|l| l.starts_with("VmPeak:")).expect("VmPeak");
-        let kb: u64 = line.split_whitespace().nth(1).and_then(|v| v.parse().ok()).expect("VmPeak in kB");
-        let grew = (kb * 1024).saturating_sub(start);
-        let written = unsafe { libc::write(fds[1], grew.to_le_bytes().as_ptr().cast(), 8) };
-        if written == 8 {
-            0
-        } else {
-            1
-        }
-    });
-    assert_eq!(code, 0, "{name}: measuring the peak");
-    let mut bytes = [0u8; 8];
-    assert_eq!(unsafe { libc::read(fds[0], bytes.as_mut_ptr().cast(), 8) }, 8);
-    unsafe {
-        libc::close(fds[0]);
-        libc::close(fds[1]);
-    }
-    u64::from_le_bytes(bytes)
-}
+/// Makes [`sweep_point`] run one point of a sweep: `"CASE HEADROOM"`.
+const SWEEP_POINT: &str = "SC_OOM_SWEEP_POINT";
 
-/// Runs `attempt(headroom)` in a forked child under each address-space headroom
-/// `peak x fraction`: the child returns 0 when the call was refused with out-of-memory and
-/// everything checked held (the world unchanged, and it steps like its twin), `SUCCEEDED`
-/// when the call fitted (and its result checked out), else the code of what broke. A child
-/// that aborts fails the test (SIGABRT).
-fn sweep(name: &str, peak: u64, fractions: &[f64], mut attempt: impl FnMut(u64) -> i32) {
+/// Runs sweep `case` at each headroom `scale x fraction`, each point in a fresh process of
+/// this test binary ([`sweep_point`]): a clean heap, one malloc arena and a fixed mmap
+/// threshold of 128 KiB (glibc's `MALLOC_ARENA_MAX`, `MALLOC_MMAP_THRESHOLD_`), so every
+/// large buffer is a new mapping that counts against the limit, whatever this process ran
+/// before (a forked child would inherit its free heap, where a buffer needs no new address
+/// space). A point returns 0 when the call was refused with out-of-memory and everything
+/// checked held (the world unchanged, and it steps like its twin), `SUCCEEDED` when the
+/// call fitted (and its result checked out), else the code of what broke. A point that
+/// aborts fails the test (SIGABRT); so does a smallest headroom that is not refused.
+fn sweep(case: &str, scale: u64, fractions: &[f64]) {
+    use std::os::unix::process::ExitStatusExt;
+    let exe = std::env::current_exe().expect("the test binary");
     let mut codes = Vec::new();
     for &f in fractions {
-        let headroom = (peak as f64 * f) as u64;
-        let code = in_child(&format!("{name}, headroom {headroom} bytes"), || attempt(headroom));
+        let headroom = (scale as f64 * f) as u64;
+        let out = std::process::Command::new(&exe)
+            .args(["sweep_point", "--exact", "--ignored", "--test-threads=1", "--nocapture"])
+            .env(SWEEP_POINT, format!("{case} {headroom}"))
+            .env("MALLOC_ARENA_MAX", "1")
+            .env("MALLOC_MMAP_THRESHOLD_", "131072")
+            .output()
+            .expect("the test binary runs");
+        let log = String::from_utf8_lossy(&out.stderr);
+        let Some(code) = out.status.code() else {
+            panic!(
+                "{case}, headroom {headroom}: died of signal {:?} (6 = SIGABRT: an allocation aborted)\n{log}",
+                out.status.signal()
+            );
+        };
+        assert!(code == 0 || code == SUCCEEDED, "{case}, headroom {headroom}: exit code {code}\n{log}");
+        if let Some(line) = log.lines().find(|l| l.starts_with("refused")) {
+            eprintln!("{case}, headroom {headroom}: {line}");
+        }
         codes.push((headroom, code));
     }
-    eprintln!("{name}: peak {peak} bytes; (headroom, exit code): {codes:?}");
-    assert!(codes.iter().all(|&(_, c)| c == 0 || c == SUCCEEDED), "{name}: (headroom, exit code) {codes:?}");
-    // Which headrooms are refused depends on the free heap the child inherits: glibc keeps
-    // freed memory of earlier tests (and of other threads' arenas, within their 64 MiB
-    // reservations) mapped, and an allocation that fits there needs no new address space.
-    // Run alone (`cargo test --release --test out_of_memory NAME -- --nocapture`) the
-    // smallest headrooms are refused; the codes are printed either way.
-    if codes[0].1 != 0 {
-        eprintln!("{name}: the smallest headroom fitted in the inherited free heap: {codes:?}");
-    }
+    eprintln!("{case}: (headroom, exit code) {codes:?}");
+    assert_eq!(codes[0].1, 0, "{case}: the smallest headroom must be refused: {codes:?}");
+}
+
+/// One point of a sweep (see [`sweep`]); nothing without `SC_OOM_SWEEP_POINT`.
+#[test]
+#[ignore = "one point of a sweep, run by the sweeps in a fresh process"]
+fn sweep_point() {
+    let Ok(spec) = std::env::var(SWEEP_POINT) else { return };
+    let (case, headroom) = spec.split_once(' ').expect("CASE HEADROOM");
+    let headroom: u64 = headroom.parse().expect("a headroom in bytes");
+    let code = unsafe {
+        match case {
+            "add_contact" => add_contact_point(headroom),
+            "step" => step_point(headroom),
+            "first_step" => first_step_point(headroom),
+            "shell" => shell_point(headroom),
+            "rigid" => rigid_point(headroom),
+            _ => 98,
+        }
+    };
+    std::process::exit(code);
 }
 
 /// Every body's positions and velocities through the C API, bitwise (`ids`: the bodies).
@@ -335,9 +343,9 @@ unsafe fn motion_c(w: *const ScWorld, ids: &[ScBodyId]) -> Vec<u32> {
     bits
 }
 
-/// After a refused call (`status`, under the limit still): the status and message, the
-/// limit lifted, the world bitwise as `before` (its saved state), and one step giving
-/// `expected`. Exit codes as [`expect_out_of_memory`]'s.
+/// After a call (`status`, under the limit still): lifts the limit; when refused, checks
+/// the status and message, the world bitwise as `before` (its saved state), and one step
+/// giving `expected`. Exit codes as [`expect_out_of_memory`]'s (6: the step differs).
 unsafe fn refused_and_unchanged(
     w: *mut ScWorld,
     status: ScStatus,
@@ -379,144 +387,200 @@ unsafe fn big_ground(w: *mut ScWorld, n: usize) -> ScBodyId {
     id
 }
 
-/// The ids of the bodies of a [`scene`] plus one more.
-unsafe fn scene_ids(w: *const ScWorld, block: ScBodyId, extra: ScBodyId) -> Vec<ScBodyId> {
+/// The ground and box of a [`scene`] (the ground is the body made just before the box).
+unsafe fn scene_ids(w: *const ScWorld, block: ScBodyId) -> Vec<ScBodyId> {
     let ground = ScBodyId { index: 0, generation: block.generation - 1 };
     assert_eq!(sc_body_is_valid(w, ground), 1, "the scene's ground is the body before its box");
-    vec![ground, block, extra]
+    vec![ground, block]
 }
 
-/// `sc_world_add_contact` with a 320k-triangle surface (samples, grids, BVHs, the polygonal
-/// guard: about 0.2 GB) under headrooms below and above what it maps: refused with
+/// The triangles of the kinematic ground in the add_contact sweep.
+const CONTACT_CELLS: usize = 300;
+
+/// `sc_world_add_contact` with a big ground as the surface under `headroom`: refused, or
+/// added and stepping like a twin that added it unlimited.
+unsafe fn add_contact_point(headroom: u64) -> i32 {
+    let def = sc_default_contact_def();
+    let (w, block) = scene();
+    let big = big_ground(w, CONTACT_CELLS);
+    let mut ids = scene_ids(w, block);
+    ids.push(big);
+    // the twins: one steps without the pair, one with it
+    let (without, b1) = scene();
+    let g1 = big_ground(without, CONTACT_CELLS);
+    assert_eq!(sc_world_step(without, 0.01), SC_OK);
+    let expected_without = motion_c(without, &[scene_ids(without, b1), vec![g1]].concat());
+    sc_world_destroy(without);
+    let (with, b2) = scene();
+    let g2 = big_ground(with, CONTACT_CELLS);
+    assert_eq!(sc_world_add_contact(with, g2, b2, &def), SC_OK);
+    assert_eq!(sc_world_step(with, 0.01), SC_OK);
+    let expected_with = motion_c(with, &[scene_ids(with, b2), vec![g2]].concat());
+    sc_world_destroy(with);
+    let before = saved(w);
+    limit_address_space(headroom);
+    let status = sc_world_add_contact(w, big, block, &def);
+    if status == SC_OK {
+        unlimit_address_space();
+        let stepped = sc_world_step(w, 0.01) == SC_OK;
+        return if stepped && motion_c(w, &ids) == expected_with { SUCCEEDED } else { 7 };
+    }
+    refused_and_unchanged(w, status, &before, &ids, &expected_without)
+}
+
+/// `sc_world_add_contact` with a 180k-triangle surface (samples, grids, BVHs, the polygonal
+/// guard: about 70 MB) under headrooms below and above what it needs: refused with
 /// `SC_ERROR_OUT_OF_MEMORY`, the world bitwise unchanged and stepping like a twin that never
 /// tried; or added, stepping like a twin that added it unlimited.
 #[test]
 fn a_contact_surface_that_does_not_fit_is_refused_and_changes_nothing() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    unsafe {
-        let cells = 400;
-        let def = sc_default_contact_def();
-        let (w, block) = scene();
-        let big = big_ground(w, cells);
-        let ids = scene_ids(w, block, big);
-        // the twins: one steps without the pair, one with it
-        let (without, b1) = scene();
-        let g1 = big_ground(without, cells);
-        assert_eq!(sc_world_step(without, 0.01), SC_OK);
-        let expected_without = motion_c(without, &scene_ids(without, b1, g1));
-        let (with, b2) = scene();
-        let g2 = big_ground(with, cells);
-        assert_eq!(sc_world_add_contact(with, g2, b2, &def), SC_OK);
-        assert_eq!(sc_world_step(with, 0.01), SC_OK);
-        let expected_with = motion_c(with, &scene_ids(with, b2, g2));
-        for t in [without, with] {
-            sc_world_destroy(t);
-        }
-        let before = saved(w);
-        let peak = peak_of("add_contact's peak", || {
-            assert_eq!(sc_world_add_contact(w, big, block, &def), SC_OK);
-        });
-        // about 400 bytes a triangle (samples, grids, BVHs, the guard's edges and normals)
-        let peak = peak.max(400 * 320_000);
-        sweep("add_contact, 320k triangles", peak, &[0.05, 0.1, 0.15, 0.2, 0.3, 0.6, 1.5], |headroom| {
-            limit_address_space(headroom);
-            let status = sc_world_add_contact(w, big, block, &def);
-            if status == SC_OK {
-                unlimit_address_space();
-                let stepped = sc_world_step(w, 0.01) == SC_OK;
-                return if stepped && motion_c(w, &ids) == expected_with { SUCCEEDED } else { 7 };
-            }
-            refused_and_unchanged(w, status, &before, &ids, &expected_without)
-        });
-        sc_world_destroy(w);
+    // about 400 bytes a triangle
+    sweep("add_contact", 400 * 2 * (CONTACT_CELLS * CONTACT_CELLS) as u64, &[0.02, 0.1, 0.25, 2.0]);
+}
+
+/// The cells of the kinematic ground in the step sweep (361k vertices).
+const STEP_CELLS: usize = 600;
+
+/// One step of a world holding a big kinematic mesh under `headroom`: refused, the world
+/// unchanged, the next step (limit lifted) bitwise the twin's; or it fits and is the twin's.
+unsafe fn step_point(headroom: u64) -> i32 {
+    let (w, block) = scene();
+    let big = big_ground(w, STEP_CELLS);
+    let mut ids = scene_ids(w, block);
+    ids.push(big);
+    let (twin, b1) = scene();
+    let g1 = big_ground(twin, STEP_CELLS);
+    assert_eq!(sc_world_step(twin, 0.01), SC_OK);
+    let expected = motion_c(twin, &[scene_ids(twin, b1), vec![g1]].concat());
+    sc_world_destroy(twin);
+    let before = saved(w);
+    limit_address_space(headroom);
+    let status = sc_world_step(w, 0.01);
+    if status == SC_OK {
+        unlimit_address_space();
+        return if motion_c(w, &ids) == expected { SUCCEEDED } else { 7 };
     }
+    refused_and_unchanged(w, status, &before, &ids, &expected)
 }
 
 /// A step whose per-step buffers (snapshot for rollback, configuration, start positions,
-/// impulses, the assembly's node numbering) do not fit, in a world holding a 1.2M-vertex
+/// impulses, the assembly's node numbering) do not fit, in a world holding a 361k-vertex
 /// kinematic mesh: refused with the world bitwise unchanged, then with the limit lifted the
 /// step gives bitwise the twin's; or it fits and gives the twin's.
 #[test]
 fn a_step_whose_buffers_do_not_fit_fails_with_a_status_and_changes_nothing() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    unsafe {
-        // 1.2M vertices: the step's copies (about 0.2 GB) exceed the free room a heap arena
-        // inherited from earlier tests may hold (up to its 64 MiB reservation), so the
-        // smallest headroom is refused whatever ran before
-        let cells = 1100;
-        let (w, block) = scene();
-        let big = big_ground(w, cells);
-        let ids = scene_ids(w, block, big);
-        let (twin, b1) = scene();
-        let g1 = big_ground(twin, cells);
-        assert_eq!(sc_world_step(twin, 0.01), SC_OK);
-        let expected = motion_c(twin, &scene_ids(twin, b1, g1));
-        sc_world_destroy(twin);
-        let before = saved(w);
-        let peak = peak_of("the step's peak", || {
-            assert_eq!(sc_world_step(w, 0.01), SC_OK);
-        });
-        // the snapshot alone is 3 copies of 361k x 24 bytes (what the child maps anew also
-        // depends on the free heap it inherits: the larger of the two sets the scale)
-        let peak = peak.max(3 * 24 * 1_212_201);
-        sweep("step, 1.2M kinematic vertices", peak, &[0.005, 0.01, 0.02, 0.04, 0.08, 0.15, 0.3, 1.5], |headroom| {
-            limit_address_space(headroom);
-            let status = sc_world_step(w, 0.01);
-            if status == SC_OK {
-                unlimit_address_space();
-                return if motion_c(w, &ids) == expected { SUCCEEDED } else { 7 };
-            }
-            refused_and_unchanged(w, status, &before, &ids, &expected)
-        });
-        sc_world_destroy(w);
-    }
+    // the snapshot alone is 3 copies of 24 bytes a vertex
+    let vertices = ((STEP_CELLS + 1) * (STEP_CELLS + 1)) as u64;
+    sweep("step", 3 * 24 * vertices, &[0.01, 0.1, 0.4, 10.0]);
 }
 
-/// The first step of the 24576-tet hanging box, which builds the assembly (element
-/// stencils, the matrix pattern and values) and the solver's vectors before the factor, at
-/// headrooms below the factor test's: refused with the world unchanged, or it fits; either
-/// way the next step (limit lifted) is bitwise the twin's.
-#[test]
-fn a_first_step_whose_assembly_does_not_fit_fails_with_a_status_and_changes_nothing() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+/// The first step of the 24576-tet hanging box under `headroom`: refused (the world
+/// unchanged, the next step the twin's) or the twin's.
+unsafe fn first_step_point(headroom: u64) -> i32 {
     let mut twin = hanging_box();
     twin.step(0.01).unwrap();
     let expected = motion(&twin);
+    drop(twin);
     let mut w = hanging_box();
-    // the factor dominates the first step
-    let peak = peak_of("the first step's peak", || w.step(0.01).unwrap()).max(twin.factor_bytes() as u64);
-    sweep("first step, 24576 tets", peak, &[0.01, 0.03, 0.1, 0.2, 0.3, 0.45], |headroom| {
-        let before = w.save_state();
-        limit_address_space(headroom);
-        let result = w.step(0.01);
-        unlimit_address_space();
-        match result {
-            Ok(()) => {
-                if motion(&w) == expected {
-                    SUCCEEDED
-                } else {
-                    7
-                }
+    let before = w.save_state();
+    limit_address_space(headroom);
+    let result = w.step(0.01);
+    unlimit_address_space();
+    match result {
+        Ok(()) if motion(&w) == expected => SUCCEEDED,
+        Ok(()) => 7,
+        // the factor's message has its size only when the solver says it (what it is, always)
+        Err(e)
+            if e.kind == ErrorKind::OutOfMemory
+                && (e.message().contains("bytes") || e.message().contains("factor")) =>
+        {
+            eprintln!("refused: {}", e.message());
+            if w.save_state() != before {
+                return 3;
             }
-            Err(e) if e.kind == ErrorKind::OutOfMemory && e.message().contains("bytes") => {
-                eprintln!("headroom {headroom}: {}", e.message());
-                if w.save_state() != before {
-                    return 3;
-                }
-                if w.step(0.01).is_err() {
-                    return 4;
-                }
-                if motion(&w) != expected {
-                    return 6;
-                }
-                0
+            if w.step(0.01).is_err() {
+                return 4;
             }
-            Err(e) => {
-                eprintln!("{e:?}");
-                1
+            if motion(&w) != expected {
+                return 6;
             }
+            0
         }
-    });
+        Err(e) => {
+            eprintln!("{e:?}");
+            1
+        }
+    }
+}
+
+/// The first step of the 24576-tet hanging box, which builds the assembly (node
+/// numbering, element list, the matrix pattern and values) and the solver's vectors before
+/// the factor (66 MB), at headrooms from 1% of the factor up: refused with the world
+/// unchanged, or it fits; either way the next step (limit lifted) is bitwise the twin's.
+#[test]
+fn a_first_step_whose_assembly_does_not_fit_fails_with_a_status_and_changes_nothing() {
+    sweep("first_step", 64 << 20, &[0.002, 0.02, 0.2, 0.45]);
+}
+
+/// The cells of the shell in the shell sweep (980k triangles).
+const SHELL_CELLS: usize = 700;
+
+/// A big shell (or, `rigid`, a closed icosphere of 328k triangles, its mass properties from
+/// the density) added under `headroom`: refused, the world unchanged and stepping like its
+/// twin; or added.
+unsafe fn body_point(headroom: u64, rigid: bool) -> i32 {
+    let (w, block) = scene();
+    let (twin, b1) = scene();
+    assert_eq!(sc_world_step(twin, 0.01), SC_OK);
+    let expected = motion_c(twin, &scene_ids(twin, b1));
+    sc_world_destroy(twin);
+    let ids = scene_ids(w, block);
+    let before = saved(w);
+    let (p, t) = if rigid {
+        smoothcontact::mesh::generate::icosphere(Vec3::new(0.0, -2.0, 0.0), 0.3, 7)
+    } else {
+        ground_grid(0.0, 0.0, 0.5, -1.0, SHELL_CELLS)
+    };
+    let (p, t) = (floats(&p), indices(&t));
+    let (shell, rigid_def) = (sc_default_shell_def(), sc_default_rigid_def());
+    let mut id = ScBodyId::default();
+    limit_address_space(headroom);
+    let status = if rigid {
+        sc_world_add_rigid(w, &rigid_def, p.as_ptr(), p.len() / 3, t.as_ptr(), t.len() / 3, &mut id)
+    } else {
+        sc_world_add_shell(w, &shell, p.as_ptr(), p.len() / 3, t.as_ptr(), t.len() / 3, &mut id)
+    };
+    if status == SC_OK {
+        unlimit_address_space();
+        return if sc_body_is_valid(w, id) == 1 { SUCCEEDED } else { 7 };
+    }
+    refused_and_unchanged(w, status, &before, &ids, &expected)
+}
+
+unsafe fn shell_point(headroom: u64) -> i32 {
+    body_point(headroom, false)
+}
+
+unsafe fn rigid_point(headroom: u64) -> i32 {
+    body_point(headroom, true)
+}
+
+/// A 980k-triangle shell (edge map, membranes, hinges, masses, copies, per-vertex arrays)
+/// under headrooms below and above what it needs: refused with the world unchanged and
+/// stepping like its twin, or added.
+#[test]
+fn a_shell_that_does_not_fit_is_refused_and_changes_nothing() {
+    // about 200 bytes a triangle
+    sweep("shell", 200 * 2 * (SHELL_CELLS * SHELL_CELLS) as u64, &[0.02, 0.2, 0.5, 2.0]);
+}
+
+/// A closed 328k-triangle rigid body (its edge map, mass properties, offsets, copies and
+/// per-vertex arrays) under headrooms below and above what it needs: refused with the world
+/// unchanged and stepping like its twin, or added.
+#[test]
+fn a_rigid_body_that_does_not_fit_is_refused_and_changes_nothing() {
+    // about 100 bytes a triangle
+    sweep("rigid", 100 * 327_680, &[0.02, 0.2, 0.5, 2.0]);
 }
 
 /// `sc_world_save_state` of a world holding 361k vertices (a 35 MB state) under a 4 MiB
@@ -578,11 +642,9 @@ fn saving_a_big_state_under_a_limit_writes_it_or_refuses_with_a_status() {
 }
 
 /// Shells and rigid bodies with counts that do not fit: `vertex_count` = UINT32_MAX and
-/// `triangle_count` = 2^31 (the input copies), a point-sampled rigid body of 2^24 points
-/// (its copy fits, its vertex offsets do not), and a 980k-triangle shell and a 328k-triangle
-/// closed rigid mesh under headrooms below and above what they map (the edge maps, membranes,
-/// hinges, masses, mass properties, offsets and per-vertex arrays). Each refused call leaves
-/// the world bitwise unchanged and stepping.
+/// `triangle_count` = 2^31 (the input copies), and a point-sampled rigid body of 2^24
+/// points (its copy fits, its vertex offsets do not). Each refused call leaves the world
+/// bitwise unchanged and stepping. (Large valid meshes: the shell and rigid sweeps.)
 #[test]
 fn shells_and_rigid_bodies_that_do_not_fit_fail_with_a_status_and_change_nothing() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -631,60 +693,5 @@ fn shells_and_rigid_bodies_that_do_not_fit_fail_with_a_status_and_change_nothing
             )
         });
         assert_eq!(code, 0, "point-sampled rigid, 2^24 points");
-
-        let (w, block) = scene();
-        let (twin, b1) = scene();
-        assert_eq!(sc_world_step(twin, 0.01), SC_OK);
-        let twin_ground = ScBodyId { index: 0, generation: b1.generation - 1 };
-        let expected = motion_c(twin, &[twin_ground, b1]);
-        sc_world_destroy(twin);
-        let ids = [ScBodyId { index: 0, generation: block.generation - 1 }, block];
-        let before = saved(w);
-        // a 700 x 700-cell sheet, 1 m below the scene
-        let (sp, st) = ground_grid(0.0, 0.0, 0.5, -1.0, 700);
-        let (sp, st) = (floats(&sp), indices(&st));
-        let add_shell = |out: *mut ScBodyId| {
-            sc_world_add_shell(w, &shell, sp.as_ptr(), sp.len() / 3, st.as_ptr(), st.len() / 3, out)
-        };
-        let peak = peak_of("add_shell's peak", || {
-            let mut id = ScBodyId::default();
-            assert_eq!(add_shell(&mut id), SC_OK);
-        });
-        // about 200 bytes a triangle (edge map, membranes, copies, per-vertex arrays)
-        let peak = peak.max(200 * 980_000);
-        sweep("shell, 980k triangles", peak, &[0.05, 0.25, 0.5, 0.75, 1.5], |headroom| {
-            let mut id = ScBodyId::default();
-            limit_address_space(headroom);
-            let status = add_shell(&mut id);
-            if status == SC_OK {
-                unlimit_address_space();
-                return if sc_body_is_valid(w, id) == 1 { SUCCEEDED } else { 7 };
-            }
-            refused_and_unchanged(w, status, &before, &ids, &expected)
-        });
-        // a closed icosphere of 328k triangles: its mass properties from the density
-        rigid.mass = 0.0;
-        let (rp, rt) = smoothcontact::mesh::generate::icosphere(Vec3::new(0.0, -2.0, 0.0), 0.3, 7);
-        let (rp, rt) = (floats(&rp), indices(&rt));
-        let add_rigid = |out: *mut ScBodyId| {
-            sc_world_add_rigid(w, &rigid, rp.as_ptr(), rp.len() / 3, rt.as_ptr(), rt.len() / 3, out)
-        };
-        let peak = peak_of("add_rigid's peak", || {
-            let mut id = ScBodyId::default();
-            assert_eq!(add_rigid(&mut id), SC_OK);
-        });
-        // about 100 bytes a triangle (edge map, copies, offsets, per-vertex arrays)
-        let peak = peak.max(100 * 327_680);
-        sweep("rigid, 328k triangles", peak, &[0.05, 0.25, 0.5, 0.75, 1.5], |headroom| {
-            let mut id = ScBodyId::default();
-            limit_address_space(headroom);
-            let status = add_rigid(&mut id);
-            if status == SC_OK {
-                unlimit_address_space();
-                return if sc_body_is_valid(w, id) == 1 { SUCCEEDED } else { 7 };
-            }
-            refused_and_unchanged(w, status, &before, &ids, &expected)
-        });
-        sc_world_destroy(w);
     }
 }

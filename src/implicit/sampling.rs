@@ -41,15 +41,15 @@ pub fn base_radius(positions: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
     r
 }
 
+/// Per triangle, the earlier triangle it repeats; and the first pair in opposite orders.
+pub type Duplicates = (Vec<Option<u32>>, Option<(u32, u32)>);
+
 /// For each triangle of positive area: whether it repeats an earlier one with the same
 /// vertex set and the same cyclic order (`Some(earlier)`); and the first pair of triangles of
 /// positive area with the same vertex set in opposite orders, if any. (A zero-area triangle
 /// has no orientation and carries no sample: it is never a duplicate.)
 /// `OutOfMemory` when its map and list do not fit.
-pub fn duplicate_triangles(
-    positions: &[Vec3],
-    triangles: &[[u32; 3]],
-) -> Result<(Vec<Option<u32>>, Option<(u32, u32)>)> {
+pub fn duplicate_triangles(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<Duplicates> {
     let mut seen = crate::alloc::hash_map::<[u32; 3], u32>(triangles.len(), "the duplicate-triangle map")?;
     let mut dup = filled(triangles.len(), None, "the duplicate-triangle list")?;
     let mut opposite = None;
