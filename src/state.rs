@@ -312,7 +312,8 @@ impl<'a> Reader<'a> {
     }
     /// `n` points, each finite (`what` names them in the message).
     fn points(&mut self, n: usize, what: &str) -> Result<Vec<Vec3>> {
-        let mut out = Vec::with_capacity(n.min(self.bytes.len() / 24));
+        // at most what the buffer can hold (a corrupted count fails at its end, not here)
+        let mut out = crate::alloc::vec_with_capacity(n.min(self.bytes.len() / 24), "the restored state")?;
         for i in 0..n {
             let v = self.vec3()?;
             if !v.iter().all(|c| c.is_finite()) {
@@ -429,7 +430,7 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
         seconds: r.f64()?,
         friction_seconds: r.f64()?,
     };
-    let mut bodies = Vec::new();
+    let mut bodies = crate::alloc::vec_with_capacity(world.bodies.len(), "the restored state")?;
     for (slot, b) in world.bodies.iter().enumerate() {
         let Some(b) = b else { continue };
         let n = b.vertex_count();
@@ -445,10 +446,16 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
         if count > n {
             return Err(corrupted(format!("body slot {slot}: {count} animated vertices of {n}")));
         }
-        let indices: Vec<u32> = (0..count).map(|_| r.u32()).collect::<Result<_>>()?;
+        let mut indices: Vec<u32> = crate::alloc::vec_with_capacity(count, "the restored animated list")?;
+        for _ in 0..count {
+            indices.push(r.u32()?);
+        }
         let targets = r.points(count, &format!("body slot {slot} animated targets"))?;
         let mut animated = Animated::from_list(&indices, &positions)
-            .map_err(|e| corrupted(format!("body slot {slot} animated list: {}", e.message())))?;
+            .map_err(|e| match e.kind {
+                crate::error::ErrorKind::OutOfMemory => e,
+                _ => corrupted(format!("body slot {slot} animated list: {}", e.message())),
+            })?;
         if b.is_kinematic() && !(count == n && indices.iter().enumerate().all(|(k, &v)| v as usize == k)) {
             return Err(corrupted(format!("body slot {slot} is kinematic but its animated list is not every vertex")));
         }
@@ -471,11 +478,11 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
         };
         bodies.push(BodyState { slot, positions, velocities, impulses, forces, animated, rigid });
     }
-    let mut memory = Vec::with_capacity(world.contacts.len());
+    let mut memory = crate::alloc::vec_with_capacity(world.contacts.len(), "the restored state")?;
     for (i, c) in world.contacts.iter().enumerate() {
         let count = r.u32()? as usize;
         let n = world.bodies[c.point_body.index as usize].as_ref().map_or(0, |b| b.vertex_count());
-        let mut m = HashMap::with_capacity(count.min(n));
+        let mut m: HashMap<u32, PointMemory> = crate::alloc::hash_map(count.min(n), "the restored contact memory")?;
         let mut last: Option<u32> = None;
         for _ in 0..count {
             let point = r.u32()?;

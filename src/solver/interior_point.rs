@@ -152,6 +152,17 @@ pub struct InteriorPointWorkspace {
     w: Vec<f64>,
 }
 
+impl InteriorPointWorkspace {
+    /// Room for the solve's vectors over up to `n` unknowns, fallibly (the per-constraint
+    /// ones grow with the contact rows, infallibly: docs/known-issues.md).
+    pub fn reserve(&mut self, n: usize) -> crate::error::Result<()> {
+        for v in [&mut self.g, &mut self.dx, &mut self.trial] {
+            crate::alloc::reserve(v, n, "the interior-point solve's vectors")?;
+        }
+        Ok(())
+    }
+}
+
 /// The constraints of a minimisation with their multipliers.
 pub struct Constraints<'a> {
     pub linear: &'a LinearConstraints,

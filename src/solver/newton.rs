@@ -131,6 +131,17 @@ pub struct NewtonWorkspace {
     trial: Vec<f64>,
 }
 
+impl NewtonWorkspace {
+    /// Room for the solve's vectors of up to `n` unknowns, fallibly: a solve of that size
+    /// then allocates none of them.
+    pub fn reserve(&mut self, n: usize) -> crate::error::Result<()> {
+        for v in [&mut self.g, &mut self.dx, &mut self.trial] {
+            crate::alloc::reserve(v, n, "the Newton solve's vectors")?;
+        }
+        Ok(())
+    }
+}
+
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, a| m.max(a.abs()))
 }

@@ -69,9 +69,17 @@ pub struct BlockSparseMatrix {
 
 impl BlockSparseMatrix {
     pub fn new(pattern: BlockPattern) -> BlockSparseMatrix {
+        Self::try_new(pattern)
+            .unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<BlockSparseMatrix>()))
+    }
+
+    /// [`BlockSparseMatrix::new`], with `OutOfMemory` when its arrays do not fit.
+    pub fn try_new(pattern: BlockPattern) -> crate::error::Result<BlockSparseMatrix> {
         let n = pattern.node_count();
-        let mut col_ptr = Vec::with_capacity(3 * n + 1);
-        let mut row_idx = Vec::new();
+        // 9 scalars per off-diagonal block, 6 per diagonal one (its upper triangle)
+        let entries = 9 * (pattern.block_rows.len() - n) + 6 * n;
+        let mut col_ptr = crate::alloc::vec_with_capacity(3 * n + 1, "the Newton matrix's columns")?;
+        let mut row_idx = crate::alloc::vec_with_capacity(entries, "the Newton matrix's rows")?;
         col_ptr.push(0u32);
         for j in 0..n {
             let rows = &pattern.block_rows[pattern.block_col_ptr[j] as usize..pattern.block_col_ptr[j + 1] as usize];
@@ -85,8 +93,8 @@ impl BlockSparseMatrix {
                 col_ptr.push(row_idx.len() as u32);
             }
         }
-        let values = vec![0.0; row_idx.len()];
-        BlockSparseMatrix { pattern, col_ptr, row_idx, values }
+        let values = crate::alloc::filled(row_idx.len(), 0.0, "the Newton matrix's values")?;
+        Ok(BlockSparseMatrix { pattern, col_ptr, row_idx, values })
     }
 
     /// Scalar dimension (3 per node).

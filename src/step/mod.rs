@@ -346,14 +346,19 @@ impl Stepper {
     }
 
     /// Rebuilds the assembly (node numbering, element stencils, matrix pattern) when the
-    /// unknowns changed; the Cholesky and solver buffers are kept. `OutOfMemory` (the old
-    /// assembly kept) when the node numbering or the element list does not fit.
+    /// unknowns changed; the Cholesky and solver buffers are kept. `OutOfMemory` (rebuilt
+    /// again next time) when the node numbering, the element list, the matrix or the
+    /// solvers' vectors do not fit.
     fn ensure_assembly(&mut self, bodies: &[Option<Body>], topology: u64) -> Result<()> {
         if self.built_for == Some(topology) {
             return Ok(());
         }
         self.work.assembly = Assembly::try_new(bodies)?;
-        self.work.matrix = self.work.assembly.new_matrix();
+        self.work.matrix = self.work.assembly.try_new_matrix()?;
+        // the solvers' vectors of O(unknowns), so a solve allocates none of them
+        let n = 3 * self.work.assembly.node_count();
+        self.work.newton.reserve(n)?;
+        self.work.interior.reserve(n)?;
         self.built_for = Some(topology);
         Ok(())
     }

@@ -155,6 +155,15 @@ impl Assembly {
     pub fn new_matrix(&self) -> BlockSparseMatrix {
         BlockSparseMatrix::new(self.pattern.clone())
     }
+
+    /// [`Assembly::new_matrix`], with `OutOfMemory` when it does not fit.
+    pub fn try_new_matrix(&self) -> crate::error::Result<BlockSparseMatrix> {
+        let pattern = crate::solver::sparse::BlockPattern {
+            block_col_ptr: crate::alloc::copy(&self.pattern.block_col_ptr, "the Newton matrix's pattern")?,
+            block_rows: crate::alloc::copy(&self.pattern.block_rows, "the Newton matrix's pattern")?,
+        };
+        BlockSparseMatrix::try_new(pattern)
+    }
 }
 
 /// The per-step constants of the objective.
