@@ -8,7 +8,16 @@
 //! refusal is an error value naming what was being allocated and how many bytes.
 //!
 //! Only the allocations that grow with the caller's counts go through here (they dominate
-//! and are the ones a huge count makes fail); small fixed-size ones and the messages do not.
+//! and are the ones a huge count makes fail); small fixed-size ones (a handful of bytes per
+//! call, per body or per contact pair: ids, slot lists, parameter structs, the 3-entry
+//! Jacobian of a guard row) and the messages stay infallible, as do the buffers still
+//! listed under `SC_ERROR_OUT_OF_MEMORY` in docs/known-issues.md.
+//!
+//! Two patterns: a builder that allocates returns `Result` (`try_new`; the infallible `new`
+//! beside it aborts like any `Vec`, for callers that do not care), and a buffer filled again
+//! and again (a surface's grids and trees, the solvers' vectors) gets its worst-case room
+//! reserved fallibly once, at construction or when the world grows ([`reserve`]), so the
+//! hot loops that refill it allocate nothing.
 
 use crate::error::{Error, Result};
 

@@ -451,11 +451,10 @@ fn read(world: &World, payload: &[u8]) -> Result<State> {
             indices.push(r.u32()?);
         }
         let targets = r.points(count, &format!("body slot {slot} animated targets"))?;
-        let mut animated = Animated::from_list(&indices, &positions)
-            .map_err(|e| match e.kind {
-                crate::error::ErrorKind::OutOfMemory => e,
-                _ => corrupted(format!("body slot {slot} animated list: {}", e.message())),
-            })?;
+        let mut animated = Animated::from_list(&indices, &positions).map_err(|e| match e.kind {
+            crate::error::ErrorKind::OutOfMemory => e,
+            _ => corrupted(format!("body slot {slot} animated list: {}", e.message())),
+        })?;
         if b.is_kinematic() && !(count == n && indices.iter().enumerate().all(|(k, &v)| v as usize == k)) {
             return Err(corrupted(format!("body slot {slot} is kinematic but its animated list is not every vertex")));
         }
