@@ -519,7 +519,7 @@ unsafe fn first_step_point(headroom: u64) -> i32 {
 /// unchanged, or it fits; either way the next step (limit lifted) is bitwise the twin's.
 #[test]
 fn a_first_step_whose_assembly_does_not_fit_fails_with_a_status_and_changes_nothing() {
-    sweep("first_step", 64 << 20, &[0.002, 0.02, 0.2, 0.45]);
+    sweep("first_step", 64 << 20, &[0.002, 0.04, 0.08, 0.2, 0.45]);
 }
 
 /// The cells of the shell in the shell sweep (980k triangles).

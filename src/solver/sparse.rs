@@ -21,30 +21,70 @@ impl BlockPattern {
     /// (a stencil is the list of nodes one element or constraint touches). Every node has
     /// its diagonal block.
     pub fn from_stencils<'a>(node_count: usize, stencils: impl IntoIterator<Item = &'a [u32]>) -> BlockPattern {
-        let mut cols: Vec<Vec<u32>> = (0..node_count as u32).map(|j| vec![j]).collect();
-        for s in stencils {
-            for &a in s {
-                for &b in s {
-                    if a < b {
-                        cols[b as usize].push(a);
-                    }
+        let stencils: Vec<&[u32]> = stencils.into_iter().collect();
+        Self::try_from_stencils(node_count, stencils.iter().copied())
+            .unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<BlockPattern>()))
+    }
+
+    /// [`BlockPattern::from_stencils`], with `OutOfMemory` when it does not fit. Entries
+    /// `u32::MAX` (no node) are skipped. Two passes over the stencils: the couplings are
+    /// counted per column, then written into one flat array, sorted and deduplicated.
+    pub fn try_from_stencils<'a>(
+        node_count: usize,
+        stencils: impl Iterator<Item = &'a [u32]> + Clone,
+    ) -> crate::error::Result<BlockPattern> {
+        use crate::alloc::{filled, vec_with_capacity};
+        let pairs = |s: &'a [u32]| {
+            s.iter().flat_map(move |&a| s.iter().filter(move |&&b| a < b && b != u32::MAX).map(move |&b| (a, b)))
+        };
+        // column b's candidates at flat[start[b]..start[b + 1]]: its diagonal, then the rows
+        let mut start = filled(node_count + 1, 0usize, "the matrix pattern")?;
+        for j in 0..node_count {
+            start[j + 1] = 1;
+        }
+        for (_, b) in stencils.clone().flat_map(pairs) {
+            start[b as usize + 1] += 1;
+        }
+        for j in 0..node_count {
+            start[j + 1] += start[j];
+        }
+        let mut flat = filled(start[node_count], 0u32, "the matrix pattern")?;
+        let mut fill = crate::alloc::copy(&start[..node_count], "the matrix pattern")?;
+        for (j, f) in fill.iter_mut().enumerate() {
+            flat[*f] = j as u32;
+            *f += 1;
+        }
+        for (a, b) in stencils.flat_map(pairs) {
+            flat[fill[b as usize]] = a;
+            fill[b as usize] += 1;
+        }
+        drop(fill);
+        let mut block_col_ptr = vec_with_capacity(node_count + 1, "the matrix pattern")?;
+        let mut block_rows = vec_with_capacity(flat.len(), "the matrix pattern")?;
+        block_col_ptr.push(0);
+        for j in 0..node_count {
+            let c = &mut flat[start[j]..start[j + 1]];
+            c.sort_unstable();
+            let first = block_rows.len();
+            for &i in c.iter() {
+                if block_rows.len() == first || block_rows[block_rows.len() - 1] != i {
+                    block_rows.push(i);
                 }
             }
-        }
-        let mut block_col_ptr = Vec::with_capacity(node_count + 1);
-        let mut block_rows = Vec::new();
-        block_col_ptr.push(0);
-        for mut c in cols {
-            c.sort_unstable();
-            c.dedup();
-            block_rows.extend_from_slice(&c);
             block_col_ptr.push(block_rows.len() as u32);
         }
-        BlockPattern { block_col_ptr, block_rows }
+        Ok(BlockPattern { block_col_ptr, block_rows })
     }
 
     pub fn node_count(&self) -> usize {
         self.block_col_ptr.len() - 1
+    }
+
+    /// In-column offset of block `(i, j)`, `i <= j`, in a matrix of this pattern (see
+    /// [`BlockSparseMatrix::block_offset`]). Panics if the block is not in the pattern.
+    pub fn block_offset(&self, i: u32, j: u32) -> u32 {
+        let k = self.find(i, j).expect("block not in the pattern");
+        3 * (k as u32 - self.block_col_ptr[j as usize])
     }
 
     /// Position of block `(i, j)`, `i <= j`, within `block_rows`, if present.
@@ -105,8 +145,7 @@ impl BlockSparseMatrix {
     /// In-column offset of block `(i, j)`, `i <= j`: its entry `(3i + r, 3j + c)` is at
     /// `col_ptr[3j + c] + offset + r`. Panics if the block is not in the pattern.
     pub fn block_offset(&self, i: u32, j: u32) -> u32 {
-        let k = self.pattern.find(i, j).expect("block not in the pattern");
-        3 * (k as u32 - self.pattern.block_col_ptr[j as usize])
+        self.pattern.block_offset(i, j)
     }
 
     pub fn clear(&mut self) {

@@ -5,16 +5,34 @@
 /// Colours stencils (each a list of node indices, `u32::MAX` entries ignored).
 /// Returns the stencil indices of each colour, ascending within a colour.
 pub fn color_stencils<'a>(node_count: usize, stencils: impl Iterator<Item = &'a [u32]>) -> Vec<Vec<u32>> {
-    // Bit k of used[n]: colour k already touches node n (128 colours per word; more
-    // words are added if a mesh ever needs them).
-    let mut used: Vec<Vec<u128>> = vec![vec![0u128]; node_count];
-    let mut colors: Vec<Vec<u32>> = Vec::new();
-    for (e, s) in stencils.enumerate() {
+    try_color_stencils(node_count, stencils)
+        .unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<u128>()))
+}
+
+/// [`color_stencils`], with `OutOfMemory` when its tables do not fit. (The words past the
+/// first 128 colours of a node, which no mesh here needs, still grow infallibly.)
+pub fn try_color_stencils<'a>(
+    node_count: usize,
+    stencils: impl Iterator<Item = &'a [u32]>,
+) -> crate::error::Result<Vec<Vec<u32>>> {
+    // Bit k of used[n]: colour k already touches node n, the first 128 colours in one
+    // flat word per node; more words per node in `more` if a mesh ever needs them.
+    let mut used = crate::alloc::filled(node_count, 0u128, "the element colouring")?;
+    let mut more: Vec<Vec<u128>> = Vec::new();
+    let word_of = |used: &[u128], more: &[Vec<u128>], n: usize, word: usize| {
+        if word == 0 {
+            used[n]
+        } else {
+            more.get(n).and_then(|w| w.get(word - 1)).copied().unwrap_or(0)
+        }
+    };
+    let mut color_of: Vec<u32> = Vec::new();
+    for s in stencils {
         let mut word = 0usize;
         let color = loop {
             let mut taken = 0u128;
             for &n in s.iter().filter(|&&n| n != u32::MAX) {
-                taken |= used[n as usize].get(word).copied().unwrap_or(0);
+                taken |= word_of(&used, &more, n as usize, word);
             }
             if taken != u128::MAX {
                 break word * 128 + (!taken).trailing_zeros() as usize;
@@ -22,18 +40,38 @@ pub fn color_stencils<'a>(node_count: usize, stencils: impl Iterator<Item = &'a 
             word += 1;
         };
         for &n in s.iter().filter(|&&n| n != u32::MAX) {
-            let w = &mut used[n as usize];
-            if w.len() <= color / 128 {
-                w.resize(color / 128 + 1, 0);
+            let bit = 1u128 << (color % 128);
+            if color < 128 {
+                used[n as usize] |= bit;
+            } else {
+                if more.len() < node_count {
+                    more.resize(node_count, Vec::new());
+                }
+                let w = &mut more[n as usize];
+                if w.len() < color / 128 {
+                    w.resize(color / 128, 0);
+                }
+                w[color / 128 - 1] |= bit;
             }
-            w[color / 128] |= 1u128 << (color % 128);
         }
-        if colors.len() <= color {
-            colors.resize(color + 1, Vec::new());
+        if color_of.len() == color_of.capacity() {
+            let room = 2 * color_of.len().max(64);
+            crate::alloc::reserve(&mut color_of, room, "the element colouring")?;
         }
-        colors[color].push(e as u32);
+        color_of.push(color as u32);
     }
-    colors
+    // the stencils of each colour, ascending: counted first, so each list is allocated once
+    let ncolors = color_of.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+    let mut count = crate::alloc::filled(ncolors, 0usize, "the element colouring")?;
+    color_of.iter().for_each(|&c| count[c as usize] += 1);
+    let mut colors = crate::alloc::vec_with_capacity(ncolors, "the element colouring")?;
+    for &n in &count {
+        colors.push(crate::alloc::vec_with_capacity(n, "the element colouring")?);
+    }
+    for (e, &c) in color_of.iter().enumerate() {
+        colors[c as usize].push(e as u32);
+    }
+    Ok(colors)
 }
 
 #[cfg(test)]

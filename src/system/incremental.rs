@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::coloring::color_stencils;
+use super::coloring::try_color_stencils;
 use super::dofs::{DofMap, NO_NODE};
 use super::element::{ElementKind, ElementRef};
 use super::rigid_term::RigidTerm;
@@ -39,9 +39,8 @@ impl Assembly {
         Self::try_new(bodies).unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<Assembly>()))
     }
 
-    /// [`Assembly::new`], with `OutOfMemory` when the node numbering, the element list or
-    /// the node masses do not fit (the pattern and the colouring still allocate
-    /// infallibly: docs/known-issues.md).
+    /// [`Assembly::new`], with `OutOfMemory` when the node numbering, the element list,
+    /// the colouring, the node masses or the matrix pattern do not fit.
     pub fn try_new(bodies: &[Option<Body>]) -> crate::error::Result<Assembly> {
         let dofs = DofMap::try_new(bodies)?;
         let count: usize = bodies
@@ -80,7 +79,7 @@ impl Assembly {
                 BodyKind::Kinematic(_) | BodyKind::KinematicPoints(_) | BodyKind::Rigid(_) => {}
             }
         }
-        let colors = color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]));
+        let colors = try_color_stencils(dofs.node_count(), elements.iter().map(|e| &e.nodes[..]))?;
         let mut node_mass: Vec<f64> = crate::alloc::vec_with_capacity(dofs.node_count(), "the node masses")?;
         node_mass.extend(
             dofs.vertex_of
@@ -101,7 +100,7 @@ impl Assembly {
             node_mass,
             extra_stencils: Vec::new(),
         };
-        asm.build_layout();
+        asm.try_build_layout()?;
         Ok(asm)
     }
 
@@ -129,22 +128,32 @@ impl Assembly {
     }
 
     fn build_layout(&mut self) {
-        let free = |e: &ElementRef| -> Vec<u32> { e.nodes.iter().copied().filter(|&n| n != NO_NODE).collect() };
-        let stencils: Vec<Vec<u32>> =
-            self.elements.iter().map(free).chain(self.extra_stencils.iter().cloned()).collect();
-        self.pattern = BlockPattern::from_stencils(self.dofs.node_count(), stencils.iter().map(|s| &s[..]));
-        let probe = BlockSparseMatrix::new(self.pattern.clone());
+        self.try_build_layout()
+            .unwrap_or_else(|_| std::alloc::handle_alloc_error(std::alloc::Layout::new::<BlockPattern>()))
+    }
+
+    /// The pattern of the elements' and the extra stencils, and the elements' and the
+    /// diagonal's block offsets in it; `OutOfMemory` when they do not fit.
+    fn try_build_layout(&mut self) -> crate::error::Result<()> {
+        // an element's corners without a node are NO_NODE (u32::MAX), which the pattern skips
+        let stencils = self.elements.iter().map(|e| &e.nodes[..]).chain(self.extra_stencils.iter().map(|s| &s[..]));
+        self.pattern = BlockPattern::try_from_stencils(self.dofs.node_count(), stencils)?;
+        let pattern = &self.pattern;
         for e in self.elements.iter_mut() {
             for a in 0..4 {
                 for b in 0..4 {
                     let (na, nb) = (e.nodes[a], e.nodes[b]);
                     if na != NO_NODE && nb != NO_NODE && na <= nb {
-                        e.offsets[4 * a + b] = probe.block_offset(na, nb);
+                        e.offsets[4 * a + b] = pattern.block_offset(na, nb);
                     }
                 }
             }
         }
-        self.diag_offsets = (0..self.dofs.node_count() as u32).map(|n| probe.block_offset(n, n)).collect();
+        self.diag_offsets = crate::alloc::collect(
+            (0..self.dofs.node_count() as u32).map(|n| pattern.block_offset(n, n)),
+            "the diagonal offsets",
+        )?;
+        Ok(())
     }
 
     pub fn node_count(&self) -> usize {
