@@ -65,6 +65,9 @@ pub struct ImplicitSurface {
     radius: Vec<f64>,
     weight: Vec<f64>,
     class: Vec<u8>,
+    /// The largest of `radius` (m; 0 without samples): asked for per contact point and
+    /// pass, so kept rather than recomputed over every sample.
+    max_radius: f64,
     /// Per sample (current): position.
     spos: Vec<Vec3>,
     /// Samples whose parent currently has a normal, ascending.
@@ -149,6 +152,7 @@ impl ImplicitSurface {
         );
         let RestSamples { first, parent, beta, radius, weight, class } =
             rest_samples(positions, triangles, params.radius_multiplier);
+        let max_radius = radius.iter().fold(0.0f64, |m, &r| m.max(r));
         let mut me = ImplicitSurface {
             params,
             kernel: Kernel::new(&params, 1.0),
@@ -163,6 +167,7 @@ impl ImplicitSurface {
             radius,
             weight,
             class,
+            max_radius,
             spos: Vec::new(),
             active: Vec::new(),
             classes: Vec::new(),
@@ -258,7 +263,7 @@ impl ImplicitSurface {
 
     /// The largest sample radius max R_s (m); 0 without samples.
     pub fn radius(&self) -> f64 {
-        self.radius.iter().fold(0.0f64, |m, &r| m.max(r))
+        self.max_radius
     }
 
     /// The largest sample radius over radius_multiplier (m): the largest centroid-to-vertex
