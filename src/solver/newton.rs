@@ -18,6 +18,13 @@ pub trait Objective {
     /// iteration after (see [`assemble_and_factorize`]). Objectives whose Hessian is always
     /// PSD ignore it.
     fn set_projection(&mut self, _on: bool) {}
+    /// Writes the gradient alone into `g` and returns true, for an iteration that reuses the
+    /// last factorisation (the interior point's chord iteration); false (the default, `g`
+    /// untouched) when the objective has no cheaper gradient than
+    /// [`Objective::gradient_hessian`], and then every iteration factorises.
+    fn gradient(&mut self, _x: &[f64], _g: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// Assembles and factorises the Newton matrix: the exact Hessian when `*projected` is

@@ -64,6 +64,15 @@ impl ElementRef {
         }
     }
 
+    /// The gradient (12; the unused corner of a membrane zero), as
+    /// [`ElementRef::energy_gradient_hessian`] has it, without the Hessian for tets.
+    pub fn gradient(&self, body: &Body, x: &[Vec3; 4]) -> Vec12 {
+        match (&body.kind, self.kind) {
+            (BodyKind::Solid(s), ElementKind::Tet) => s.elements[self.index as usize].gradient(&s.material, x),
+            _ => self.energy_gradient_hessian(body, x, false).1,
+        }
+    }
+
     /// Energy, gradient (12) and Hessian (12 x 12; PSD-projected when `projected`).
     pub fn energy_gradient_hessian(&self, body: &Body, x: &[Vec3; 4], projected: bool) -> (f64, Vec12, Mat12) {
         let i = self.index as usize;

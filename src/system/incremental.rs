@@ -271,6 +271,55 @@ impl Objective for IncrementalPotential<'_> {
         self.projected = on;
     }
 
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+        self.scatter(x);
+        let t = self.terms;
+        for n in 0..self.asm.node_count() {
+            for k in 3 * n..3 * n + 3 {
+                g[k] = if t.inertia { self.asm.node_mass[n] / (t.h * t.h) * (x[k] - t.x_ref[k]) } else { -t.force[k] };
+            }
+        }
+        for term in &t.rigid {
+            let n = term.nodes.rotation as usize;
+            let (_, gr, _) = term.energy_gradient_hessian(&theta_of(x, term), self.projected);
+            for k in 0..3 {
+                g[3 * n + k] += gr[k];
+            }
+        }
+        let this = &*self;
+        let gp = SyncPtr(g.as_mut_ptr());
+        let glen = g.len();
+        let add_element = |&k: &u32| {
+            let k = k as usize;
+            let e = &this.asm.elements[k];
+            let body = this.body(e.slot);
+            let xe = e.corners(body, &this.config[e.slot as usize]);
+            let mut ge = e.gradient(body, &xe);
+            if let Some((d, h0)) = this.damping_d(k, e, &xe) {
+                ge += h0 * d;
+            }
+            // SAFETY: elements of one colour share no node, so they write disjoint entries
+            // of g; the slice outlives the loop.
+            let g = unsafe { std::slice::from_raw_parts_mut(gp.get(), glen) };
+            for (a, &na) in e.nodes.iter().enumerate() {
+                if na != NO_NODE {
+                    for r in 0..3 {
+                        g[3 * na as usize + r] += ge[3 * a + r];
+                    }
+                }
+            }
+        };
+        // colour by colour, in the order gradient_hessian sums: the same for any thread count
+        for color in &this.asm.colors {
+            if crate::parallel::inline() {
+                color.iter().for_each(add_element);
+            } else {
+                color.par_iter().for_each(add_element);
+            }
+        }
+        true
+    }
+
     fn gradient_hessian(&mut self, x: &[f64], g: &mut [f64], h: &mut BlockSparseMatrix) {
         self.scatter(x);
         let t = self.terms;
