@@ -75,6 +75,45 @@ fn resting_block_impulses_balance_its_weight() {
     }
 }
 
+/// `offset > 0` keeps the points that far off the surface: a block resting on the plane
+/// y = 0 with offset 5 mm rests with its bottom face at y = 5 mm. Known answer: the offset,
+/// to the length tolerance for the lowest vertex and 1 um for the whole bottom face, for both
+/// surfaces (the smooth potential of a flat grid is the plane's distance); and the weight
+/// is carried (the impulses, 1%, as above).
+#[test]
+fn a_contact_offset_is_the_resting_gap() {
+    let offset = 5e-3;
+    for surface in [SurfaceModel::Smooth, SurfaceModel::Polygonal] {
+        let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+        let (gp, gt) = ground_grid(0.05, 0.05, 0.3, 0.0, 12);
+        let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+        let (p, t) = box_tets(Vec3::new(0.0, 0.02, 0.0), Vec3::new(0.1, 0.12, 0.1), [3, 3, 3]);
+        let block = w.add_solid(&SolidParams::default(), p, t).unwrap();
+        w.add_contact(ground, block, &ContactParams { surface, offset, ..Default::default() }).unwrap();
+        let mass: f64 = w.masses(block).unwrap().iter().sum();
+        let dt = 0.01;
+        for step in 0..80 {
+            w.step(dt).unwrap_or_else(|e| panic!("{surface:?} step {step}: {}", e.message()));
+            let y = min_y(&w, block);
+            assert!(y >= offset - 1.0001 * tol_len(&w, block), "{surface:?} step {step}: lowest vertex at {y:e}");
+        }
+        let y = min_y(&w, block);
+        let bottom: Vec<f64> =
+            w.positions(block).unwrap().iter().filter(|p| p.y < offset + 1e-3).map(|p| p.y).collect();
+        assert_eq!(bottom.len(), 16, "{surface:?}: the bottom face's 4 x 4 vertices rest on the offset");
+        let top = bottom.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        assert!((y - offset).abs() <= 1.0001 * tol_len(&w, block), "{surface:?}: bottom at {y:e}, offset {offset}");
+        // the face's lightly loaded corners sit a little higher: the barrier's gap grows as
+        // a point's load falls (measured 0.23 um smooth, with the tolerance 0.17 um); 1 um,
+        // 2e-4 of the offset, 1e-5 of the block
+        assert!(top - offset <= 1e-6, "{surface:?}: bottom up to {top:e}");
+        eprintln!("{surface:?}: bottom face at {:.4e} .. {:.4e} m for an offset of {offset}", y, top);
+        let on_block: Vec3 = w.contact_impulses(block).unwrap().iter().sum();
+        let weight_dt = mass * G * dt;
+        assert!((on_block.y - weight_dt).abs() < 0.01 * weight_dt, "{surface:?}: {} vs {weight_dt}", on_block.y);
+    }
+}
+
 /// A block dropped from a height lands and never penetrates beyond the tolerance.
 #[test]
 fn dropped_block_never_penetrates() {

@@ -173,34 +173,50 @@ fn onset_of_sliding_is_independent_of_mass() {
     assert!((a - b).abs() < 0.5);
 }
 
+/// A 6 cm soft block (its low corner at x = `x0`, z = 0.02) on a 10 cm one (mu 0.5 between
+/// them, the top's vertices against the bottom's surface, and with `both_ways` the bottom's
+/// against the top's too) that rests on a frictionless floor, settled for 0.2 s; returns the
+/// world, the top and bottom blocks and their masses.
+fn stacked_blocks(x0: f64, both_ways: bool) -> (World, BodyId, BodyId, f64, f64) {
+    let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
+    let (gp, gt) = ground_grid(0.05, 0.05, 1.0, 0.0, 20);
+    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
+    let bottom = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    let (p, t) = box_tets(Vec3::new(x0, 0.1, 0.02), Vec3::new(x0 + 0.06, 0.16, 0.08), [2, 2, 2]);
+    let top = w.add_solid(&SolidParams::default(), p, t).unwrap();
+    w.add_contact(ground, bottom, &ContactParams::default()).unwrap(); // frictionless floor
+    let rough = ContactParams { friction: 0.5, ..Default::default() };
+    w.add_contact(bottom, top, &rough).unwrap();
+    if both_ways {
+        w.add_contact(top, bottom, &rough).unwrap();
+    }
+    for _ in 0..20 {
+        w.step(0.01).unwrap(); // settle
+    }
+    let m_top: f64 = w.masses(top).unwrap().iter().sum();
+    let m_bottom: f64 = w.masses(bottom).unwrap().iter().sum();
+    (w, top, bottom, m_top, m_bottom)
+}
+
+/// Sets a horizontal pull of `f_total` (N, along x, spread by mass) on the top block.
+fn pull(w: &mut World, top: BodyId, f_total: f64, m_top: f64) {
+    let masses = w.masses(top).unwrap().to_vec();
+    let forces: Vec<Vec3> = masses.iter().map(|m| Vec3::new(f_total * m / m_top, 0.0, 0.0)).collect();
+    w.set_external_forces(top, Some(&forces)).unwrap();
+}
+
 /// Two-body friction between soft solids: a block pulled by a horizontal force on top of
 /// another block that rests on a frictionless floor drags it along when the force is
 /// below the threshold: both move together with a = F / (m_top + m_bottom) (2%), the
 /// relative velocity stays ~0.
 #[test]
 fn soft_block_drags_the_block_under_it() {
-    let mut w = World::new(WorldSettings { thread_count: 2, ..Default::default() }).unwrap();
-    let (gp, gt) = ground_grid(0.05, 0.05, 1.0, 0.0, 20);
-    let ground = w.add_kinematic_mesh(gp, gt).unwrap();
-    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
-    let bottom = w.add_solid(&SolidParams::default(), p, t).unwrap();
-    let (p, t) = box_tets(Vec3::new(0.02, 0.1, 0.02), Vec3::new(0.08, 0.16, 0.08), [2, 2, 2]);
-    let top = w.add_solid(&SolidParams::default(), p.clone(), t).unwrap();
-    w.add_contact(ground, bottom, &ContactParams::default()).unwrap(); // frictionless floor
-    let rough = ContactParams { friction: 0.5, ..Default::default() };
-    w.add_contact(bottom, top, &rough).unwrap();
-    w.add_contact(top, bottom, &rough).unwrap();
-    let dt = 0.01;
-    for _ in 0..20 {
-        w.step(dt).unwrap(); // settle
-    }
-    let m_top: f64 = w.masses(top).unwrap().iter().sum();
-    let m_bottom: f64 = w.masses(bottom).unwrap().iter().sum();
+    let (mut w, top, bottom, m_top, m_bottom) = stacked_blocks(0.02, true);
     // F = 0.3 m_top g: the bottom block needs m_b F / (m_t + m_b) = 0.26 m_t g of friction < 0.5 m_t g
     let f_total = 0.3 * m_top * G;
-    let masses = w.masses(top).unwrap().to_vec();
-    let forces: Vec<Vec3> = masses.iter().map(|m| Vec3::new(f_total * m / m_top, 0.0, 0.0)).collect();
-    w.set_external_forces(top, Some(&forces)).unwrap();
+    pull(&mut w, top, f_total, m_top);
+    let dt = 0.01;
     let mut v_mid = (0.0, 0.0);
     for k in 1..=40 {
         w.step(dt).unwrap();
@@ -215,6 +231,60 @@ fn soft_block_drags_the_block_under_it() {
     eprintln!("drag: a_top {at:.4}, a_bottom {ab:.4}, expected {expect:.4}; v {vt:.4} / {vb:.4}");
     assert!((at - expect).abs() < 0.02 * expect && (ab - expect).abs() < 0.02 * expect);
     assert!((vt - vb).abs() < 0.02 * vb.abs());
+}
+
+/// The top block pulled with F = 0.7 m_top g slides (sticking would need
+/// m_b F / (m_t + m_b) = 0.58 m_t g of friction > mu m_t g = 0.5 m_t g). Returns, over steps
+/// 6 to 25 (past the onset, and before the top, 0.9 m/s^2 faster than the bottom, reaches
+/// the bottom's far edge 3.5 cm away), the top's friction impulse over its normal impulse
+/// and the bottom's horizontal momentum gain over that normal impulse, both from momenta:
+/// friction `F dt - m_t dv_x`, normal `m_t g dt + m_t dv_y` (so a rocking top, whose normal
+/// force is not its weight at every step, is judged against the normal force it had).
+fn kinetic_impulse_ratios(both_ways: bool) -> (f64, f64) {
+    let (mut w, top, bottom, m_top, m_bottom) = stacked_blocks(0.005, both_ways);
+    let f_total = 0.7 * m_top * G;
+    pull(&mut w, top, f_total, m_top);
+    let dt = 0.01;
+    let (mut friction, mut normal, mut dragged) = (0.0, 0.0, 0.0);
+    for k in 0..25 {
+        let (t0, b0) = (mean_velocity(&w, top), mean_velocity(&w, bottom));
+        w.step(dt).unwrap();
+        let (t1, b1) = (mean_velocity(&w, top), mean_velocity(&w, bottom));
+        assert!(t1.x > b1.x, "step {k}: the top stopped sliding ({} vs {})", t1.x, b1.x);
+        if k >= 5 {
+            friction += f_total * dt - m_top * (t1.x - t0.x);
+            normal += m_top * G * dt + m_top * (t1.y - t0.y);
+            dragged += m_bottom * (b1.x - b0.x);
+        }
+    }
+    (friction / normal, dragged / normal)
+}
+
+/// Two-body kinetic friction, Coulomb's answer: while sliding, the friction impulse on the
+/// top block is mu times its normal impulse (2%, as in the one-body slides; measured
+/// 0.4963), and the bottom block, on a frictionless floor, gains exactly that momentum
+/// (action and reaction; measured 0.4959). Contact one way (the top's vertices against the
+/// bottom's surface): both ways see `kinetic_friction_both_ways_is_coulomb`.
+#[test]
+fn a_block_pulled_harder_slides_over_the_one_under_it() {
+    let (ratio, dragged) = kinetic_impulse_ratios(false);
+    eprintln!("kinetic, one way: friction / normal impulse {ratio:.4}, bottom's gain / normal {dragged:.4}");
+    assert!((ratio - 0.5).abs() < 0.02 * 0.5, "friction / normal impulse {ratio} vs mu 0.5");
+    assert!((dragged - ratio).abs() < 0.01 * ratio, "the bottom gained {dragged} of {ratio}");
+}
+
+/// The same with contact both ways fails (docs/known-issues.md): the window's ratio is
+/// 0.469 (-6%), and single steps read -0.39 and 0.94, when a vertex of the bottom's top face
+/// passes under the top's rounded front or back edge (the smooth surface of a 2 x 2 x 2-cell
+/// block). With 3^3 and 4^3-cell tops: 0.482 and 0.544. `cargo test --release --test
+/// friction -- --ignored`.
+#[test]
+#[ignore = "known failure: two-way sliding contact, see docs/known-issues.md"]
+fn kinetic_friction_both_ways_is_coulomb() {
+    let (ratio, dragged) = kinetic_impulse_ratios(true);
+    eprintln!("kinetic, both ways: friction / normal impulse {ratio:.4}, bottom's gain / normal {dragged:.4}");
+    assert!((ratio - 0.5).abs() < 0.02 * 0.5, "friction / normal impulse {ratio} vs mu 0.5");
+    assert!((dragged - ratio).abs() < 0.01 * ratio, "the bottom gained {dragged} of {ratio}");
 }
 
 /// A conveyor: the ground is a kinematic mesh moving at constant speed U along x (its

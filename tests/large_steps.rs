@@ -2,6 +2,7 @@
 //! to 500 s, converges in a handful of Newton iterations without splitting the step and
 //! comes to the static elongation rho g L^2 / (2 E).
 
+use smoothcontact::energy::ElasticModel;
 use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::box_tets;
 use smoothcontact::{BodyId, SolidParams, World, WorldSettings};
@@ -14,10 +15,15 @@ const G: f64 = 9.81;
 /// The bar of issue 12: 0.1 x 1.0 x 0.1 m, 2 x 20 x 2 Kuhn cells (480 tets), E 1e6,
 /// nu 0.4, rho 1000, its top face (y = 0) pinned.
 fn pinned_bar() -> (World, BodyId, Vec<Vec3>) {
+    pinned_bar_of(ElasticModel::StableNeoHookean)
+}
+
+/// The same bar of the given material model.
+fn pinned_bar_of(model: ElasticModel) -> (World, BodyId, Vec<Vec3>) {
     let mut w =
         World::new(WorldSettings { gravity: Vec3::new(0.0, -G, 0.0), thread_count: 1, ..Default::default() }).unwrap();
     let (p, t) = box_tets(Vec3::new(0.0, -L, 0.0), Vec3::new(0.1, 0.0, 0.1), [2, 20, 2]);
-    let params = SolidParams { youngs_modulus: E, poisson_ratio: 0.4, density: RHO, ..Default::default() };
+    let params = SolidParams { youngs_modulus: E, poisson_ratio: 0.4, density: RHO, model, ..Default::default() };
     let id = w.add_solid(&params, p.clone(), t).unwrap();
     let top: Vec<u32> = (0..p.len() as u32).filter(|&i| p[i as usize].y.abs() < 1e-12).collect();
     w.set_animated_vertices(id, &top).unwrap();
@@ -72,4 +78,30 @@ fn pinned_bar_converges_at_every_step_length() {
         let off = w.positions(id).unwrap().iter().zip(&static_pose).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
         assert!(off < 1e-3 * static_drop, "dt {dt}: {off:e} m from the static pose (elongation {static_drop:e})");
     }
+}
+
+/// The classic neo-Hookean model inside world steps: the same bar hangs at the same
+/// elongation. Known answers: its own quasi-static solve (1e-5, as above, after 3 s at
+/// dt 0.1) and the stable model's (0.5%: both have the same Lame parameters at small
+/// strain, and the largest strain here, at the pin, is about 1%, so the models differ at
+/// second order, about 1e-2 of it; measured 6e-4, and 9e-7 from its static solve), hence
+/// also rho g L^2 / (2 E) to 4%.
+#[test]
+fn classic_neo_hookean_bar_hangs_at_the_same_elongation() {
+    let expect = RHO * G * L * L / (2.0 * E);
+    let (mut stable, sid, rest) = pinned_bar();
+    stable.solve_quasi_static().unwrap();
+    let stable_drop = elongation(&stable, sid, &rest);
+    let (mut statics, id, _) = pinned_bar_of(ElasticModel::NeoHookean);
+    statics.solve_quasi_static().unwrap();
+    let static_drop = elongation(&statics, id, &rest);
+    let (mut w, id, _) = pinned_bar_of(ElasticModel::NeoHookean);
+    for k in 0..30 {
+        w.step(0.1).unwrap_or_else(|e| panic!("step {k}: {e}"));
+    }
+    let drop = elongation(&w, id, &rest);
+    eprintln!("classic neo-Hookean: {drop:e} (static {static_drop:e}), stable {stable_drop:e}, 1D {expect:e}");
+    assert!((drop - static_drop).abs() < 1e-5 * static_drop, "{drop:e} vs static {static_drop:e}");
+    assert!((drop - stable_drop).abs() < 5e-3 * stable_drop, "{drop:e} vs the stable model's {stable_drop:e}");
+    assert!((drop - expect).abs() < 0.04 * expect, "{drop:e} vs {expect:e}");
 }
