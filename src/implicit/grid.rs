@@ -22,6 +22,8 @@ pub(crate) struct PointGrid {
     starts: Vec<u32>,
     /// Point indices sorted by cell.
     order: Vec<u32>,
+    /// The rebuild's scratch: each point's cell (`u32::MAX`: left out).
+    cells: Vec<u32>,
 }
 
 impl PointGrid {
@@ -38,6 +40,7 @@ impl PointGrid {
     pub(crate) fn reserve(&mut self, count: usize) -> crate::error::Result<()> {
         let cells = MAX_CELLS_PER_POINT.saturating_mul(count).saturating_add(MAX_CELLS_EXTRA + 1);
         crate::alloc::reserve(&mut self.starts, cells, "the point grid's cells")?;
+        crate::alloc::reserve(&mut self.cells, count, "the point grid's cells")?;
         crate::alloc::reserve(&mut self.order, count, "the point grid's order")
     }
 
@@ -86,21 +89,29 @@ impl PointGrid {
         self.starts.resize(ncells + 1, 0);
         // counting sort in place: counts, prefix sums, then each point advances its cell's
         // start (so start c becomes start c + 1), and the starts are shifted back
-        for p in points.iter().filter(|p| finite(p)) {
-            let c = self.cell_of(p);
-            self.starts[c + 1] += 1;
+        let mut cells = std::mem::take(&mut self.cells);
+        cells.clear();
+        for p in points {
+            if finite(p) {
+                let c = self.cell_of(p);
+                cells.push(c as u32);
+                self.starts[c + 1] += 1;
+            } else {
+                cells.push(u32::MAX);
+            }
         }
         for c in 0..ncells {
             self.starts[c + 1] += self.starts[c];
         }
         self.order.resize(self.starts[ncells] as usize, 0);
-        for (i, p) in points.iter().enumerate() {
-            if finite(p) {
-                let c = self.cell_of(p);
-                self.order[self.starts[c] as usize] = i as u32;
-                self.starts[c] += 1;
+        for (i, &c) in cells.iter().enumerate() {
+            if c != u32::MAX {
+                let slot = &mut self.starts[c as usize];
+                self.order[*slot as usize] = i as u32;
+                *slot += 1;
             }
         }
+        self.cells = cells;
         for c in (1..=ncells).rev() {
             self.starts[c] = self.starts[c - 1];
         }
