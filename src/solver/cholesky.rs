@@ -54,12 +54,48 @@ pub struct SolverCounts {
 /// (81 unknowns) steps in well under a millisecond, of which a hand-off would be a tenth.
 pub const SUPERNODAL_FROM: usize = 192;
 
+/// The matrix size (unknowns) from which [`FactorKind::Auto`] runs our tiled parallel
+/// supernodal factorisation ([`super::tiled`]) instead of faer's sequential one (same
+/// symbolic structure, same solves).
+pub const TILED_FROM: usize = 6000;
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
     #[default]
     Auto,
     Simplicial,
+    /// faer's supernodal numeric factorisation (sequential).
     Supernodal,
+    /// faer's supernodal structure, factorised by [`super::tiled`] (parallel on the
+    /// world's pool, bitwise the same for every thread count).
+    Tiled,
+}
+
+/// The factor's values, starting at a 64-byte boundary (the tiled factorisation's kernels
+/// then round the same way in every run: see [`super::tiled`]).
+#[derive(Default)]
+struct FactorValues {
+    buf: Vec<f64>,
+    at: usize,
+    len: usize,
+}
+
+impl FactorValues {
+    /// `len` zeros, allocated fallibly.
+    fn try_zeros(len: usize) -> Result<FactorValues, CholeskyError> {
+        let room = len.saturating_add(8);
+        let mut buf = Vec::new();
+        buf.try_reserve_exact(room).map_err(|_| CholeskyError::OutOfMemory(Some(room.saturating_mul(8))))?;
+        buf.resize(room, 0.0);
+        let at = super::tiled::aligned_offset(&buf);
+        Ok(FactorValues { buf, at, len })
+    }
+    fn get(&self) -> &[f64] {
+        &self.buf[self.at..self.at + self.len]
+    }
+    fn get_mut(&mut self) -> &mut [f64] {
+        &mut self.buf[self.at..self.at + self.len]
+    }
 }
 
 /// A sparse LL^T factorisation. The symbolic part (AMD ordering, elimination tree,
@@ -72,8 +108,14 @@ pub enum FactorKind {
 pub struct SparseCholesky {
     /// Which numeric variant the symbolic analysis selects.
     pub kind: FactorKind,
+    /// The tiles of the tiled factorisation (read at the symbolic analysis; the default
+    /// everywhere but in tests and benches).
+    pub tiles: super::tiled::Tiles,
     symbolic: Option<(super::sparse::BlockPattern, SymbolicCholesky<u32>)>,
-    values: Vec<f64>,
+    /// The tiled factorisation's plan for this symbolic structure (when it runs).
+    pub(super) plan: Option<super::tiled::Plan>,
+    tiled_workspace: super::tiled::Workspace,
+    values: FactorValues,
     factor_buf: Option<MemBuffer>,
     solve_buf: Option<MemBuffer>,
     /// How many symbolic analyses were run (to test the reuse).
@@ -114,6 +156,15 @@ impl SparseCholesky {
         Self::default()
     }
 
+    /// Whether `kind` factorises a supernodal structure of `dim` unknowns with [`super::tiled`].
+    fn tiled(kind: FactorKind, dim: usize) -> bool {
+        match kind {
+            FactorKind::Auto => dim >= TILED_FROM,
+            FactorKind::Tiled => true,
+            FactorKind::Simplicial | FactorKind::Supernodal => false,
+        }
+    }
+
     fn symbolic_mat(a: &BlockSparseMatrix) -> SymbolicSparseColMatRef<'_, u32> {
         SymbolicSparseColMatRef::new_checked(a.dim(), a.dim(), &a.col_ptr, None, &a.row_idx)
     }
@@ -132,7 +183,7 @@ impl SparseCholesky {
                         FactorKind::Auto if a.dim() >= SUPERNODAL_FROM => SupernodalThreshold::FORCE_SUPERNODAL,
                         FactorKind::Auto => SupernodalThreshold::AUTO,
                         FactorKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
-                        FactorKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+                        FactorKind::Supernodal | FactorKind::Tiled => SupernodalThreshold::FORCE_SUPERNODAL,
                     },
                     ..Default::default()
                 },
@@ -144,26 +195,38 @@ impl SparseCholesky {
             // the factor's buffers are sized by the problem: allocated fallibly (the old
             // ones are released first, so a failure leaves nothing half-built behind)
             self.symbolic = None;
+            self.plan = None;
             self.factor_buf = None;
             self.solve_buf = None;
-            self.values = Vec::new();
-            let req = sym.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+            self.values = FactorValues::default();
             let oom = |req: faer::dyn_stack::StackReq| CholeskyError::OutOfMemory(Some(req.size_bytes()));
-            self.factor_buf = Some(MemBuffer::try_new(req).map_err(|_| oom(req))?);
+            match sym.raw() {
+                SymbolicCholeskyRaw::Supernodal(supernodal) if Self::tiled(self.kind, a.dim()) => {
+                    let plan = super::tiled::Plan::new(supernodal, sym.perm(), &a.col_ptr, &a.row_idx, self.tiles)?;
+                    self.plan = Some(plan);
+                }
+                _ => {
+                    let req = sym.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+                    self.factor_buf = Some(MemBuffer::try_new(req).map_err(|_| oom(req))?);
+                }
+            }
             let req = sym.solve_in_place_scratch::<f64>(1, Par::Seq);
             self.solve_buf = Some(MemBuffer::try_new(req).map_err(|_| oom(req))?);
-            let len = sym.len_val();
-            let mut values = Vec::new();
-            values.try_reserve_exact(len).map_err(|_| CholeskyError::OutOfMemory(Some(len.saturating_mul(8))))?;
-            values.resize(len, 0.0);
-            self.values = values;
+            self.values = FactorValues::try_zeros(sym.len_val())?;
             self.symbolic = Some((a.pattern.clone(), sym));
             self.symbolic_count += 1;
         }
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
         self.factorization_count += 1;
+        let values = self.values.get_mut();
+        if let (Some(plan), SymbolicCholeskyRaw::Supernodal(supernodal)) = (&self.plan, sym.raw()) {
+            let (a, workspace) = (&a.values[..], &mut self.tiled_workspace);
+            self.kernels.run(move || super::tiled::factorize(plan, supernodal, a, values, workspace))?;
+            self.factored = true;
+            return Ok(());
+        }
         let mat = SparseColMatRef::new(Self::symbolic_mat(a), &a.values);
-        let (values, buf) = (&mut self.values, self.factor_buf.as_mut().expect("factor workspace"));
+        let buf = self.factor_buf.as_mut().expect("factor workspace");
         let mut numeric = move || {
             let stack = MemStack::new(buf);
             sym.factorize_numeric_llt(
@@ -195,7 +258,7 @@ impl SparseCholesky {
         assert!(self.factored, "solve without a factorisation");
         let (_, sym) = self.symbolic.as_ref().expect("symbolic analysis present");
         self.solve_count += 1;
-        let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
+        let llt = LltRef::<'_, u32, f64>::new(sym, self.values.get());
         let n = b.len();
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         let buf = self.solve_buf.as_mut().expect("solve workspace");
@@ -217,7 +280,7 @@ impl SparseCholesky {
         self.solve_count += k as u64;
         let n = b.len() / k;
         let buf = grow(&mut self.many_buf, sym.solve_in_place_scratch::<f64>(k, Par::Seq));
-        let llt = LltRef::<'_, u32, f64>::new(sym, &self.values);
+        let llt = LltRef::<'_, u32, f64>::new(sym, self.values.get());
         let rhs = MatMut::from_column_major_slice_mut(b, n, k);
         let solve = move || llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(buf));
         match sym.raw() {
@@ -262,9 +325,10 @@ impl SparseCholesky {
                             continue;
                         }
                         let (start, end) = (col_ptr[j] as usize, col_ptr[j + 1] as usize);
-                        let xj = x[j] / self.values[start];
+                        let values = self.values.get();
+                        let xj = x[j] / values[start];
                         x[j] = xj;
-                        for (&i, &lij) in row_idx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
+                        for (&i, &lij) in row_idx[start + 1..end].iter().zip(&values[start + 1..end]) {
                             x[i as usize] -= lij * xj;
                         }
                     }
@@ -292,7 +356,7 @@ impl SparseCholesky {
         for (to, &(_, from)) in first.iter().enumerate() {
             b[to * n..(to + 1) * n].copy_from_slice(&x[from * n..(from + 1) * n]);
         }
-        let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, &self.values);
+        let llt = SupernodalLltRef::<'_, u32, f64>::new(supernodal, self.values.get());
         let update = &mut self.update;
         let first = &first;
         self.kernels.run(|| {
@@ -345,9 +409,25 @@ impl SparseCholesky {
         }
     }
 
+    /// Whether the numeric factorisation is the tiled one ([`super::tiled`]).
+    pub fn is_tiled(&self) -> bool {
+        self.plan.is_some()
+    }
+
+    /// The factor's values in faer's layout for [`Self::symbolic`] (for tests: bitwise
+    /// comparisons across thread counts).
+    pub fn factor_values(&self) -> &[f64] {
+        self.values.get()
+    }
+
+    /// faer's symbolic analysis of the last matrix factorised.
+    pub fn symbolic(&self) -> Option<&SymbolicCholesky<u32>> {
+        self.symbolic.as_ref().map(|(_, sym)| sym)
+    }
+
     /// Bytes held by the numeric factor.
     pub fn factor_bytes(&self) -> usize {
-        self.values.len() * std::mem::size_of::<f64>()
+        self.values.len * std::mem::size_of::<f64>()
     }
 }
 

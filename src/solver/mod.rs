@@ -5,6 +5,7 @@ pub mod cholesky;
 pub mod interior_point;
 pub mod newton;
 pub mod sparse;
+pub mod tiled;
 
 pub use cholesky::{CholeskyError, SolverCounts, SparseCholesky};
 pub use sparse::{BlockPattern, BlockSparseMatrix};
