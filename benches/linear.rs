@@ -2,7 +2,12 @@
 //! rho 1000, h = 0.01 s, at rest): numeric factorisation simplicial vs supernodal vs dense,
 //! and solving the friction round's right-hand sides (3 per bottom-face vertex).
 //!
-//! `cargo bench --bench linear`
+//! Then the numeric factorisation alone at larger sizes: faer's sequential supernodal
+//! factor against ours (`FactorKind::Tiled`, src/solver/tiled.rs) on 1 and 2 threads,
+//! wall and process CPU time (median of a few runs: the machine is shared).
+//!
+//! `cargo bench --bench linear` (`SC_LINEAR_CELLS=8,12,16,20,26` picks the cubes of the
+//! second part; the default stops at 20: 26 (105k tets) takes about 2 minutes)
 
 use std::time::Instant;
 
@@ -34,7 +39,78 @@ fn median(mut f: impl FnMut()) -> f64 {
     t[reps / 2]
 }
 
+/// Process CPU seconds so far (all threads).
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage fills the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+/// The Newton matrix of an `n^3`-cell soft cube at rest (E 1e5, nu 0.4, rho 1000, h 0.01).
+fn cube_hessian(n: usize) -> BlockSparseMatrix {
+    let mut w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
+    let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [n, n, n]);
+    let params = SolidParams { youngs_modulus: 1e5, poisson_ratio: 0.4, density: 1000.0, ..Default::default() };
+    w.add_solid(&params, p.clone(), t).unwrap();
+    let asm = Assembly::new(w.body_slots());
+    let x_ref: Vec<f64> = p.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
+    let terms = StepTerms { h: 0.01, inertia: true, x_ref: x_ref.clone(), x0: vec![p.clone()], ..Default::default() };
+    let mut config = vec![p.clone()];
+    let mut obj =
+        IncrementalPotential { bodies: w.body_slots(), asm: &asm, terms: &terms, config: &mut config, projected: true };
+    let mut h: BlockSparseMatrix = asm.new_matrix();
+    let mut g = vec![0.0; x_ref.len()];
+    obj.gradient_hessian(&x_ref, &mut g, &mut h);
+    h
+}
+
+/// Median wall and process-CPU seconds of `runs` numeric factorisations after one untimed.
+fn factor_time(chol: &mut SparseCholesky, h: &BlockSparseMatrix, runs: usize) -> (f64, f64) {
+    chol.factorize(h).unwrap();
+    let mut wall = vec![];
+    let mut cpu = vec![];
+    for _ in 0..runs {
+        let (t0, c0) = (Instant::now(), cpu_seconds());
+        chol.factorize(h).unwrap();
+        wall.push(t0.elapsed().as_secs_f64());
+        cpu.push(cpu_seconds() - c0);
+    }
+    wall.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    (wall[runs / 2], cpu[runs / 2])
+}
+
+fn large_factorisations() {
+    let cells: Vec<usize> = std::env::var("SC_LINEAR_CELLS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|c| c.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![8, 12, 16, 20]);
+    for n in cells {
+        let h = cube_hessian(n);
+        let runs = if n >= 20 { 3 } else { 7 };
+        let mut line = format!("{} tets, dim {}:", 6 * n * n * n, h.dim());
+        for (kind, threads) in [(FactorKind::Supernodal, 1), (FactorKind::Tiled, 1), (FactorKind::Tiled, 2)] {
+            let w = World::new(WorldSettings { thread_count: threads, ..Default::default() }).unwrap();
+            let mut chol = SparseCholesky::new();
+            chol.kind = kind;
+            chol.kernels = w.dense_kernels();
+            let (wall, cpu) = factor_time(&mut chol, &h, runs);
+            line += &format!(" {kind:?} {threads} thr {:.1} ms (cpu {:.1} ms);", wall * 1e3, cpu * 1e3);
+        }
+        println!("{line}");
+    }
+}
+
 fn main() {
+    if std::env::var("SC_LINEAR_ONLY_LARGE").is_err() {
+        small_scenes();
+    }
+    large_factorisations();
+}
+
+fn small_scenes() {
     for n in [2usize, 3, 4, 5, 6, 8] {
         let mut w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
         let (p, t) = box_tets(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), [n, n, n]);

@@ -94,3 +94,34 @@ fn rigid_contact_does_not_depend_on_the_thread_count() {
         assert!(one.2 == other.2, "rigid contact impulses differ between 1 and {threads} threads");
     }
 }
+
+/// A soft cube of 12^3 cells (6591 unknowns: a factor big enough for the tiled parallel
+/// factorisation, src/solver/tiled.rs) dropped 1 mm onto a rough plane: positions and
+/// impulses after 6 steps are bitwise the same for 1, 2 and 3 threads.
+#[test]
+fn a_large_scene_factorised_in_parallel_does_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let mut w = World::new(WorldSettings { thread_count: threads, ..Default::default() }).unwrap();
+        let (gp, gt) = ground_grid(0.05, 0.05, 1.0, 0.0, 20);
+        let ground = w.add_kinematic_mesh(gp, gt).unwrap();
+        let (p, t) = box_tets(Vec3::new(0.0, 0.001, 0.0), Vec3::new(0.1, 0.101, 0.1), [12, 12, 12]);
+        let block = w.add_solid(&SolidParams { damping: 0.01, ..Default::default() }, p, t).unwrap();
+        w.add_contact(ground, block, &ContactParams { friction: 0.5, ..Default::default() }).unwrap();
+        for _ in 0..6 {
+            w.step(0.01).unwrap();
+        }
+        assert!(w.step_stats().active_contacts > 0, "the cube must be in contact");
+        let counts = w.solver_counts();
+        assert!(
+            counts.tiled_factorizations > 0 && counts.tiled_factorizations == counts.factorizations,
+            "{threads} threads: {counts:?} (the scene must take the tiled factorisation)"
+        );
+        (w.positions(block).unwrap().to_vec(), w.contact_impulses(block).unwrap().to_vec())
+    };
+    let one = run(1);
+    for threads in [2, 3] {
+        let other = run(threads);
+        assert!(one.0 == other.0, "positions differ between 1 and {threads} threads");
+        assert!(one.1 == other.1, "contact impulses differ between 1 and {threads} threads");
+    }
+}

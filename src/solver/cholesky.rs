@@ -33,6 +33,8 @@ pub struct SolverCounts {
     pub symbolic_analyses: u64,
     /// Numeric factorisations attempted (a failed one costs as much as a successful one).
     pub factorizations: u64,
+    /// Of those, the ones run by the tiled parallel factorisation ([`super::tiled`]).
+    pub tiled_factorizations: u64,
     /// Right-hand sides solved, each a forward and a backward triangular solve (the
     /// Delassus operator's are forward solves alone, of sparse columns).
     pub solves: u64,
@@ -123,6 +125,8 @@ pub struct SparseCholesky {
     /// How many numeric factorisations were attempted (failed ones included: each costs
     /// as much as a successful one).
     pub factorization_count: u64,
+    /// Of those, how many ran [`super::tiled`].
+    pub tiled_count: u64,
     /// How many right-hand sides were solved (a forward and a backward triangular solve
     /// each, or a forward one alone in [`Self::forward_solve_many_in_place`]; a blocked
     /// solve of k columns counts k).
@@ -220,6 +224,7 @@ impl SparseCholesky {
         self.factorization_count += 1;
         let values = self.values.get_mut();
         if let (Some(plan), SymbolicCholeskyRaw::Supernodal(supernodal)) = (&self.plan, sym.raw()) {
+            self.tiled_count += 1;
             let (a, workspace) = (&a.values[..], &mut self.tiled_workspace);
             self.kernels.run(move || super::tiled::factorize(plan, supernodal, a, values, workspace))?;
             self.factored = true;
@@ -405,6 +410,7 @@ impl SparseCholesky {
         SolverCounts {
             symbolic_analyses: self.symbolic_count as u64,
             factorizations: self.factorization_count,
+            tiled_factorizations: self.tiled_count,
             solves: self.solve_count,
         }
     }

@@ -364,12 +364,12 @@ pub fn aligned_offset(v: &[f64]) -> usize {
     v.as_ptr().align_offset(64).min(v.len())
 }
 
-/// One thread's scratch: a tile's product, its local row and column indices, and the
+/// One thread's scratch: a tile's product, its local rows (runs) and columns, and the
 /// dense Cholesky's workspace. Borrowed only inside one leaf operation (never across a
 /// rayon call, where the thread could pick up another task that wants its scratch).
 struct Scratch {
     product: Vec<f64>,
-    rows: Vec<usize>,
+    runs: Vec<(usize, usize, usize)>,
     cols: Vec<usize>,
     stack: MemBuffer,
 }
@@ -396,7 +396,9 @@ impl Workspace {
             let stack = MemBuffer::try_new(req).map_err(|_| CholeskyError::OutOfMemory(Some(req.size_bytes())))?;
             // 8 spare entries: the product starts at a 64-byte boundary
             let product = try_vec(tile_rows * t.cols + 8, 0.0)?;
-            let scratch = Scratch { product, rows: try_vec(tile_rows, 0)?, cols: try_vec(t.cols, 0)?, stack };
+            let mut runs = Vec::new();
+            runs.try_reserve_exact(tile_rows).map_err(|_| CholeskyError::OutOfMemory(Some(tile_rows * 24)))?;
+            let scratch = Scratch { product, runs, cols: try_vec(t.cols, 0)?, stack };
             self.slots.try_reserve(1).map_err(|_| CholeskyError::OutOfMemory(None))?;
             self.slots.push(Mutex::new(scratch));
         }
@@ -411,7 +413,7 @@ impl Workspace {
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         let t = self.slot_tiles.unwrap_or_default();
-        self.slots.len() * ((t.rows.max(t.cols) * t.cols + 8) * 8 + (t.rows.max(t.cols) + t.cols) * 8)
+        self.slots.len() * ((t.rows.max(t.cols) * t.cols + 8) * 8 + t.rows.max(t.cols) * 24 + t.cols * 8)
             + self.pending.len() * 4
     }
 }
@@ -433,6 +435,28 @@ struct Ctx<'a> {
     slots: &'a [Mutex<Scratch>],
     pending: &'a [AtomicU32],
     failed: AtomicBool,
+}
+
+/// `dst -= src` elementwise (the same bits at any vector width: one rounding per entry).
+fn sub_assign(dst: &mut [f64], src: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        unsafe { sub_assign_avx2(dst, src) };
+        return;
+    }
+    for (x, y) in dst.iter_mut().zip(src) {
+        *x -= y;
+    }
+}
+
+/// [`sub_assign`] compiled for AVX2 (the library's baseline target is SSE2).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sub_assign_avx2(dst: &mut [f64], src: &[f64]) {
+    for (x, y) in dst.iter_mut().zip(src) {
+        *x -= y;
+    }
 }
 
 /// Runs `f(0) .. f(count - 1)`, in parallel on the current pool when `parallel` is set.
@@ -583,7 +607,7 @@ impl Ctx<'_> {
         // where the tile's pattern rows start in the pattern (to search only there)
         let pat_from = r0.saturating_sub(nd.ncols);
         let mut guard = self.slot();
-        let Scratch { product, rows, cols, .. } = &mut *guard;
+        let Scratch { product, runs, cols, .. } = &mut *guard;
         let at = aligned_offset(product);
         let product = &mut product[at..];
         for &d in self.plan.descendants(s) {
@@ -601,15 +625,11 @@ impl Ctx<'_> {
                 continue;
             }
             let (nr, nm) = (q1 - q0, m1 - m0);
-            // SAFETY: d is a descendant of s: final.
-            let ld = unsafe { self.tile(&dn, (0, dn.nrows), (0, dn.ncols)) };
-            let lhs = ld.subrows(dn.ncols + q0, nr);
-            let rhs = ld.subrows(dn.ncols + m0, nm);
-            let mut u = MatMut::from_column_major_slice_mut(&mut product[..nr * nm], nr, nm);
-            faer::linalg::matmul::matmul(u.as_mut(), Accum::Replace, lhs, rhs.transpose(), 1.0, Par::Seq);
+            // local rows, as runs of consecutive rows (a first index, its row, a length)
+            runs.clear();
             for (a, &g) in dp[q0..q1].iter().enumerate() {
                 let g = g as usize;
-                rows[a] = if g < nd.end() {
+                let row = if g < nd.end() {
                     g - nd.start
                 } else {
                     let i = pat_from + nd.pattern[pat_from..].partition_point(|&x| (x as usize) < g);
@@ -617,20 +637,46 @@ impl Ctx<'_> {
                     debug_assert_eq!(nd.pattern[i] as usize, g, "row {g} of supernode {d} missing below {s}");
                     nd.ncols + i
                 };
+                match runs.last_mut() {
+                    Some(run) if run.1 + run.2 == row => run.2 += 1,
+                    _ => runs.push((a, row, 1)),
+                }
             }
             for (b, &g) in dp[m0..m1].iter().enumerate() {
                 cols[b] = g as usize - nd.start;
             }
+            // SAFETY: d is a descendant of s: final.
+            let ld = unsafe { self.tile(&dn, (0, dn.nrows), (0, dn.ncols)) };
+            let lhs = ld.subrows(dn.ncols + q0, nr);
+            let rhs = ld.subrows(dn.ncols + m0, nm).transpose();
+            let (first_col, last_col) = (cols[0], cols[nm - 1]);
+            if runs.len() == 1 && last_col - first_col + 1 == nm && runs[0].1 >= last_col {
+                // one dense block, all in the lower part: the product goes straight in
+                // SAFETY: this tile's entries are this task's alone.
+                let dst = unsafe { self.tile_mut(nd, (runs[0].1, runs[0].1 + nr), (first_col, last_col + 1)) };
+                faer::linalg::matmul::matmul(dst, Accum::Add, lhs, rhs, -1.0, Par::Seq);
+                continue;
+            }
+            let mut u = MatMut::from_column_major_slice_mut(&mut product[..nr * nm], nr, nm);
+            faer::linalg::matmul::matmul(u.as_mut(), Accum::Replace, lhs, rhs, 1.0, Par::Seq);
             let u = u.as_ref();
             for (b, &col) in cols[..nm].iter().enumerate() {
-                // SAFETY: column `col` of s's block; this tile's rows are this task's alone.
-                let column = unsafe { self.values.0.add(nd.offset + col * nd.nrows) };
-                let ub = u.col(b);
-                for (a, &row) in rows[..nr].iter().enumerate() {
-                    if row >= col {
-                        // SAFETY: row < nrows.
-                        unsafe { *column.add(row) -= ub[a] };
+                let ub = u.col(b).try_as_col_major().expect("contiguous").as_slice();
+                for &(a, row, len) in runs.iter() {
+                    // the lower part only: rows from `col` on
+                    let skip = col.saturating_sub(row).min(len);
+                    if skip == len {
+                        continue;
                     }
+                    // SAFETY: rows row + skip .. row + len of column `col` of s's block, in
+                    // this tile: this task's alone.
+                    let dst = unsafe {
+                        std::slice::from_raw_parts_mut(
+                            self.values.0.add(nd.offset + col * nd.nrows + row + skip),
+                            len - skip,
+                        )
+                    };
+                    sub_assign(dst, &ub[a + skip..a + len]);
                 }
             }
         }
