@@ -7,7 +7,9 @@
 //! wall and process CPU time (median of a few runs: the machine is shared).
 //!
 //! `cargo bench --bench linear` (`SC_LINEAR_CELLS=8,12,16,20,26` picks the cubes of the
-//! second part; the default stops at 20: 26 (105k tets) takes about 2 minutes)
+//! second part, the default stops at 20: 26 (105k tets) takes about 2 minutes;
+//! `SC_LINEAR_VARIANTS=faer1,tiled1,tiled2` the factorisations and thread counts;
+//! `SC_LINEAR_TILES=128x512` the tiles; `SC_LINEAR_ONLY_LARGE=1` skips the first part)
 
 use std::time::Instant;
 
@@ -18,6 +20,7 @@ use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::box_tets;
 use smoothcontact::solver::cholesky::FactorKind;
 use smoothcontact::solver::newton::Objective;
+use smoothcontact::solver::tiled::Tiles;
 use smoothcontact::solver::{BlockSparseMatrix, SparseCholesky};
 use smoothcontact::system::{Assembly, IncrementalPotential, StepTerms};
 use smoothcontact::{SolidParams, World, WorldSettings};
@@ -87,15 +90,37 @@ fn large_factorisations() {
         .ok()
         .map(|v| v.split(',').filter_map(|c| c.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![8, 12, 16, 20]);
+    // SC_LINEAR_VARIANTS=faer1,tiled1,tiled2 (the default) picks the factorisations
+    let variants: Vec<(FactorKind, usize)> = std::env::var("SC_LINEAR_VARIANTS")
+        .unwrap_or_else(|_| "faer1,tiled1,tiled2".into())
+        .split(',')
+        .filter_map(|v| {
+            let (kind, threads) = v.trim().split_at(v.trim().find(|c: char| c.is_ascii_digit())?);
+            let kind = match kind {
+                "faer" => FactorKind::Supernodal,
+                "tiled" => FactorKind::Tiled,
+                _ => return None,
+            };
+            Some((kind, threads.parse().ok()?))
+        })
+        .collect();
+    // SC_LINEAR_TILES=128x512: the tiled factorisation's tile (columns x rows)
+    let tiles = std::env::var("SC_LINEAR_TILES").ok().and_then(|v| {
+        let (c, r) = v.split_once('x')?;
+        Some(Tiles { cols: c.trim().parse().ok()?, rows: r.trim().parse().ok()? })
+    });
     for n in cells {
         let h = cube_hessian(n);
         let runs = if n >= 20 { 3 } else { 7 };
         let mut line = format!("{} tets, dim {}:", 6 * n * n * n, h.dim());
-        for (kind, threads) in [(FactorKind::Supernodal, 1), (FactorKind::Tiled, 1), (FactorKind::Tiled, 2)] {
+        for (kind, threads) in variants.iter().copied() {
             let w = World::new(WorldSettings { thread_count: threads, ..Default::default() }).unwrap();
             let mut chol = SparseCholesky::new();
             chol.kind = kind;
             chol.kernels = w.dense_kernels();
+            if let Some(tiles) = tiles {
+                chol.tiles = tiles;
+            }
             let (wall, cpu) = factor_time(&mut chol, &h, runs);
             line += &format!(" {kind:?} {threads} thr {:.1} ms (cpu {:.1} ms);", wall * 1e3, cpu * 1e3);
         }

@@ -53,11 +53,13 @@ pub struct Tiles {
 }
 
 impl Default for Tiles {
-    /// 128 x 512: the matrix products of a tile (512 x 128 x 128) run near faer's peak
-    /// rate, and the top separators of a 105k-tet cube (about 2000 columns) still give
-    /// dozens of tile tasks per step of the dense factorisation.
+    /// 192 x 1536, measured (benches/linear.rs, the 48k-tet cube's Newton matrix, 1 and 2
+    /// threads): 128 x 512 0.70 / 0.39 s, 256 x 1024 0.67 / 0.37 s, 192 x 1536 0.64 / 0.37 s
+    /// (faer's sequential factor 0.63 s); 384 x 1536 lost on 2 threads (0.44 s: too few
+    /// tasks in the top separators). A tile's product then is at most 2.4 MB of scratch
+    /// per thread.
     fn default() -> Self {
-        Tiles { cols: 128, rows: 512 }
+        Tiles { cols: 192, rows: 1536 }
     }
 }
 
@@ -95,6 +97,8 @@ pub struct Plan {
     units: Vec<u32>,
     /// Whether every subtree is an index range (else the supernodes run one by one).
     postordered: bool,
+    /// The largest tile any supernode has: (rows, columns).
+    scratch: (usize, usize),
 }
 
 /// A fallibly allocated vector of `len` copies of `value`.
@@ -283,6 +287,12 @@ impl Plan {
             }
         }
         let postordered = (0..ns).all(|s| s + 1 - first[s] as usize == size[s] as usize);
+        let mut scratch = (0, 0);
+        for s in 0..ns {
+            let nd = node(sym, s);
+            scratch.0 = scratch.0.max(nd.nrows.min(tiles.rows.max(tiles.cols)));
+            scratch.1 = scratch.1.max(nd.ncols.min(tiles.cols));
+        }
         let mut top = try_vec(ns, false)?;
         let mut parallel_node = try_vec(ns, false)?;
         let mut unit_count = 0;
@@ -322,6 +332,7 @@ impl Plan {
             parallel_node,
             units,
             postordered,
+            scratch,
         })
     }
 
@@ -379,26 +390,27 @@ struct Scratch {
 #[derive(Default)]
 pub struct Workspace {
     slots: Vec<Mutex<Scratch>>,
-    slot_tiles: Option<Tiles>,
+    /// The tile (rows, columns) the slots hold.
+    size: (usize, usize),
     pending: Vec<AtomicU32>,
 }
 
 impl Workspace {
     /// Makes room for `threads` threads and `ns` supernodes with tiles `t`.
-    fn prepare(&mut self, threads: usize, ns: usize, t: Tiles) -> Result<(), CholeskyError> {
-        if self.slot_tiles != Some(t) {
+    fn prepare(&mut self, threads: usize, ns: usize, need: (usize, usize)) -> Result<(), CholeskyError> {
+        if self.size.0 < need.0 || self.size.1 < need.1 {
             self.slots.clear();
-            self.slot_tiles = Some(t);
+            self.size = need;
         }
+        let (rows, cols) = self.size;
         while self.slots.len() < threads {
-            let tile_rows = t.rows.max(t.cols);
-            let req = cholesky_in_place_scratch::<f64>(t.cols, Par::Seq, Default::default());
+            let req = cholesky_in_place_scratch::<f64>(cols, Par::Seq, Default::default());
             let stack = MemBuffer::try_new(req).map_err(|_| CholeskyError::OutOfMemory(Some(req.size_bytes())))?;
             // 8 spare entries: the product starts at a 64-byte boundary
-            let product = try_vec(tile_rows * t.cols + 8, 0.0)?;
+            let product = try_vec(rows * cols + 8, 0.0)?;
             let mut runs = Vec::new();
-            runs.try_reserve_exact(tile_rows).map_err(|_| CholeskyError::OutOfMemory(Some(tile_rows * 24)))?;
-            let scratch = Scratch { product, runs, cols: try_vec(t.cols, 0)?, stack };
+            runs.try_reserve_exact(rows).map_err(|_| CholeskyError::OutOfMemory(Some(rows * 24)))?;
+            let scratch = Scratch { product, runs, cols: try_vec(cols, 0)?, stack };
             self.slots.try_reserve(1).map_err(|_| CholeskyError::OutOfMemory(None))?;
             self.slots.push(Mutex::new(scratch));
         }
@@ -412,9 +424,8 @@ impl Workspace {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        let t = self.slot_tiles.unwrap_or_default();
-        self.slots.len() * ((t.rows.max(t.cols) * t.cols + 8) * 8 + t.rows.max(t.cols) * 24 + t.cols * 8)
-            + self.pending.len() * 4
+        let (rows, cols) = self.size;
+        self.slots.len() * ((rows * cols + 8) * 8 + rows * 24 + cols * 8) + self.pending.len() * 4
     }
 }
 
@@ -437,25 +448,73 @@ struct Ctx<'a> {
     failed: AtomicBool,
 }
 
-/// `dst -= src` elementwise (the same bits at any vector width: one rounding per entry).
-fn sub_assign(dst: &mut [f64], src: &[f64]) {
+/// `block[row, col] -= u[a, b]` for the columns `cols[b]` and the row runs `(a, row, len)`
+/// (rows `row .. row + len` take `u`'s rows `a .. a + len`), on and below the diagonal
+/// only; `block` column-major with `nrows` rows, `u` with `nr`. The same bits at any vector
+/// width: one rounding per entry.
+///
+/// # Safety
+/// Every addressed entry lies in `block`, and nothing else accesses them meanwhile.
+unsafe fn scatter_sub(
+    block: *mut f64,
+    nrows: usize,
+    u: &[f64],
+    nr: usize,
+    cols: &[usize],
+    runs: &[(usize, usize, usize)],
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2.
-        unsafe { sub_assign_avx2(dst, src) };
+        // SAFETY: the CPU has AVX2; the rest is the caller's.
+        unsafe { scatter_sub_avx2(block, nrows, u, nr, cols, runs) };
         return;
     }
-    for (x, y) in dst.iter_mut().zip(src) {
-        *x -= y;
-    }
+    // SAFETY: the caller's.
+    unsafe { scatter_sub_any(block, nrows, u, nr, cols, runs) }
 }
 
-/// [`sub_assign`] compiled for AVX2 (the library's baseline target is SSE2).
+/// [`scatter_sub`] compiled for AVX2 (the library's baseline target is SSE2).
+///
+/// # Safety
+/// As [`scatter_sub`], on a CPU with AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn sub_assign_avx2(dst: &mut [f64], src: &[f64]) {
-    for (x, y) in dst.iter_mut().zip(src) {
-        *x -= y;
+unsafe fn scatter_sub_avx2(
+    block: *mut f64,
+    nrows: usize,
+    u: &[f64],
+    nr: usize,
+    cols: &[usize],
+    runs: &[(usize, usize, usize)],
+) {
+    // SAFETY: the caller's.
+    unsafe { scatter_sub_any(block, nrows, u, nr, cols, runs) }
+}
+
+/// The body of [`scatter_sub`].
+///
+/// # Safety
+/// As [`scatter_sub`].
+#[inline(always)]
+unsafe fn scatter_sub_any(
+    block: *mut f64,
+    nrows: usize,
+    u: &[f64],
+    nr: usize,
+    cols: &[usize],
+    runs: &[(usize, usize, usize)],
+) {
+    for (b, &col) in cols.iter().enumerate() {
+        let ub = &u[b * nr..(b + 1) * nr];
+        for &(a, row, len) in runs {
+            // the lower part only: rows from `col` on
+            let skip = col.saturating_sub(row).min(len);
+            // SAFETY: rows row + skip .. row + len of column `col`: the caller's.
+            let dst = unsafe { std::slice::from_raw_parts_mut(block.add(col * nrows + row + skip), len - skip) };
+            for (x, y) in dst.iter_mut().zip(&ub[a + skip..a + len]) {
+                *x -= y;
+            }
+        }
     }
 }
 
@@ -627,14 +686,22 @@ impl Ctx<'_> {
             let (nr, nm) = (q1 - q0, m1 - m0);
             // local rows, as runs of consecutive rows (a first index, its row, a length)
             runs.clear();
+            // where the last pattern row was found: the next one is searched after it, first
+            // right after it (rows come in runs)
+            let mut next = pat_from;
             for (a, &g) in dp[q0..q1].iter().enumerate() {
                 let g = g as usize;
                 let row = if g < nd.end() {
                     g - nd.start
                 } else {
-                    let i = pat_from + nd.pattern[pat_from..].partition_point(|&x| (x as usize) < g);
+                    let i = if nd.pattern.get(next).is_some_and(|&x| x as usize == g) {
+                        next
+                    } else {
+                        next + nd.pattern[next..].partition_point(|&x| (x as usize) < g)
+                    };
                     // a descendant's rows below s are in s's pattern (the supernodal structure)
                     debug_assert_eq!(nd.pattern[i] as usize, g, "row {g} of supernode {d} missing below {s}");
+                    next = i + 1;
                     nd.ncols + i
                 };
                 match runs.last_mut() {
@@ -659,26 +726,9 @@ impl Ctx<'_> {
             }
             let mut u = MatMut::from_column_major_slice_mut(&mut product[..nr * nm], nr, nm);
             faer::linalg::matmul::matmul(u.as_mut(), Accum::Replace, lhs, rhs, 1.0, Par::Seq);
-            let u = u.as_ref();
-            for (b, &col) in cols[..nm].iter().enumerate() {
-                let ub = u.col(b).try_as_col_major().expect("contiguous").as_slice();
-                for &(a, row, len) in runs.iter() {
-                    // the lower part only: rows from `col` on
-                    let skip = col.saturating_sub(row).min(len);
-                    if skip == len {
-                        continue;
-                    }
-                    // SAFETY: rows row + skip .. row + len of column `col` of s's block, in
-                    // this tile: this task's alone.
-                    let dst = unsafe {
-                        std::slice::from_raw_parts_mut(
-                            self.values.0.add(nd.offset + col * nd.nrows + row + skip),
-                            len - skip,
-                        )
-                    };
-                    sub_assign(dst, &ub[a + skip..a + len]);
-                }
-            }
+            // SAFETY: the tile's entries (the rows of `runs`, the columns `cols`) are this
+            // task's alone; both lie within s's block.
+            unsafe { scatter_sub(self.values.0.add(nd.offset), nd.nrows, &product[..nr * nm], nr, &cols[..nm], runs) };
         }
     }
 
@@ -739,7 +789,7 @@ pub fn factorize(
     let sequential = inline() || !plan.postordered;
     // not inline: on a pool (inline is set on every other thread)
     let threads = if inline() { 1 } else { rayon::current_num_threads() };
-    workspace.prepare(threads, ns, plan.tiles)?;
+    workspace.prepare(threads, ns, plan.scratch)?;
     let ctx = Ctx {
         sym,
         plan,
@@ -871,8 +921,8 @@ mod tests {
 
     #[test]
     fn the_tiled_factor_is_faers_factor_and_solves() {
-        let small = Tiles { cols: 8, rows: 16 };
-        for (g, tiles) in [(5, small), (9, small), (14, Tiles::default())] {
+        let (small, medium) = (Tiles { cols: 8, rows: 16 }, Tiles { cols: 48, rows: 192 });
+        for (g, tiles) in [(5, small), (9, small), (14, medium), (14, Tiles::default())] {
             let a = grid(g, 0.05);
             let mut faers = factor(&a, FactorKind::Supernodal, tiles, Default::default());
             let mut ours = factor(&a, FactorKind::Tiled, tiles, Default::default());
@@ -881,12 +931,15 @@ mod tests {
             let SymbolicCholeskyRaw::Supernodal(sym) = ours.symbolic().unwrap().raw() else { panic!() };
             let plan = ours.plan.as_ref().unwrap();
             assert!(plan.postordered(), "faer's supernodes are not in postorder");
-            // the scene has what the task wants: many supernodes, a top separator of
-            // several tiles, descendants reaching several row tiles below it
+            // the scene has what the test wants: many supernodes, a top separator of
+            // several tiles, supernodes of several row tiles below their diagonal block
+            // (not for the default tiles: 1536 rows, the paths are the same as for the
+            // smaller ones)
             let widest = (0..sym.n_supernodes()).map(|s| node(sym, s).ncols).max().unwrap();
             let below = (0..sym.n_supernodes()).map(|s| node(sym, s).pattern.len()).max().unwrap();
             let count = sym.n_supernodes();
-            assert!(count > 20 && widest > 2 * tiles.cols && below > tiles.rows, "{g}: {count} {widest} {below}");
+            let tall = below > tiles.rows || tiles == Tiles::default();
+            assert!(count > 20 && widest > 2 * tiles.cols && tall, "{g}: {count} {widest} {below}");
             // The factor is unique, and Cholesky backward stable: the two agree to rounding
             // amplified by the conditioning (cond ~ 1e3 here); seen: 1e-15 of the largest
             // entry (4.4), so 1e-11 leaves four orders of margin and still fails any wrong
@@ -901,7 +954,8 @@ mod tests {
 
     #[test]
     fn the_tiled_factor_is_bitwise_the_same_for_every_thread_count() {
-        for (g, tiles) in [(9, Tiles { cols: 8, rows: 16 }), (14, Tiles::default())] {
+        let (small, medium) = (Tiles { cols: 8, rows: 16 }, Tiles { cols: 48, rows: 192 });
+        for (g, tiles) in [(9, small), (14, medium), (14, Tiles::default())] {
             let a = grid(g, 0.05);
             // no pool: every supernode in turn on this thread
             let inline = factor(&a, FactorKind::Tiled, tiles, Default::default());
