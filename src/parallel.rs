@@ -257,7 +257,9 @@ impl Pool {
 /// start it. If it cannot be started, the kernels run on the calling thread (correct, but
 /// the library then stays mapped after `dlclose` until that thread exits).
 ///
-/// The results do not depend on the thread (the same sequential kernels run either way).
+/// The results do not depend on the thread: faer's kernels run sequentially either way,
+/// and the tiled factorisation (`crate::solver::tiled`), which spreads its tasks over the
+/// pool it runs on, computes the same bits on any pool size.
 /// `Default` runs every kernel on the calling thread (tests, and solves outside a world).
 #[derive(Clone, Default)]
 pub struct DenseKernels(Option<Arc<KernelSite>>);

@@ -43,7 +43,8 @@ pub struct SolverCounts {
 /// Which numeric factorisation a [`SparseCholesky`] runs.
 ///
 /// `Auto`, the default, is supernodal from [`SUPERNODAL_FROM`] unknowns on and faer's own
-/// choice below (by the flop count per factor entry: simplicial for small matrices).
+/// choice below (by the flop count per factor entry: simplicial for small matrices); from
+/// [`TILED_FROM`] unknowns on, the supernodal structure is factorised by [`super::tiled`].
 /// Supernodal is faster at every size measured (benches/linear.rs, one thread, Newton
 /// matrices of soft cubes of 81 to 2187 unknowns: factorisation 1.3x to 7x, solves 1.5x to
 /// 3x; 0.20 vs 0.58 ms to factorise the 375 unknowns of the 384-tet cube; a dense factor was
@@ -58,8 +59,13 @@ pub const SUPERNODAL_FROM: usize = 192;
 
 /// The matrix size (unknowns) from which [`FactorKind::Auto`] runs our tiled parallel
 /// supernodal factorisation ([`super::tiled`]) instead of faer's sequential one (same
-/// symbolic structure, same solves).
-pub const TILED_FROM: usize = 6000;
+/// symbolic structure, same solves). Measured (benches/linear.rs, Newton matrices of soft
+/// cubes, median of 7, the bench's process given the machine): on one thread the two are
+/// within 10% of each other at every size from 192 to 59049 unknowns (2187: 4.3 vs 4.5 ms;
+/// 59049: 3.85 vs 3.65 s); on two threads ours takes 0.7x of faer's time from 1029 unknowns
+/// (0.9 vs 1.2 ms) to 2187 (3.2 vs 4.4 ms), 0.55-0.6x from 6591 on (22 vs 33 ms; 59049:
+/// 2.1 vs 3.65 s). From 2000 unknowns on, where a factorisation takes milliseconds.
+pub const TILED_FROM: usize = 2000;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FactorKind {
@@ -103,9 +109,12 @@ impl FactorValues {
 /// A sparse LL^T factorisation. The symbolic part (AMD ordering, elimination tree,
 /// supernodes) is recomputed only when the block pattern changes.
 ///
-/// Factorisation and solves run sequentially (`Par::Seq`, on the thread [`DenseKernels`]
-/// names): the parallel work of a step is its assembly, and a sequential factorisation keeps
-/// results bitwise independent of the thread count.
+/// The dense kernels run where [`DenseKernels`] names. Solves run sequentially
+/// (`Par::Seq`), and so does faer's numeric factorisation; the tiled one
+/// ([`super::tiled`], from [`TILED_FROM`] unknowns) spreads its tasks over the world's pool
+/// with a result bitwise independent of the pool's size. Every faer call is `Par::Seq`
+/// (faer's own parallel kernels reserve twice the L3 size per thread: see
+/// docs/known-issues.md).
 #[derive(Default)]
 pub struct SparseCholesky {
     /// Which numeric variant the symbolic analysis selects.

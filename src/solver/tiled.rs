@@ -63,9 +63,9 @@ impl Default for Tiles {
     }
 }
 
-/// A subtree whose estimated work ([`Plan`]'s `c r^2` per supernode) is below this is
-/// factorised by one task, in index order: about a millisecond of work, so the pool's
-/// hand-offs are noise.
+/// A subtree whose estimated work ([`Plan`]'s `c r^2` per supernode, about its flops) is
+/// below this is factorised by one task, in index order: a tenth of a millisecond or more
+/// of work per task, against a few microseconds for the pool to hand a task over.
 const UNIT_WORK: f64 = 2e6;
 /// A supernode with at least this much work of its own runs its tile tasks in parallel.
 const NODE_PARALLEL_WORK: f64 = 1e6;
