@@ -202,11 +202,11 @@ impl Plan {
         let mut parent = try_vec(ns, NONE)?;
         let mut children = try_vec(ns, 0u32)?;
         let mut desc_count = try_vec(ns + 1, 0usize)?;
-        for d in 0..ns {
+        for (d, parent) in parent.iter_mut().enumerate() {
             let pattern = sym.supernode(d).pattern();
             if let Some(&row) = pattern.first() {
                 let p = super_of[row as usize];
-                parent[d] = p;
+                *parent = p;
                 children[p as usize] += 1;
             }
             let mut last = NONE;
