@@ -971,6 +971,14 @@ mod tests {
                     assert!(same, "{g}^3 grid, {threads} threads: the factor differs from the sequential one");
                 }
             }
+            // the fallback for a tree that is not in postorder (supernodes one by one, their
+            // tiles still in parallel): the same bits
+            let executor = Executor::new(2).unwrap();
+            let mut chol = factor(&a, FactorKind::Tiled, tiles, executor.dense_kernels());
+            chol.plan.as_mut().unwrap().postordered = false;
+            chol.factorize(&a).unwrap();
+            let same = inline.factor_values().iter().zip(chol.factor_values()).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "{g}^3 grid: the factor without tree parallelism differs");
         }
     }
 
