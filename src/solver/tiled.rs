@@ -607,54 +607,88 @@ impl Ctx<'_> {
                 self.update_from_descendants(s, &nd, nd.row_tile(t, i), nd.col_tile(t, j));
             });
         }
-        // 3. the dense block, right-looking on tiles
-        for k in 0..ct {
-            let kk = nd.col_tile(t, k);
-            {
-                let mut slot = self.slot();
-                // SAFETY: the diagonal tile k is this call's alone, nothing else is in flight.
-                let diag = unsafe { self.tile_mut(&nd, kk, kk) };
-                let outcome = cholesky_in_place(
-                    diag,
-                    LltRegularization::default(),
-                    Par::Seq,
-                    MemStack::new(&mut slot.stack),
-                    Default::default(),
-                );
-                if outcome.is_err() {
-                    return Err(());
-                }
+        // 3. the dense block, right-looking on tiles: step k factorises diagonal tile k,
+        // solves the tiles below it, and updates every tile right of it by column tile k.
+        // Each tile receives its updates in ascending k however the steps overlap.
+        if !parallel {
+            for k in 0..ct {
+                self.factor_diagonal(&nd, k)?;
+                (k + 1..rt).for_each(|i| self.solve_below(&nd, k, i));
+                (k + 1..ct).for_each(|j| (j..rt).for_each(|i| self.update_tile(&nd, k, i, j)));
             }
-            run_tasks(rt - k - 1, parallel, |task| {
-                let i = k + 1 + task;
-                // SAFETY: tile (k, k) is final; tile (i, k) is this task's alone.
-                let (diag, below) = unsafe { (self.tile(&nd, kk, kk), self.tile_mut(&nd, nd.row_tile(t, i), kk)) };
-                faer::linalg::triangular_solve::solve_lower_triangular_in_place(diag, below.transpose_mut(), Par::Seq);
-            });
-            run_tasks(tile_pairs(k + 1, ct, rt), parallel, |task| {
-                let (i, j) = tile_pair(task, k + 1, rt);
-                let (ii, jj) = (nd.row_tile(t, i), nd.col_tile(t, j));
-                // SAFETY: column tile k is final; tile (i, j) is this task's alone.
-                let (left, right, dst) =
-                    unsafe { (self.tile(&nd, ii, kk), self.tile(&nd, jj, kk), self.tile_mut(&nd, ii, jj)) };
-                if i == j {
-                    faer::linalg::matmul::triangular::matmul(
-                        dst,
-                        BlockStructure::TriangularLower,
-                        Accum::Add,
-                        left,
-                        BlockStructure::Rectangular,
-                        right.transpose(),
-                        BlockStructure::Rectangular,
-                        -1.0,
-                        Par::Seq,
-                    );
-                } else {
-                    faer::linalg::matmul::matmul(dst, Accum::Add, left, right.transpose(), -1.0, Par::Seq);
+            return Ok(());
+        }
+        // With a look-ahead: column tile k + 1 is updated, factorised and solved while the
+        // tiles right of it take step k's update.
+        self.factor_diagonal(&nd, 0)?;
+        run_tasks(rt - 1, true, |task| self.solve_below(&nd, 0, 1 + task));
+        for k in 0..ct {
+            let next = || -> Result<(), ()> {
+                if k + 1 == ct {
+                    return Ok(());
                 }
-            });
+                run_tasks(rt - k - 1, true, |task| self.update_tile(&nd, k, k + 1 + task, k + 1));
+                self.factor_diagonal(&nd, k + 1)?;
+                run_tasks(rt - k - 2, true, |task| self.solve_below(&nd, k + 1, k + 2 + task));
+                Ok(())
+            };
+            let rest = || {
+                run_tasks(tile_pairs(k + 2, ct, rt), true, |task| {
+                    let (i, j) = tile_pair(task, k + 2, rt);
+                    self.update_tile(&nd, k, i, j);
+                })
+            };
+            rayon::join(next, rest).0?;
         }
         Ok(())
+    }
+
+    /// Factorises diagonal tile `k` of `nd`'s block (all its updates applied).
+    fn factor_diagonal(&self, nd: &Node, k: usize) -> Result<(), ()> {
+        let kk = nd.col_tile(self.plan.tiles, k);
+        let mut slot = self.slot();
+        // SAFETY: the diagonal tile k is this call's alone.
+        let diag = unsafe { self.tile_mut(nd, kk, kk) };
+        let outcome = cholesky_in_place(
+            diag,
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut slot.stack),
+            Default::default(),
+        );
+        outcome.map(|_| ()).map_err(|_| ())
+    }
+
+    /// Solves row tile `i` of column tile `k` against the factorised diagonal tile `k`.
+    fn solve_below(&self, nd: &Node, k: usize, i: usize) {
+        let t = self.plan.tiles;
+        let kk = nd.col_tile(t, k);
+        // SAFETY: tile (k, k) is final; tile (i, k) is this task's alone.
+        let (diag, below) = unsafe { (self.tile(nd, kk, kk), self.tile_mut(nd, nd.row_tile(t, i), kk)) };
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(diag, below.transpose_mut(), Par::Seq);
+    }
+
+    /// Subtracts from tile (i, j) of `nd`'s block its update by the solved column tile `k`.
+    fn update_tile(&self, nd: &Node, k: usize, i: usize, j: usize) {
+        let t = self.plan.tiles;
+        let (ii, jj, kk) = (nd.row_tile(t, i), nd.col_tile(t, j), nd.col_tile(t, k));
+        // SAFETY: column tile k is final; tile (i, j) is this task's alone.
+        let (left, right, dst) = unsafe { (self.tile(nd, ii, kk), self.tile(nd, jj, kk), self.tile_mut(nd, ii, jj)) };
+        if i == j {
+            faer::linalg::matmul::triangular::matmul(
+                dst,
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                left,
+                BlockStructure::Rectangular,
+                right.transpose(),
+                BlockStructure::Rectangular,
+                -1.0,
+                Par::Seq,
+            );
+        } else {
+            faer::linalg::matmul::matmul(dst, Accum::Add, left, right.transpose(), -1.0, Par::Seq);
+        }
     }
 
     /// Subtracts from the tile (local rows `r0 .. r1`, columns `c0 .. c1`) of supernode `s`
