@@ -19,7 +19,9 @@
 //! diagonal block and of [`Tiles::rows`] rows over the pattern, column tiles of `cols`.
 //! Each tile task of step 2 applies all descendants to its tile in ascending `d`; step 3
 //! factorises diagonal tile `k`, then solves the tiles below it, then updates every tile
-//! right of it, `k` ascending. Which tasks exist and what each computes is a function of the
+//! right of it, `k` ascending (in parallel with a look-ahead: column tile `k + 1` is
+//! finished while the others take update `k`; every tile still gets its updates in
+//! ascending `k`). Which tasks exist and what each computes is a function of the
 //! matrix alone, never of the thread count or of which thread runs a task, so every thread
 //! count gives the same bits. Parallelism: independent subtrees of the supernodal
 //! elimination tree at once (a supernode starts when its last child is done), and the tile
