@@ -5,6 +5,7 @@
 //! a message and the world unchanged.
 
 use smoothcontact::contact::{ContactParams, SurfaceModel};
+use smoothcontact::implicit::closest_point_on_triangle;
 use smoothcontact::math::Vec3;
 use smoothcontact::mesh::generate::{box_tets, ground_grid};
 use smoothcontact::{BodyId, SolidParams, World, WorldSettings};
@@ -19,22 +20,34 @@ struct Outcome {
     first_failure: Option<String>,
 }
 
-/// How far the points of `upper` are inside the box `lower` whose top face is the set of
-/// its vertices that started at height `top0`: a point over the face's footprint that is
-/// below the face's lowest vertex is inside (the box is 10 cm tall and sags far less), by
-/// that much. A lower bound of the penetration, blind to dips shallower than the sag.
-fn inside_box(w: &World, lower: BodyId, top_vertices: &[usize], upper: BodyId) -> f64 {
+/// How far the vertices of `upper` are inside the solid `lower` (its tets `tets`), by
+/// geometry alone: a vertex inside one of the lower body's tets (all four barycentric
+/// coordinates positive) is inside by its distance to the lower body's boundary triangles.
+/// Exact for any deformation (a box tilted, sliding out or folded), as long as the tets do
+/// not invert.
+fn inside_solid(w: &World, lower: BodyId, tets: &[[u32; 4]], upper: BodyId) -> f64 {
     let p = w.positions(lower).unwrap();
-    let top: Vec<Vec3> = top_vertices.iter().map(|&v| p[v]).collect();
-    let lowest = top.iter().fold(f64::INFINITY, |m, v| m.min(v.y));
-    let (x0, x1) = top.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v.x), b.max(v.x)));
-    let (z0, z1) = top.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v.z), b.max(v.z)));
-    let bottom = p.iter().fold(f64::INFINITY, |m, v| m.min(v.y));
-    w.positions(upper)
-        .unwrap()
-        .iter()
-        .filter(|q| q.x > x0 && q.x < x1 && q.z > z0 && q.z < z1 && q.y > bottom)
-        .fold(0.0f64, |m, q| m.max(lowest - q.y))
+    let boundary = w.surface_triangles(lower).unwrap();
+    let volume = |a: &Vec3, b: &Vec3, c: &Vec3, d: &Vec3| (b - a).cross(&(c - a)).dot(&(d - a));
+    let mut worst = 0.0f64;
+    for q in w.positions(upper).unwrap() {
+        let inside = tets.iter().any(|t| {
+            let [a, b, c, d] = t.map(|i| p[i as usize]);
+            let v = volume(&a, &b, &c, &d);
+            // q replaces each corner in turn: the four sub-volumes have v's sign inside
+            [volume(q, &b, &c, &d), volume(&a, q, &c, &d), volume(&a, &b, q, &d), volume(&a, &b, &c, q)]
+                .iter()
+                .all(|s| s * v > 0.0)
+        });
+        if inside {
+            let depth = boundary.iter().fold(f64::INFINITY, |m, tri| {
+                let [a, b, c] = tri.map(|i| p[i as usize]);
+                m.min((q - closest_point_on_triangle(q, &a, &b, &c).0).norm())
+            });
+            worst = worst.max(depth);
+        }
+    }
+    worst
 }
 
 /// The ground: a 0.8 m square at y = 0 centred on (0.05, 0.05), facing +y.
@@ -55,17 +68,20 @@ fn world() -> (World, BodyId) {
 }
 
 /// An upper box (6 cm wide) of `ratio` x the lower box's density resting on a 10 cm box on
-/// the ground.
-fn stack(ratio: f64, steps: usize) -> Outcome {
+/// the ground, both pairs with `contact`; also returns how far below the ground the
+/// upper box's lowest vertex ended (m, 0 when above it).
+fn stack(ratio: f64, contact: ContactParams, steps: usize) -> (Outcome, f64) {
     let (mut w, ground) = world();
     let (p, t) = box_tets(Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.1, 0.1, 0.1), [3, 3, 3]);
-    let top: Vec<usize> = (0..p.len()).filter(|&v| p[v].y > 0.1 - 1e-12).collect();
+    let tets = t.clone();
     let lower = w.add_solid(&SolidParams::default(), p, t).unwrap();
     let (p, t) = box_tets(Vec3::new(0.02, 0.101, 0.02), Vec3::new(0.08, 0.161, 0.08), [2, 2, 2]);
     let upper = w.add_solid(&SolidParams { density: 1000.0 * ratio, ..Default::default() }, p, t).unwrap();
-    w.add_contact(ground, lower, &ContactParams::default()).unwrap();
-    w.add_contact(lower, upper, &ContactParams::default()).unwrap();
-    run(&mut w, steps, |w| inside_box(w, lower, &top, upper).max(below_ground(w, lower)))
+    w.add_contact(ground, lower, &contact).unwrap();
+    w.add_contact(lower, upper, &contact).unwrap();
+    let o = run(&mut w, steps, |w| inside_solid(w, lower, &tets, upper).max(below_ground(w, lower)));
+    let lowest = w.positions(upper).unwrap().iter().fold(f64::INFINITY, |m, q| m.min(q.y));
+    (o, (-lowest).max(0.0))
 }
 
 /// One box with `params` dropped from 1 mm onto the ground (a `surface` one).
@@ -102,31 +118,68 @@ fn run(w: &mut World, steps: usize, inside: impl Fn(&World) -> f64) -> Outcome {
 const LOST: f64 = 1e-5;
 
 /// Upper boxes up to the lower box's density: every step succeeds and no vertex of the
-/// upper box is inside the lower one (measured: 0 m, 60 steps each).
+/// upper box is inside the lower one (measured: 0 m at 1e-4 and 1e-2, 9.0e-8 m at 1, 60
+/// steps each).
 #[test]
 fn light_and_equal_upper_boxes_stay_on_top() {
     for ratio in [1e-4, 1e-2, 1.0] {
-        let o = stack(ratio, 60);
+        let (o, _) = stack(ratio, ContactParams::default(), 60);
         assert_eq!(o.failed, 0, "ratio {ratio:e}: {o:?}");
         assert!(o.worst_inside <= LOST, "ratio {ratio:e}: {o:?}");
     }
 }
 
-/// Known failures (issue 11 item 5), measured over 60 steps of 0.01 s: at a density ratio
-/// of 1e2 the upper box sank 2.0 cm into the lower one with every step `Ok` until the
-/// guard rows (mesh distance) came in; now it stays out (0 m) but from step 13 every step
-/// fails cleanly (`SolverFailed`: the outer contact passes alternate between the two faces
-/// of a folded edge under the upper box's bottom-centre vertex, 4.3e-6 m deep; the world is
-/// unchanged, so the same step fails again): 47 of 60; at 1e4 from step 9, 51 of 60
-/// (docs/known-issues.md, "A heavy box crushing a soft one"). The goal is every step `Ok`.
-/// `cargo test --release --test contact_loss -- --ignored`
+/// Heavy upper boxes (1e2 and 1e4 x the lower box's density, 21.6 kg and 2.16 t on a
+/// 10 cm box of E = 1e5 Pa), smooth surface, frictionless: every step `Ok` and no vertex
+/// of the upper box inside the lower one (measured: 60 of 60 steps `Ok` each; deepest
+/// vertex 1.7e-7 m at 1e2, within the tolerance; 8.0e-6 m at 1e4, in the one step where two
+/// of the crushed lower box's tets are inverted, so the tet test finds the vertex inside a
+/// folded-over element while the surface mesh has it outside, max_penetration 0). They used to fail from step 13 (1e2) and 9 (1e4): the upper box's
+/// bottom-centre vertex rests in the fold its load presses into the lower box's top
+/// (between two triangles of the middle cell), and the outer contact passes swapped between
+/// the fold's two faces, each pass's guard row on one while the solve let the other rise
+/// over the vertex. The passes now keep a face row for every triangle that held the point
+/// (`ContactSurface::guard_rows`). Without friction the squeezed lower box is pushed out
+/// sideways (from about step 13 at 1e2, the upper box then drops past the ground, with
+/// which it has no pair); `heavy_upper_box_with_friction_stays_on_top` keeps it stacked.
 #[test]
-#[ignore = "known failure: heavy upper boxes (1e2, 1e4 x the lower box's density) fail most steps cleanly"]
-fn heavy_upper_boxes_stay_on_top() {
+fn heavy_upper_boxes_stay_out() {
     for ratio in [1e2, 1e4] {
-        let o = stack(ratio, 60);
+        let (o, _) = stack(ratio, ContactParams::default(), 60);
         assert_eq!(o.failed, 0, "ratio {ratio:e}: {o:?}");
         assert!(o.worst_inside <= LOST, "ratio {ratio:e}: {o:?}");
+    }
+}
+
+/// The 1e2 stack with friction 0.5 on both pairs: it stays stacked (the upper box's lowest
+/// vertex above the ground, where it sits on the lower box), every step `Ok`, no vertex
+/// inside (measured: 60 of 60 `Ok`, deepest vertex 2.0e-7 m).
+#[test]
+fn heavy_upper_box_with_friction_stays_on_top() {
+    let (o, below) = stack(1e2, ContactParams { friction: 0.5, ..Default::default() }, 60);
+    assert_eq!(o.failed, 0, "{o:?}");
+    assert!(o.worst_inside <= LOST, "{o:?}");
+    assert_eq!(below, 0.0, "the upper box fell off: {o:?}");
+}
+
+/// Known failures (issue 11 item 5, docs/known-issues.md "A heavy box crushing a soft
+/// one"): the polygonal surface at 1e2 and 1e4 fails cleanly from step 5 and 6 (one
+/// distance row per point, whose closest face swaps between the passes; the smooth
+/// surface's face rows are not used by the polygonal model: with them its 3-box stack at
+/// E 1e5 (tests/guard.rs) let box corners slip further over the edges below); and with
+/// friction 0.5 at 1e4 the lower box is crushed (its elements invert from step 11) and
+/// step 13 on fail cleanly.
+/// `cargo test --release --test contact_loss -- --ignored`
+#[test]
+#[ignore = "known failure: polygonal heavy stacks, and the crushed 1e4 stack with friction, fail cleanly"]
+fn heavy_upper_boxes_polygonal_and_crushed() {
+    let polygonal = ContactParams { surface: SurfaceModel::Polygonal, ..Default::default() };
+    for (ratio, contact) in
+        [(1e2, polygonal), (1e4, polygonal), (1e4, ContactParams { friction: 0.5, ..Default::default() })]
+    {
+        let (o, _) = stack(ratio, contact, 60);
+        assert_eq!(o.failed, 0, "ratio {ratio:e} {contact:?}: {o:?}");
+        assert!(o.worst_inside <= LOST, "ratio {ratio:e} {contact:?}: {o:?}");
     }
 }
 

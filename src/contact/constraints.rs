@@ -2,7 +2,7 @@
 //! within reach of the surface, `c_i = phi(x_lin) - offset + J_i (x - x_lin) >= 0`, with
 //! J_i coupling the point's node and the nodes of the surface vertices around it.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use rayon::prelude::*;
 
@@ -38,6 +38,9 @@ pub struct ContactRow {
 pub struct ContactSet {
     pub rows: Vec<ContactRow>,
     pub linear: LinearConstraints,
+    /// (pair, point, triangle): the mesh triangle closest to each point within reach at
+    /// the linearisation (what [`Guarding::held`] collects over a substep's passes).
+    pub closest: Vec<(u32, u32, u32)>,
 }
 
 impl ContactSet {
@@ -72,8 +75,8 @@ pub fn linearize(
     margin: &[f64],
     guarding: &Guarding,
 ) -> ContactSet {
-    let Guarding { tol_len, guarded } = *guarding;
-    let mut set = ContactSet { rows: Vec::new(), linear: LinearConstraints::new() };
+    let Guarding { tol_len, guarded, held } = *guarding;
+    let mut set = ContactSet { rows: Vec::new(), linear: LinearConstraints::new(), closest: Vec::new() };
     for (p, pair) in pairs.iter_mut().enumerate() {
         let (ss, ps) = (pair.surface_body.index as usize, pair.point_body.index as usize);
         debug_assert!(bodies[ss].is_some() && bodies[ps].is_some());
@@ -82,9 +85,11 @@ pub fn linearize(
         let memory = &pair.memory;
         let offset = pair.params.offset;
         let m = margin[p];
-        let rows_of = |(jac, guards): &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), &v: &u32| -> Vec<ContactRow> {
+        // a point's rows and the mesh triangle closest to it
+        type PointRows = (Vec<ContactRow>, Option<u32>);
+        let rows_of = |(jac, guards): &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), &v: &u32| -> PointRows {
             let q = at[ps][v as usize];
-            let Some((phi, grad)) = surface.query(&q, m, jac) else { return Vec::new() };
+            let Some((phi, grad)) = surface.query(&q, m, jac) else { return (Vec::new(), None) };
             let mut rows = vec![ContactRow {
                 pair: p as u32,
                 point: v,
@@ -96,7 +101,8 @@ pub fn linearize(
             guards.clear();
             let sticky = guarded.contains(&(p as u32, v))
                 || memory.get(&v).is_some_and(|m| m.guards.iter().any(|g| g.multiplier > 0.0));
-            surface.guard_rows(&q, phi, m, tol_len, sticky, guards);
+            let before = held.get(&(p as u32, v)).map_or(&[][..], |h| &h[..]);
+            let closest = surface.guard_rows(&q, phi, m, tol_len, sticky, before, guards);
             rows.extend(guards.drain(..).map(|g| ContactRow {
                 pair: p as u32,
                 point: v,
@@ -105,28 +111,31 @@ pub fn linearize(
                 normal: g.gradient,
                 surface_jacobian: g.jacobian,
             }));
-            rows
+            (rows, closest)
         };
         // an interior vertex only once within reach of the surface (see `ContactPair::interior`)
-        let interior_rows_of = |scratch: &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), v: &u32| -> Vec<ContactRow> {
-            let rows = rows_of(scratch, v);
+        let interior_rows_of = |scratch: &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), v: &u32| -> PointRows {
+            let (rows, closest) = rows_of(scratch, v);
             if rows.iter().any(|r| r.value <= m) {
-                rows
+                (rows, closest)
             } else {
-                Vec::new()
+                (Vec::new(), None)
             }
         };
-        let rows: Vec<Vec<ContactRow>> = if crate::parallel::inline() {
+        let rows: Vec<PointRows> = if crate::parallel::inline() {
             let mut scratch = (Vec::new(), Vec::new());
             let boundary = pair.points.iter().map(|v| rows_of(&mut scratch, v)).collect::<Vec<_>>();
             let interior = pair.interior.iter().map(|v| interior_rows_of(&mut scratch, v));
             boundary.into_iter().chain(interior).collect()
         } else {
-            let mut rows: Vec<Vec<ContactRow>> =
+            let mut rows: Vec<PointRows> =
                 pair.points.par_iter().map_init(|| (Vec::new(), Vec::new()), rows_of).collect();
             rows.par_extend(pair.interior.par_iter().map_init(|| (Vec::new(), Vec::new()), interior_rows_of));
             rows
         };
+        let points = pair.points.iter().chain(&pair.interior);
+        set.closest.extend(points.zip(&rows).filter_map(|(&v, r)| r.1.map(|t| (p as u32, v, t))));
+        let rows = rows.into_iter().map(|r| r.0);
         for row in rows.into_iter().flatten() {
             let mut constant = row.value;
             let mut entries: Vec<(u32, Vec3, Vec3)> = Vec::with_capacity(1 + row.surface_jacobian.len());
@@ -166,10 +175,15 @@ pub fn linearize(
 /// (pair, point), the previous pass's, or with a guard multiplier in the pair's memory, the
 /// previous step's. (Otherwise a row added at one pass, which moved its point out to where
 /// phi reads conservative, would be dropped at the next and let the point back in.)
+///
+/// `held`: per (pair, point), the triangles closest to it at the substep's earlier
+/// linearisations (in the order first met); they get face rows (see
+/// [`ContactSurface::guard_rows`](super::ContactSurface::guard_rows)).
 #[derive(Clone, Copy, Debug)]
 pub struct Guarding<'a> {
     pub tol_len: f64,
     pub guarded: &'a HashSet<(u32, u32)>,
+    pub held: &'a HashMap<(u32, u32), Vec<u32>>,
 }
 
 /// What the penetration check found at a configuration.

@@ -121,6 +121,9 @@ pub enum RowKind {
     /// normal is within the group angle of `normal` (their closest point; `slot` 1 or 2
     /// in the order the groups were found, nearest first).
     Group { slot: u8, normal: Vec3 },
+    /// The signed distance to the plane of a mesh triangle that was the point's closest at
+    /// an earlier linearisation of the substep (see [`ContactSurface::guard_rows`]).
+    Face { triangle: u32 },
 }
 
 impl RowKind {
@@ -130,6 +133,16 @@ impl RowKind {
             RowKind::Own => 0,
             RowKind::Guard => 1,
             RowKind::Group { slot, .. } => 1 + slot,
+            RowKind::Face { .. } => 1 + GUARD_SLOTS as u8,
+        }
+    }
+
+    /// What identifies a row of one point from pass to pass: its slot, and for a face row
+    /// its triangle.
+    pub fn key(&self) -> (u8, u32) {
+        match self {
+            RowKind::Face { triangle } => (self.slot(), *triangle),
+            _ => (self.slot(), 0),
         }
     }
 }
@@ -145,16 +158,19 @@ pub struct PointMemory {
 impl PointMemory {
     /// The record of the row of this kind (by its slot).
     pub fn of(&self, kind: RowKind) -> &RowMemory {
-        match kind.slot() {
-            0 => &self.row,
-            s => &self.guards[s as usize - 1],
+        const NONE: RowMemory = RowMemory { multiplier: 0.0, friction: None };
+        match kind {
+            RowKind::Own => &self.row,
+            RowKind::Face { .. } => &NONE,
+            _ => &self.guards[kind.slot() as usize - 1],
         }
     }
 
-    pub fn of_mut(&mut self, kind: RowKind) -> &mut RowMemory {
-        match kind.slot() {
-            0 => &mut self.row,
-            s => &mut self.guards[s as usize - 1],
+    pub fn of_mut(&mut self, kind: RowKind) -> Option<&mut RowMemory> {
+        match kind {
+            RowKind::Own => Some(&mut self.row),
+            RowKind::Face { .. } => None,
+            _ => Some(&mut self.guards[kind.slot() as usize - 1]),
         }
     }
 

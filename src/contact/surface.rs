@@ -3,7 +3,7 @@
 
 use super::{ContactParams, RowKind, SurfaceModel, GUARD_SLOTS};
 use crate::error::{Error, Result};
-use crate::implicit::polygonal::ClosestPoint;
+use crate::implicit::polygonal::{closest_point_on_triangle, ClosestPoint, Feature};
 use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface};
 use crate::math::Vec3;
 
@@ -154,9 +154,11 @@ impl ContactSurface {
     }
 
     /// The guard rows of a smooth surface at q, given the smooth potential `phi` there,
-    /// appended to `out`. The MLS blend is conservative at convex edges (phi <= the mesh
-    /// distance) but not at concave creases and corners, where phi stays positive behind
-    /// each face near the crease. So, within reach of q (R + `margin`):
+    /// appended to `out`; returns the mesh triangle closest to q within reach (R +
+    /// `margin`), if any. `held`: the triangles that were q's closest at the earlier
+    /// linearisations of this substep (see `held_face_rows`). The MLS blend is conservative at convex edges
+    /// (phi <= the mesh distance) but not at concave creases and corners, where phi stays
+    /// positive behind each face near the crease. So, within reach of q:
     /// - the distance d to the whole mesh (closest feature, pseudo-normal sign) where
     ///   phi - d > `tol_len` ([`RowKind::Guard`]);
     /// - then, up to [`GUARD_SLOTS`] - 1 times, the closest triangle whose normal is farther
@@ -164,15 +166,27 @@ impl ContactSurface {
     ///   the distance to the group's triangles (normal within the group angle of it) is a
     ///   row where phi exceeds it by more than `tol_len` and the group's closest feature is
     ///   surrounded by the group's triangles (not its border or an open edge, where its
-    ///   sign would say nothing) ([`RowKind::Group`]).
+    ///   sign would say nothing) ([`RowKind::Group`]);
+    /// - the face rows ([`RowKind::Face`]) of the held triangles where phi exceeds their
+    ///   plane distance by more than `tol_len`.
     ///
     /// At a concave corner every wall gets its row, whichever is closest. `sticky`: add
     /// every row whose feature qualifies, conservative or not (a point that had guard rows).
     /// Nothing for the polygonal model (its own row is the distance).
-    pub fn guard_rows(&self, q: &Vec3, phi: f64, margin: f64, tol_len: f64, sticky: bool, out: &mut Vec<GuardRow>) {
-        let ContactSurface::Smooth { surface, guard } = self else { return };
+    #[allow(clippy::too_many_arguments)]
+    pub fn guard_rows(
+        &self,
+        q: &Vec3,
+        phi: f64,
+        margin: f64,
+        tol_len: f64,
+        sticky: bool,
+        held: &[u32],
+        out: &mut Vec<GuardRow>,
+    ) -> Option<u32> {
+        let ContactSurface::Smooth { surface, guard } = self else { return None };
         let reach = surface.radius() + margin.max(0.0);
-        let Some(c0) = guard.closest_point_within(q, reach) else { return };
+        let c0 = guard.closest_point_within(q, reach)?;
         // a NaN phi adds the guard (the mesh distance is then the only sound row)
         let not_conservative = |d: f64| sticky || (phi - d).is_nan() || phi - d > tol_len;
         if not_conservative(c0.distance) {
@@ -195,6 +209,8 @@ impl ContactSurface {
                 out.push(GuardRow::new(guard, kind, &c));
             }
         }
+        held_face_rows(guard, q, &c0, held, reach, tol_len, not_conservative, out);
+        Some(c0.triangle)
     }
 
     /// The closest point of the group of triangles within the group angle of `normal`.
@@ -210,6 +226,7 @@ impl ContactSurface {
             RowKind::Own => None,
             RowKind::Guard => self.mesh().closest_point(q),
             RowKind::Group { normal, .. } => self.group_closest(q, f64::INFINITY, &normal),
+            RowKind::Face { triangle } => Some(face_point(self.mesh(), q, triangle)),
         }
     }
 
@@ -221,6 +238,74 @@ impl ContactSurface {
             _ => self.row_closest(q, kind).map_or(f64::INFINITY, |c| c.distance),
         }
     }
+}
+
+/// The face rows of q for the `held` triangles t other than its closest one T (c0's):
+/// `n_t . (q - a_t) >= 0`, the plane distance d. A point resting in a fold of the mesh
+/// (a valley between two triangles) is held by T's row; the solve may then let t's free
+/// vertex rise over q, and the next linearisation has q behind t, held by t's row alone,
+/// while T rises: the outer passes swap between the two without end. Keeping the row of
+/// every triangle that held q before ends that (each pass adds a triangle or keeps the set).
+/// Only where the mesh folds inward between them: T's corners all on or in front of t's
+/// plane (within `tol_len`) and one in front by more than `tol_len`, so that t's plane
+/// stays behind T and its row never holds back a point on the outside of T (at a ridge,
+/// where q slid over onto T, t's plane is above T and its row would hold q off it; on
+/// one plane the row would only repeat T's and split its load). And where q's foot point on
+/// t's plane is within `reach` of t (the row's force acts there), d is within `reach` and
+/// not below min(0, c0's distance) - `tol_len` (not the far side of a thin part), with
+/// `keep(d)`.
+#[allow(clippy::too_many_arguments)]
+fn held_face_rows(
+    mesh: &PolygonalSurface,
+    q: &Vec3,
+    c0: &ClosestPoint,
+    held: &[u32],
+    reach: f64,
+    tol_len: f64,
+    keep: impl Fn(f64) -> bool,
+    out: &mut Vec<GuardRow>,
+) {
+    if held.is_empty() {
+        return;
+    }
+    let floor = c0.distance.min(0.0) - tol_len;
+    let own = mesh.corners(c0.triangle);
+    for &t in held {
+        let n = mesh.face_normal(t);
+        if t == c0.triangle || n == Vec3::zeros() {
+            continue;
+        }
+        let [a, b, c] = mesh.corners(t);
+        let heights = own.map(|x| n.dot(&(x - a)));
+        if !(heights.iter().all(|&h| h >= -tol_len) && heights.iter().any(|&h| h > tol_len)) {
+            continue;
+        }
+        let f = face_point(mesh, q, t);
+        let outside = (f.point - closest_point_on_triangle(&f.point, &a, &b, &c).0).norm();
+        if !(outside <= reach && f.distance >= floor && f.distance <= reach && keep(f.distance)) {
+            continue;
+        }
+        out.push(GuardRow::new(mesh, RowKind::Face { triangle: t }, &f));
+    }
+}
+
+/// The plane distance of q to triangle t as a closest point: the signed distance
+/// `n_t . (q - a_t)`, the unit normal as gradient, and the foot point of q on the plane with
+/// its affine (barycentric, possibly negative) weights in t's corners, which give the
+/// distance's exact Jacobian on them, `-beta_v n_t` (the foot point is the plane's closest
+/// point, so only its motion along n_t counts to first order).
+fn face_point(mesh: &PolygonalSurface, q: &Vec3, t: u32) -> ClosestPoint {
+    let n = mesh.face_normal(t);
+    let [a, b, c] = mesh.corners(t);
+    let distance = n.dot(&(q - a));
+    let point = q - distance * n;
+    let (e1, e2, r) = (b - a, c - a, point - a);
+    let (d00, d01, d11) = (e1.dot(&e1), e1.dot(&e2), e2.dot(&e2));
+    let (d20, d21) = (r.dot(&e1), r.dot(&e2));
+    let denom = d00 * d11 - d01 * d01;
+    let v = (d11 * d20 - d01 * d21) / denom;
+    let w = (d00 * d21 - d01 * d20) / denom;
+    ClosestPoint { triangle: t, point, barycentric: [1.0 - v - w, v, w], feature: Feature::Face, distance, gradient: n }
 }
 
 /// Triangles whose normals are within this cosine (30 degrees) of each other belong to one
@@ -309,7 +394,7 @@ mod tests {
                     }
                     out.clear();
                     let phi = s.potential_gradient(&q).0;
-                    s.guard_rows(&q, phi, 0.0, 1e-9, true, &mut out);
+                    s.guard_rows(&q, phi, 0.0, 1e-9, true, &[], &mut out);
                     groups += out.iter().filter(|g| matches!(g.kind, RowKind::Group { .. })).count();
                     for g in &out {
                         // 1e-12: round-off of the closest-point projection on unit faces
@@ -344,7 +429,7 @@ mod tests {
         let tol = 1e-9;
         for sticky in [true, false] {
             out.clear();
-            s.guard_rows(&q, phi, 0.0, tol, sticky, &mut out);
+            s.guard_rows(&q, phi, 0.0, tol, sticky, &[], &mut out);
             let mut read: Vec<f64> = out.iter().map(|g| g.distance).collect();
             read.sort_by(f64::total_cmp);
             let want: Vec<f64> = [0.01, 0.02, 0.03].into_iter().filter(|&d| sticky || phi - d > tol).collect();
@@ -355,7 +440,60 @@ mod tests {
         }
         let q = Vec3::new(-1e-4, 0.02, 0.03);
         out.clear();
-        s.guard_rows(&q, s.potential_gradient(&q).0, 0.0, tol, false, &mut out);
+        s.guard_rows(&q, s.potential_gradient(&q).0, 0.0, tol, false, &[], &mut out);
         assert!(out.iter().any(|g| (g.distance + 1e-4).abs() < 1e-12 && g.gradient.x > 0.99), "{out:?}");
+    }
+
+    /// Two triangles folded along the edge x = 0 (0 <= z <= 1): T flat (y = 0) over
+    /// x < 0, t rising over x > 0 by `h` per metre (a valley for h > 0, a ridge for h < 0).
+    fn fold(h: f64) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p = vec![Vec3::zeros(), Vec3::z(), Vec3::new(-1.0, 0.0, 0.5), Vec3::new(1.0, h, 0.5)];
+        (p, vec![[0, 2, 1], [0, 1, 3]])
+    }
+
+    /// The plane distance of q to triangle [a, b, c] (unit normal from its winding).
+    fn plane_distance(q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
+        (b - a).cross(&(c - a)).normalize().dot(&(q - a))
+    }
+
+    /// A point resting over T next to a valley gets the face row of the held triangle t:
+    /// its value is q's distance to t's plane and its Jacobian on t's corners matches
+    /// central differences of that distance (known answers); a ridge or a flat
+    /// continuation (t's plane above T, or T's own) gets none, nor a triangle not held.
+    #[test]
+    fn held_triangles_of_a_valley_get_face_rows() {
+        let q = Vec3::new(-0.01, 0.001, 0.5);
+        let face_rows = |h: f64, held: &[u32]| -> Vec<GuardRow> {
+            let (p, t) = fold(h);
+            let s = smooth(&p, &t);
+            let mut out = Vec::new();
+            let closest = s.guard_rows(&q, s.potential_gradient(&q).0, 0.0, 1e-9, true, held, &mut out);
+            assert_eq!(closest, Some(0), "q is over T");
+            out.retain(|g| matches!(g.kind, RowKind::Face { .. }));
+            out
+        };
+        let h = 0.2;
+        let rows = face_rows(h, &[0, 1]);
+        assert_eq!(rows.len(), 1, "{rows:?}");
+        assert_eq!(rows[0].kind, RowKind::Face { triangle: 1 });
+        let (p, _) = fold(h);
+        let d = plane_distance(&q, &p[0], &p[1], &p[3]);
+        // (0.01 h + 0.001) / sqrt(1 + h^2) = 2.94e-3 m
+        assert!((rows[0].distance - d).abs() < 1e-15 && (d - 0.003 / (1.0 + h * h).sqrt()).abs() < 1e-15);
+        // the Jacobian on t's corners: central differences, step 1e-6 (error O(1e-12))
+        for &(v, j) in &rows[0].jacobian {
+            for k in 0..3 {
+                let mut fd = 0.0;
+                for sign in [1.0, -1.0] {
+                    let mut pp = p.clone();
+                    pp[v as usize][k] += sign * 1e-6;
+                    fd += sign * plane_distance(&q, &pp[0], &pp[1], &pp[3]) / 2e-6;
+                }
+                assert!((fd - j[k]).abs() < 1e-9, "vertex {v} axis {k}: {fd} vs {}", j[k]);
+            }
+        }
+        assert!(face_rows(h, &[0]).is_empty(), "t not held");
+        assert!(face_rows(-h, &[0, 1]).is_empty(), "a ridge");
+        assert!(face_rows(0.0, &[0, 1]).is_empty(), "one plane");
     }
 }

@@ -352,6 +352,11 @@ impl PolygonalSurface {
         !self.on_boundary(c) && around.iter().all(|&u| keep(u))
     }
 
+    /// The current corners of triangle t.
+    pub fn corners(&self, t: u32) -> [Vec3; 3] {
+        self.triangles[t as usize].map(|i| self.positions[i as usize])
+    }
+
     /// The unit normal of triangle t (zero for a triangle without area).
     pub fn face_normal(&self, t: u32) -> Vec3 {
         self.face_normals[t as usize]

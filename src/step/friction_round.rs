@@ -115,7 +115,7 @@ impl Substep<'_> {
         let mut r_old = vec![0.0; 3 * fc.len()];
         for (i, c) in fc.iter().enumerate() {
             r_old[3 * i] = h * self.lambda[c.row as usize];
-            if let Some(f) = self.forwarded.get(&(c.pair, c.point, c.kind.slot())) {
+            if let Some(f) = self.forwarded.get(&(c.pair, c.point, c.kind.key())) {
                 let local = c.frame * (f * h);
                 r_old[3 * i + 1] = local.y;
                 r_old[3 * i + 2] = local.z;
@@ -209,11 +209,11 @@ impl Substep<'_> {
 
 impl FrictionOutcome {
     /// The new friction as forces (world axes) by (pair, point).
-    fn forwarded(&self, h: f64) -> HashMap<(u32, u32, u8), Vec3> {
+    fn forwarded(&self, h: f64) -> HashMap<(u32, u32, (u8, u32)), Vec3> {
         self.contacts
             .iter()
             .enumerate()
-            .map(|(i, c)| ((c.pair, c.point, c.kind.slot()), self.tangential_force(i, h)))
+            .map(|(i, c)| ((c.pair, c.point, c.kind.key()), self.tangential_force(i, h)))
             .collect()
     }
 
@@ -245,7 +245,9 @@ impl FrictionOutcome {
         contact_space::add_impulses(&self.contacts, &tangential, impulses);
         for (i, c) in self.contacts.iter().enumerate() {
             let carried = CarriedFriction { force: self.tangential_force(i, h), normal: c.frame.row(0).transpose() };
-            contacts[c.pair as usize].memory.entry(c.point).or_default().of_mut(c.kind).friction = Some(carried);
+            if let Some(m) = contacts[c.pair as usize].memory.entry(c.point).or_default().of_mut(c.kind) {
+                m.friction = Some(carried);
+            }
         }
     }
 }

@@ -115,7 +115,10 @@ pub(super) struct Substep<'a> {
     /// Whether any pair has friction.
     pub(super) has_friction: bool,
     /// Friction acting as a force in the solve (world axes, N) by (pair, point).
-    pub(super) forwarded: HashMap<(u32, u32, u8), Vec3>,
+    pub(super) forwarded: HashMap<(u32, u32, (u8, u32)), Vec3>,
+    /// Per (pair, point): the mesh triangles closest to it at this substep's linearisations
+    /// so far (see `Guarding::held`).
+    held: HashMap<(u32, u32), Vec<u32>>,
     /// The unknowns: 3 per free node (m).
     pub(super) x: Vec<f64>,
     pub(super) report: SubstepReport,
@@ -171,6 +174,7 @@ impl<'a> Substep<'a> {
             lambda: Vec::new(),
             has_friction: false,
             forwarded: HashMap::new(),
+            held: HashMap::new(),
             x: Vec::new(),
             report: SubstepReport::default(),
         }
@@ -210,8 +214,9 @@ impl<'a> Substep<'a> {
             &x0,
             &self.config,
             &self.margins,
-            &Guarding { tol_len: self.tol_len, guarded: &HashSet::new() },
+            &Guarding { tol_len: self.tol_len, guarded: &HashSet::new(), held: &self.held },
         );
+        hold(&mut self.held, &self.set);
         if asm.set_extra_stencils(self.set.stencils()) {
             self.work.matrix = asm.new_matrix();
         }
@@ -223,7 +228,7 @@ impl<'a> Substep<'a> {
                 forwarding::transported_forces(&self.set, self.contacts, &self.terms.x0, &x0, &asm.dofs);
             for (row, f) in self.set.rows.iter().zip(per_row) {
                 if let Some(f) = f {
-                    self.forwarded.insert((row.pair, row.point, row.kind.slot()), f);
+                    self.forwarded.insert((row.pair, row.point, row.kind.key()), f);
                 }
             }
             add_node_forces(&mut self.terms, &self.base_x_ref, &node_force, &asm.node_mass, h);
@@ -284,8 +289,8 @@ impl<'a> Substep<'a> {
                 }
                 break; // feasible; the nonlinear variant's linearisation is as good as it gets
             }
-            let previous: HashMap<(u32, u32, u8), f64> =
-                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point, r.kind.slot()), l)).collect();
+            let previous: HashMap<(u32, u32, (u8, u32)), f64> =
+                self.set.rows.iter().zip(&self.lambda).map(|(r, &l)| ((r.pair, r.point, r.kind.key()), l)).collect();
             let guarded: HashSet<(u32, u32)> =
                 self.set.rows.iter().filter(|r| r.kind != RowKind::Own).map(|r| (r.pair, r.point)).collect();
             let asm = &mut self.work.assembly;
@@ -297,13 +302,14 @@ impl<'a> Substep<'a> {
                 &self.x,
                 &self.config,
                 &self.margins,
-                &Guarding { tol_len: self.tol_len, guarded: &guarded },
+                &Guarding { tol_len: self.tol_len, guarded: &guarded, held: &self.held },
             );
+            hold(&mut self.held, &self.set);
             self.lambda = self
                 .set
                 .rows
                 .iter()
-                .map(|r| previous.get(&(r.pair, r.point, r.kind.slot())).copied().unwrap_or(0.0))
+                .map(|r| previous.get(&(r.pair, r.point, r.kind.key())).copied().unwrap_or(0.0))
                 .collect();
             if asm.set_extra_stencils(self.set.stencils()) {
                 self.work.matrix = asm.new_matrix();
@@ -366,7 +372,9 @@ impl<'a> Substep<'a> {
             c.forget();
         }
         for (r, &l) in set.rows.iter().zip(&lambda) {
-            contacts[r.pair as usize].memory.entry(r.point).or_default().of_mut(r.kind).multiplier = l;
+            if let Some(m) = contacts[r.pair as usize].memory.entry(r.point).or_default().of_mut(r.kind) {
+                m.multiplier = l;
+            }
         }
         // impulses: the normal ones of the solve, plus friction (the tangential projection
         // keeps the normal impulses, so friction adds tangential ones only)
@@ -412,6 +420,17 @@ impl<'a> Substep<'a> {
     /// Wall time since `started` into the friction stat.
     pub(super) fn add_friction_time(&mut self, started: Instant) {
         self.report.friction_seconds += started.elapsed().as_secs_f64();
+    }
+}
+
+/// Adds the triangles closest to the points at `set`'s linearisation to `held` (each
+/// once, in the order first met).
+fn hold(held: &mut HashMap<(u32, u32), Vec<u32>>, set: &ContactSet) {
+    for &(pair, point, t) in &set.closest {
+        let list = held.entry((pair, point)).or_default();
+        if !list.contains(&t) {
+            list.push(t);
+        }
     }
 }
 
