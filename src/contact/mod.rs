@@ -122,7 +122,10 @@ pub enum RowKind {
     /// in the order the groups were found, nearest first).
     Group { slot: u8, normal: Vec3 },
     /// The signed distance to the plane of a mesh triangle that was the point's closest at
-    /// an earlier linearisation of the substep (see [`ContactSurface::guard_rows`]).
+    /// an earlier linearisation of the substep (see [`ContactSurface::guard_rows`]). It
+    /// lives within the substep: no memory slot, so it does not warm-start the next step's
+    /// multipliers nor carry friction into it (the friction rounds of its own substep do
+    /// act on it).
     Face { triangle: u32 },
 }
 
