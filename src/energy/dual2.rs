@@ -143,11 +143,46 @@ impl<T: Real> V3<T> {
     }
 }
 
-/// The corners of an element as `M` points of [`Dual2`]s over their 3M coordinates
-/// (input 3 a + i is coordinate i of corner a).
-pub fn dual_corners<const M: usize, const N: usize>(x: &[crate::math::Vec3; M]) -> [V3<Dual2<N>>; M] {
-    debug_assert_eq!(3 * M, N);
-    std::array::from_fn(|a| V3(std::array::from_fn(|i| Dual2::input(x[a][i], 3 * a + i))))
+/// The corners of a translation-invariant element's energy as [`Dual2`]s over the
+/// coordinates of corners 1..M only (input 3 (a - 1) + i is coordinate i of corner a; corner 0
+/// is a constant): N = 3 (M - 1), so each operation carries a smaller Hessian (9 x 9 instead
+/// of 12 x 12 for a hinge). [`expand_translation_invariant`] gives the full derivatives.
+pub fn dual_corners_after_first<const M: usize, const N: usize>(x: &[crate::math::Vec3; M]) -> [V3<Dual2<N>>; M] {
+    debug_assert_eq!(3 * (M - 1), N);
+    std::array::from_fn(|a| {
+        V3(std::array::from_fn(|i| {
+            if a == 0 {
+                Dual2 { v: x[0][i], g: SVector::zeros(), h: SMatrix::zeros() }
+            } else {
+                Dual2::input(x[a][i], 3 * (a - 1) + i)
+            }
+        }))
+    })
+}
+
+/// The gradient and Hessian over all `3 M = N + 3` coordinates of an energy that depends
+/// on differences of corners only, from those over corners 1..M
+/// ([`dual_corners_after_first`]): moving every corner together changes nothing, so corner
+/// 0's derivatives are minus the sums of the others'.
+pub fn expand_translation_invariant<const N: usize, const F: usize>(
+    g: &SVector<f64, N>,
+    h: &SMatrix<f64, N, N>,
+) -> (SVector<f64, F>, SMatrix<f64, F, F>) {
+    debug_assert_eq!(N + 3, F);
+    let mut gf = SVector::<f64, F>::zeros();
+    let mut hf = SMatrix::<f64, F, F>::zeros();
+    for r in 0..N {
+        gf[r + 3] = g[r];
+        gf[r % 3] -= g[r];
+        for c in 0..N {
+            let v = h[(r, c)];
+            hf[(r + 3, c + 3)] = v;
+            hf[(r % 3, c + 3)] -= v;
+            hf[(r + 3, c % 3)] -= v;
+            hf[(r % 3, c % 3)] += v;
+        }
+    }
+    (gf, hf)
 }
 
 /// The corners as plain `f64` points.

@@ -8,7 +8,7 @@
 //! `3 |e|^2 / A` is 6 times that. Each energy is written once over [`Real`]; its exact gradient and
 //! Hessian come from [`Dual2`], and [`project_psd_eigen9`] / [`project_psd12`] make the Hessians Newton's.
 
-use super::dual2::{dual_corners, plain_corners, Dual2, Real, V3};
+use super::dual2::{dual_corners_after_first, expand_translation_invariant, plain_corners, Dual2, Real, V3};
 pub use super::material::project_psd_eigen9;
 use crate::math::Mat12;
 use crate::math::Vec3;
@@ -82,8 +82,10 @@ impl Membrane {
         m: &MembraneMaterial,
         x: &[Vec3; 3],
     ) -> (f64, SVector<f64, 9>, SMatrix<f64, 9, 9>) {
-        let d: Dual2<9> = self.energy_of(m, &dual_corners(x));
-        (d.v, d.g, d.h)
+        // over corners 1 and 2 only (the energy depends on edge vectors): 6 x 6 Hessians
+        let d: Dual2<6> = self.energy_of(m, &dual_corners_after_first(x));
+        let (g, h) = expand_translation_invariant::<6, 9>(&d.g, &d.h);
+        (d.v, g, h)
     }
 }
 
@@ -137,8 +139,10 @@ impl Hinge {
 
     /// Energy, gradient (12) and exact Hessian (12 x 12).
     pub fn energy_gradient_hessian(&self, k: f64, x: &[Vec3; 4]) -> (f64, SVector<f64, 12>, SMatrix<f64, 12, 12>) {
-        let d: Dual2<12> = self.energy_of(k, &dual_corners(x));
-        (d.v, d.g, d.h)
+        // over corners 1..3 only (the angle depends on edge vectors): 9 x 9 Hessians
+        let d: Dual2<9> = self.energy_of(k, &dual_corners_after_first(x));
+        let (g, h) = expand_translation_invariant::<9, 12>(&d.g, &d.h);
+        (d.v, g, h)
     }
 }
 
