@@ -119,7 +119,7 @@ fn node(x: &[f64], n: u32) -> Vec3 {
 /// A chord iteration is tried after a fresh one whose full step was within this many step
 /// tolerances (measured, with chords tried after every full step: after such steps the chord
 /// met the tolerance in 92% of the tries on the 3072-tet sphere and 69% on the 384-tet
-/// slide; after longer ones in 1 of 5 on the slide).
+/// slide; after longer ones in 2 of 48 on the slide).
 pub const CHORD_FROM: f64 = 1e3;
 
 /// Settings of one constrained minimisation.
