@@ -14,7 +14,7 @@
 
 use super::barrier_update::BarrierUpdate;
 use super::cholesky::SparseCholesky;
-use super::newton::{assemble_and_factorize, AssemblyError, NewtonFailure, NewtonReport, Objective};
+use super::newton::{assemble_and_factorize, AssemblyError, NewtonFailure, NewtonReport, Objective, CHORD_FROM};
 use super::sparse::BlockSparseMatrix;
 use crate::math::Vec3;
 
@@ -115,12 +115,6 @@ fn node(x: &[f64], n: u32) -> Vec3 {
     let k = 3 * n as usize;
     Vec3::new(x[k], x[k + 1], x[k + 2])
 }
-
-/// A chord iteration is tried after a fresh one whose full step was within this many step
-/// tolerances (measured, with chords tried after every full step: after such steps the chord
-/// met the tolerance in 92% of the tries on the 3072-tet sphere and 69% on the 384-tet
-/// slide; after longer ones in 2 of 48 on the slide).
-pub const CHORD_FROM: f64 = 1e3;
 
 /// Settings of one constrained minimisation.
 #[derive(Clone, Copy, Debug)]

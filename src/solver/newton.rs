@@ -180,6 +180,12 @@ fn factorize_shifted(h: &mut BlockSparseMatrix, chol: &mut SparseCholesky, tries
     Err(CholeskyError::NotPositiveDefinite)
 }
 
+/// A chord iteration is tried after a fresh one whose full step was within this many step
+/// tolerances (measured, with chords tried after every full step: after such steps the chord
+/// met the tolerance in 92% of the tries on the 3072-tet sphere and 69% on the 384-tet
+/// slide; after longer ones in 2 of 48 on the slide).
+pub const CHORD_FROM: f64 = 1e3;
+
 /// Minimises `obj` from `x` (updated in place). The Hessian matrix `h` carries the
 /// pattern; `chol` keeps its symbolic analysis across calls.
 pub fn minimize(
@@ -203,23 +209,36 @@ pub fn minimize(
         return Ok(report);
     }
     let mut exact_failed = false;
+    // The chord iteration (as in the interior point, `CHORD_FROM`): after a full step within
+    // CHORD_FROM step tolerances, the next iteration first tries the last factor with the
+    // gradient alone, and keeps that direction only if it meets the step tolerance (the
+    // converging iteration); else it factorises afresh from the same point.
+    let mut chord_next = false;
     while report.iterations < settings.max_iterations {
         if ws.interrupt.requested() {
             return Err(NewtonFailure::Interrupted(report));
         }
         report.iterations += 1;
-        // the exact Hessian is skipped only right after an iteration where it failed
-        let try_exact = !exact_failed;
-        let mut projected = !try_exact;
-        match assemble_and_factorize(obj, x, &mut ws.g, h, chol, &mut projected, |_| {}) {
-            Ok(()) => {}
-            Err(AssemblyError::NotFinite) => return Err(NewtonFailure::NotFinite(report)),
-            Err(AssemblyError::Linear(e)) => return Err(NewtonFailure::Linear(report, e)),
+        let chord = std::mem::take(&mut chord_next) && obj.gradient(x, &mut ws.g) && ws.g.iter().all(|v| v.is_finite());
+        if !chord {
+            // the exact Hessian is skipped only right after an iteration where it failed
+            let try_exact = !exact_failed;
+            let mut projected = !try_exact;
+            match assemble_and_factorize(obj, x, &mut ws.g, h, chol, &mut projected, |_| {}) {
+                Ok(()) => {}
+                Err(AssemblyError::NotFinite) => return Err(NewtonFailure::NotFinite(report)),
+                Err(AssemblyError::Linear(e)) => return Err(NewtonFailure::Linear(report, e)),
+            }
+            exact_failed = try_exact && projected;
         }
-        exact_failed = try_exact && projected;
         ws.dx.iter_mut().zip(&ws.g).for_each(|(d, g)| *d = -g);
         chol.solve_in_place(&mut ws.dx);
         let step = inf_norm(&ws.dx);
+        if chord && !(step <= settings.step_tolerance && ws.dx.iter().all(|v| v.is_finite())) {
+            // not the converging iteration: redo it with a fresh factor
+            report.iterations -= 1;
+            continue;
+        }
         report.last_step = step;
         let slope: f64 = ws.g.iter().zip(&ws.dx).map(|(g, d)| g * d).sum();
         // Backtracking on E along dx.
@@ -251,6 +270,7 @@ pub fn minimize(
             report.converged = true;
             return Ok(report);
         }
+        chord_next = !chord && alpha == 1.0 && step <= CHORD_FROM * settings.step_tolerance;
     }
     Err(NewtonFailure::NotConverged(report))
 }
