@@ -14,7 +14,7 @@
 
 use super::barrier_update::BarrierUpdate;
 use super::cholesky::SparseCholesky;
-use super::newton::{assemble_and_factorize, AssemblyError, NewtonFailure, NewtonReport, Objective};
+use super::newton::{assemble_and_factorize, AssemblyError, NewtonFailure, NewtonReport, Objective, CHORD_FROM};
 use super::sparse::BlockSparseMatrix;
 use crate::math::Vec3;
 
@@ -115,11 +115,6 @@ fn node(x: &[f64], n: u32) -> Vec3 {
     let k = 3 * n as usize;
     Vec3::new(x[k], x[k + 1], x[k + 2])
 }
-
-/// A chord iteration is tried after a fresh one whose full step was within this many step
-/// tolerances (measured on the 384-tet slide and the 3072-tet sphere: the chord met the
-/// tolerance after 80% of such steps, and after a third of the longer ones).
-pub const CHORD_FROM: f64 = 1e3;
 
 /// Settings of one constrained minimisation.
 #[derive(Clone, Copy, Debug)]
