@@ -203,10 +203,16 @@ fn allocations_sized_by_the_caller_fail_with_a_status_and_change_nothing() {
 /// A soft 16^3-cell box (24576 tets) hanging by its top face: a step whose Newton matrix
 /// is factorised, sized by the body.
 fn hanging_box() -> World {
+    hanging_box_damped(0.0)
+}
+
+/// The same with Rayleigh damping `beta` (s): its step also holds a damping Hessian per
+/// element (1152 bytes each, 28 MB here).
+fn hanging_box_damped(beta: f64) -> World {
     let mut w = World::new(WorldSettings { thread_count: 1, ..Default::default() }).unwrap();
     let (p, t) = box_tets(Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.2, 0.2, 0.2), [16, 16, 16]);
     let top: Vec<u32> = (0..p.len() as u32).filter(|&v| p[v as usize].y > 0.2 - 1e-9).collect();
-    let params = SolidParams { youngs_modulus: 1e4, ..Default::default() };
+    let params = SolidParams { youngs_modulus: 1e4, damping: beta, ..Default::default() };
     let id = w.add_solid(&params, p, t).unwrap();
     w.set_animated_vertices(id, &top).unwrap();
     w
@@ -319,7 +325,8 @@ fn sweep_point() {
         match case {
             "add_contact" => add_contact_point(headroom),
             "step" => step_point(headroom),
-            "first_step" => first_step_point(headroom),
+            "first_step" => first_step_point(headroom, 0.0),
+            "first_step_damped" => first_step_point(headroom, 0.01),
             "shell" => shell_point(headroom),
             "rigid" => rigid_point(headroom),
             _ => 98,
@@ -476,12 +483,12 @@ fn a_step_whose_buffers_do_not_fit_fails_with_a_status_and_changes_nothing() {
 
 /// The first step of the 24576-tet hanging box under `headroom`: refused (the world
 /// unchanged, the next step the twin's) or the twin's.
-unsafe fn first_step_point(headroom: u64) -> i32 {
-    let mut twin = hanging_box();
+unsafe fn first_step_point(headroom: u64, beta: f64) -> i32 {
+    let mut twin = hanging_box_damped(beta);
     twin.step(0.01).unwrap();
     let expected = motion(&twin);
     drop(twin);
-    let mut w = hanging_box();
+    let mut w = hanging_box_damped(beta);
     let before = w.save_state();
     limit_address_space(headroom);
     let result = w.step(0.01);
@@ -520,6 +527,14 @@ unsafe fn first_step_point(headroom: u64) -> i32 {
 #[test]
 fn a_first_step_whose_assembly_does_not_fit_fails_with_a_status_and_changes_nothing() {
     sweep("first_step", 64 << 20, &[0.002, 0.04, 0.08, 0.2, 0.45]);
+}
+
+/// The same with damping 0.01 s: its damping Hessians (28 MB) come between the assembly
+/// and the factor, so headrooms of 2% to 45% of 64 MB meet them (refused there with their
+/// name) or the factor.
+#[test]
+fn a_damped_first_step_that_does_not_fit_fails_with_a_status_and_changes_nothing() {
+    sweep("first_step_damped", 64 << 20, &[0.002, 0.1, 0.2, 0.3, 0.45]);
 }
 
 /// The cells of the shell in the shell sweep (980k triangles).

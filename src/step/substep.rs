@@ -666,24 +666,33 @@ fn step_terms(bodies: &[Option<Body>], asm: &Assembly, h: f64, x_ref: Vec<f64>) 
                 .unwrap_or_default(),
         );
     }
-    let damping = if damped { damping_terms(bodies, asm, &x0, h) } else { Vec::new() };
+    let damping = if damped { damping_terms(bodies, asm, &x0, h)? } else { Vec::new() };
     let rigid = rigid_terms(bodies, asm, h);
     Ok(StepTerms { h, inertia: true, x_ref, force: Vec::new(), damping, x0, rigid })
 }
 
 /// `beta / h` times each element's projected elastic Hessian at the start of the step.
-fn damping_terms(bodies: &[Option<Body>], asm: &Assembly, x0: &[Vec<Vec3>], h: f64) -> Vec<crate::math::Mat12> {
+fn damping_terms(
+    bodies: &[Option<Body>],
+    asm: &Assembly,
+    x0: &[Vec<Vec3>],
+    h: f64,
+) -> crate::error::Result<Vec<crate::math::Mat12>> {
     use rayon::prelude::*;
     let damping = |e: &crate::system::ElementRef| {
         let body = bodies[e.slot as usize].as_ref().expect("elements belong to live bodies");
         let xe = e.corners(body, &x0[e.slot as usize]);
         e.energy_gradient_hessian(body, &xe, true).2 * (crate::system::ElementRef::damping(body) / h)
     };
+    // 1152 bytes an element: reserved fallibly, then filled in place (collect_into_vec
+    // reserves what is already there)
+    let mut out = crate::alloc::vec_with_capacity(asm.elements.len(), "the damping Hessians")?;
     if crate::parallel::inline() {
-        asm.elements.iter().map(damping).collect()
+        out.extend(asm.elements.iter().map(damping));
     } else {
-        asm.elements.par_iter().map(damping).collect()
+        asm.elements.par_iter().map(damping).collect_into_vec(&mut out);
     }
+    Ok(out)
 }
 
 /// The contacts counted as active at the solution `x`: a non-negligible multiplier and the
