@@ -52,10 +52,11 @@ fn candidate(start: Start, bodies: &[Option<Body>], asm: &Assembly, xhat: &[f64]
 
 /// The unknowns at the start of the substep (every free vertex where it is, every rigid
 /// body's centre where it is and its rotation vector 0).
-pub(super) fn unknowns_at_start(bodies: &[Option<Body>], asm: &Assembly) -> Vec<f64> {
-    let mut x = vec![0.0; 3 * asm.node_count()];
+/// `OutOfMemory` when they do not fit.
+pub(super) fn unknowns_at_start(bodies: &[Option<Body>], asm: &Assembly) -> crate::error::Result<Vec<f64>> {
+    let mut x = crate::alloc::filled(3 * asm.node_count(), 0.0, "the start positions")?;
     candidate(Start::Rest, bodies, asm, &[], 0.0, &mut x);
-    x
+    Ok(x)
 }
 
 /// Whether `x` violates no linearised constraint more than `x0` does (`c0` = c(x0)): the
@@ -71,7 +72,8 @@ fn feasible(constraints: &LinearConstraints, x: &[f64], c0: &[f64], c: &mut [f64
 /// than x0 does. Candidates are tried in the order free flight, velocity, rest; a later one
 /// wins only when strictly lower. x0 is always admissible, so with constraints the result
 /// is at worst x0. Returns which candidate was taken, or `None` when none has a finite
-/// energy (x then holds x0, which the solve reports as not finite).
+/// energy (x then holds x0, which the solve reports as not finite). `OutOfMemory` when the
+/// candidates' buffers of O(unknowns) do not fit.
 pub(super) fn cheapest_start(
     objective: &mut impl Objective,
     bodies: &[Option<Body>],
@@ -80,10 +82,13 @@ pub(super) fn cheapest_start(
     h: f64,
     constraints: Option<&LinearConstraints>,
     x: &mut Vec<f64>,
-) -> Option<Start> {
+) -> crate::error::Result<Option<Start>> {
     let n = xhat.len();
+    if x.len() < n {
+        x.try_reserve_exact(n - x.len()).map_err(|_| crate::alloc::out_of_memory::<f64>("the start candidates", n))?;
+    }
     x.resize(n, 0.0);
-    let mut trial = vec![0.0; n];
+    let mut trial = crate::alloc::filled(n, 0.0, "the start candidates")?;
     let c0 = constraints.map(|cons| {
         candidate(Start::Rest, bodies, asm, xhat, h, &mut trial);
         let mut c0 = vec![0.0; cons.len()];
@@ -108,5 +113,5 @@ pub(super) fn cheapest_start(
     if best.is_none() {
         candidate(Start::Rest, bodies, asm, xhat, h, x);
     }
-    best.map(|(s, _)| s)
+    Ok(best.map(|(s, _)| s))
 }

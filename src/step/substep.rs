@@ -154,8 +154,8 @@ impl<'a> Substep<'a> {
         span: Span,
     ) -> Result<SubstepReport, SubstepFailure> {
         let mut s = Substep::new(scene, work, frame, span)?;
-        s.linearise_contacts();
-        s.start_point();
+        s.linearise_contacts()?;
+        s.start_point()?;
         let mut round = FrictionRound::Open { rounds: 0 };
         let friction = loop {
             s.solve_with_contact_passes()?;
@@ -210,7 +210,7 @@ impl<'a> Substep<'a> {
     /// Linearise contacts at x0 (the search widened by how far each body can move in the
     /// substep), and the friction carried from the last step, transported to the frames
     /// at x0, as an external force on the nodes (the forwarded impulse over h).
-    fn linearise_contacts(&mut self) {
+    fn linearise_contacts(&mut self) -> Result<(), SubstepFailure> {
         let (h, g) = (self.h, self.frame.settings.gravity.norm());
         let reach: Vec<f64> = self
             .bodies
@@ -232,7 +232,7 @@ impl<'a> Substep<'a> {
             .map(|c| reach[c.surface_body.index as usize] + reach[c.point_body.index as usize] + self.tol_len)
             .collect();
         let asm = &mut self.work.assembly;
-        let x0 = start::unknowns_at_start(self.bodies, asm);
+        let x0 = start::unknowns_at_start(self.bodies, asm)?;
         self.set = contact::constraints::linearize(
             self.contacts,
             self.bodies,
@@ -260,19 +260,20 @@ impl<'a> Substep<'a> {
             }
             add_node_forces(&mut self.terms, &self.base_x_ref, &node_force, &asm.node_mass, h);
         }
+        Ok(())
     }
 
     /// The solve's start: the cheapest of xhat, x0 + h v0 and x0 by the incremental
     /// potential, among those that keep the contact constraints linearised at x0 no more
     /// violated than x0 does (`start.rs`). Multipliers warm-start from the last committed
     /// substep.
-    fn start_point(&mut self) {
+    fn start_point(&mut self) -> Result<(), SubstepFailure> {
         let bodies: &[Option<Body>] = self.bodies;
         let asm = &self.work.assembly;
         let mut objective =
             IncrementalPotential { bodies, asm, terms: &self.terms, config: &mut self.config, projected: true };
         let constraints = (!self.set.is_empty()).then_some(&self.set.linear);
-        start::cheapest_start(&mut objective, bodies, asm, &self.terms.x_ref, self.h, constraints, &mut self.x);
+        start::cheapest_start(&mut objective, bodies, asm, &self.terms.x_ref, self.h, constraints, &mut self.x)?;
         let contacts: &[ContactPair] = self.contacts;
         self.lambda = self
             .set
@@ -280,6 +281,7 @@ impl<'a> Substep<'a> {
             .iter()
             .map(|r| contacts[r.pair as usize].memory.get(&r.point).map_or(0.0, |m| m.of(r.kind).multiplier))
             .collect();
+        Ok(())
     }
 
     /// Solve: elasticity + inertia + forwarded friction, under the contact constraints;
