@@ -260,6 +260,17 @@ fn kinetic_impulse_ratios(both_ways: bool) -> (f64, f64) {
     (friction / normal, dragged / normal)
 }
 
+/// The known answers of the kinetic slide: friction over normal impulse mu = 0.5 (2%) and
+/// the bottom block's gain equal to the top's friction impulse (1%).
+fn assert_coulomb_sliding(both_ways: bool) {
+    let (ratio, dragged) = kinetic_impulse_ratios(both_ways);
+    eprintln!(
+        "kinetic, both ways {both_ways}: friction / normal impulse {ratio:.4}, bottom's gain / normal {dragged:.4}"
+    );
+    assert!((ratio - 0.5).abs() < 0.02 * 0.5, "friction / normal impulse {ratio} vs mu 0.5");
+    assert!((dragged - ratio).abs() < 0.01 * ratio, "the bottom gained {dragged} of {ratio}");
+}
+
 /// Two-body kinetic friction, Coulomb's answer: while sliding, the friction impulse on the
 /// top block is mu times its normal impulse (2%, as in the one-body slides; measured
 /// 0.4963), and the bottom block, on a frictionless floor, gains exactly that momentum
@@ -267,10 +278,7 @@ fn kinetic_impulse_ratios(both_ways: bool) -> (f64, f64) {
 /// bottom's surface): both ways see `kinetic_friction_both_ways_is_coulomb`.
 #[test]
 fn a_block_pulled_harder_slides_over_the_one_under_it() {
-    let (ratio, dragged) = kinetic_impulse_ratios(false);
-    eprintln!("kinetic, one way: friction / normal impulse {ratio:.4}, bottom's gain / normal {dragged:.4}");
-    assert!((ratio - 0.5).abs() < 0.02 * 0.5, "friction / normal impulse {ratio} vs mu 0.5");
-    assert!((dragged - ratio).abs() < 0.01 * ratio, "the bottom gained {dragged} of {ratio}");
+    assert_coulomb_sliding(false);
 }
 
 /// The same with contact both ways fails (docs/known-issues.md): the window's ratio is
@@ -281,10 +289,7 @@ fn a_block_pulled_harder_slides_over_the_one_under_it() {
 #[test]
 #[ignore = "known failure: two-way sliding contact, see docs/known-issues.md"]
 fn kinetic_friction_both_ways_is_coulomb() {
-    let (ratio, dragged) = kinetic_impulse_ratios(true);
-    eprintln!("kinetic, both ways: friction / normal impulse {ratio:.4}, bottom's gain / normal {dragged:.4}");
-    assert!((ratio - 0.5).abs() < 0.02 * 0.5, "friction / normal impulse {ratio} vs mu 0.5");
-    assert!((dragged - ratio).abs() < 0.01 * ratio, "the bottom gained {dragged} of {ratio}");
+    assert_coulomb_sliding(true);
 }
 
 /// A conveyor: the ground is a kinematic mesh moving at constant speed U along x (its

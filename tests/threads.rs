@@ -46,12 +46,7 @@ fn contact_and_friction_do_not_depend_on_the_thread_count() {
         }
         (w.positions(block).unwrap().to_vec(), w.contact_impulses(block).unwrap().to_vec())
     };
-    let one = run(1);
-    for threads in [2, 3] {
-        let other = run(threads);
-        assert!(one.0 == other.0, "positions differ between 1 and {threads} threads");
-        assert!(one.1 == other.1, "contact impulses differ between 1 and {threads} threads");
-    }
+    same_for_2_and_3_threads(run);
 }
 
 /// A rigid box (a 4^3-cell mesh's boundary, 125 contact points) dropped spinning onto a
@@ -118,6 +113,11 @@ fn a_large_scene_factorised_in_parallel_does_not_depend_on_the_thread_count() {
         );
         (w.positions(block).unwrap().to_vec(), w.contact_impulses(block).unwrap().to_vec())
     };
+    same_for_2_and_3_threads(run);
+}
+
+/// Runs `run` with 1, 2 and 3 threads; its (positions, impulses) must be bitwise the same.
+fn same_for_2_and_3_threads(run: impl Fn(usize) -> (Vec<Vec3>, Vec<Vec3>)) {
     let one = run(1);
     for threads in [2, 3] {
         let other = run(threads);
