@@ -522,12 +522,15 @@ static void op_add_rigid(void) {
       case 4: def.internal_cookie = 0; faults |= F_COOKIE; break;
       case 5: def.damping = chance(50) ? -1.0 : NAN; faults |= F_VALUE; break;
       case 6: buf_a[below(24)] = nasty_float(); faults |= F_VALUE; break;
-      case 7: idx[below(36)] = 8 + below(3); faults |= F_MESH; break;
+      case 7: idx[below(36)] = 8 + below(3); break; /* a fault if the call sees it: below */
       default:
         tcount = 11;
         if (def.mass == 0.0) faults |= F_MESH; /* open: given mass properties do not mind */
     }
   }
+  /* a bad index is a fault only in the triangles passed: with 11, one in the 12th is not */
+  for (size_t k = 0; k < 3 * tcount; ++k)
+    if (idx[k] >= 8) faults |= F_MESH;
   if (slot < 0 && faults == 0) return;
   snprintf(what, sizeof what, "sc_world_add_rigid(%s, def%s, 8 vertices, %zu triangles) faults %u",
            world ? "A" : "NULL", defp ? "" : "=NULL", tcount, faults);
