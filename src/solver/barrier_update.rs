@@ -47,6 +47,11 @@ pub struct BarrierUpdate {
     capacitance: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
     /// Scratch: the rows' entries `J_r y`, and `J^T t` over all rows (length m).
     w: Vec<f64>,
+    /// Scratch of the solves (length n each): the right-hand side, the refinement's
+    /// residual, the low-rank correction; made once with the update, not per solve.
+    b: Vec<f64>,
+    r: Vec<f64>,
+    correction: Vec<f64>,
 }
 
 impl BarrierUpdate {
@@ -144,7 +149,10 @@ impl BarrierUpdate {
             return None;
         }
         let refine = rows.len() < all_d.iter().filter(|d| **d != 0.0).count();
-        Some(BarrierUpdate { rows, d, all_d, refine, capacitance, w: vec![0.0; cons.len()] })
+        // (a refusal here means: factorise afresh, which reports the out-of-memory itself)
+        let scratch = || crate::alloc::filled(n, 0.0, "the chord iteration's scratch").ok();
+        let (b, r, correction) = (scratch()?, scratch()?, scratch()?);
+        Some(BarrierUpdate { rows, d, all_d, refine, capacitance, w: vec![0.0; cons.len()], b, r, correction })
     }
 
     /// `v <- (M + J^T diag(sigma - sigma_f) J)^-1 v` (`h` holds `M`, as when made).
@@ -153,17 +161,18 @@ impl BarrierUpdate {
             self.low_rank_solve(chol, cons, v);
             return;
         }
-        let b = v.to_vec();
+        self.b.copy_from_slice(v);
         self.low_rank_solve(chol, cons, v);
         // residual b - (M + J^T diag(d) J) v, and its correction
-        let mut r = vec![0.0; v.len()];
+        let mut r = std::mem::take(&mut self.r);
         h.mul_vec(v, &mut r);
         cons.apply(v, &mut self.w);
         self.w.iter_mut().zip(&self.all_d).for_each(|(w, d)| *w *= d);
         cons.add_transpose(&self.w, &mut r);
-        r.iter_mut().zip(&b).for_each(|(r, b)| *r = b - *r);
+        r.iter_mut().zip(&self.b).for_each(|(r, b)| *r = b - *r);
         self.low_rank_solve(chol, cons, &mut r);
         v.iter_mut().zip(&r).for_each(|(v, r)| *v += r);
+        self.r = r;
     }
 
     /// The solve with `M` and the low-rank part only (the rows in `rows`).
@@ -179,10 +188,11 @@ impl BarrierUpdate {
         for (k, &i) in self.rows.iter().enumerate() {
             self.w[i] = t[k];
         }
-        let mut correction = vec![0.0; v.len()];
-        cons.add_transpose(&self.w, &mut correction);
-        chol.solve_in_place(&mut correction);
-        v.iter_mut().zip(&correction).for_each(|(v, c)| *v -= c);
+        let correction = &mut self.correction;
+        correction.iter_mut().for_each(|c| *c = 0.0);
+        cons.add_transpose(&self.w, correction);
+        chol.solve_in_place(correction);
+        v.iter_mut().zip(correction.iter()).for_each(|(v, c)| *v -= c);
     }
 }
 
