@@ -1156,10 +1156,9 @@ static void add_contact(void) {
   MESSAGE_HAS("friction");
   def = sc_default_contact_def();
 
-  /* The pair: a body with itself, two kinematic bodies, a pair declared already. */
-  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, solid, solid, &def));
-  MESSAGE_HAS("same body");
+  /* The pair: a kinematic body with itself, two kinematic bodies, a pair declared already. */
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, ground, ground, &def));
+  MESSAGE_HAS("cannot meet itself");
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, ground, plate, &def));
   MESSAGE_HAS("kinematic");
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact(w, plate, ground, &def));
@@ -1263,11 +1262,6 @@ static void add_contact_group(void) {
   def.self_contact = 0xFFFFFFFFu;
   BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact_group(w, list, 2, &def));
   MESSAGE_HAS("self_contact");
-  /* Self pairs are not supported yet: self_contact = 1 is refused, with nothing added. */
-  def.self_contact = 1;
-  BAD(SC_ERROR_INVALID_ARGUMENT, sc_world_add_contact_group(w, list, 2, &def));
-  MESSAGE_HAS("def->self_contact = 1");
-  MESSAGE_HAS("not supported");
   def = sc_default_contact_def();
 
   /* Calls that add nothing succeed: no bodies, one body, only pairs of kinematic bodies or

@@ -120,10 +120,12 @@ int main() {
     expect_error(SC_ERROR_INVALID_ARGUMENT, "already declared", "a pair the group declared, again",
                  [&] { world.add_contact(body, points); });
     world.add_contact_group(group);
+    // with self_contact = 1 the solid is also paired with itself (the point set cannot be)
     ScContactDef self = sc_default_contact_def();
     self.self_contact = 1;
-    expect_error(SC_ERROR_INVALID_ARGUMENT, "def->self_contact = 1", "a group with self_contact = 1",
-                 [&] { world.add_contact_group(group, self); });
+    world.add_contact_group(group, self);
+    expect_error(SC_ERROR_INVALID_ARGUMENT, "already declared", "the self pair the group declared, again",
+                 [&] { world.add_contact(body, body); });
     // a rigid tet: it follows its transform, refuses a per-vertex setter and a bad quaternion
     const std::vector<std::uint32_t> tet_faces = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
     ScBodyId rigid = world.add_rigid(TET, tet_faces);

@@ -645,8 +645,9 @@ static void op_add_contact(void) {
   if (chance(3)) { def.surface = 7; faults |= F_VALUE; }
   if (!(faults & (F_HANDLE))) {
     Body *bs = &m.bodies[s.slot], *bp = &m.bodies[p.slot];
-    if (s.slot == p.slot || (bs->kinematic && bp->kinematic) || bs->points_only ||
-        m.pairs[s.slot][p.slot].declared)
+    /* a body with itself: a self pair for solids and shells, refused for the others */
+    if ((s.slot == p.slot && (bs->kinematic || bs->rigid)) || (bs->kinematic && bp->kinematic) ||
+        bs->points_only || m.pairs[s.slot][p.slot].declared)
       faults |= F_VALUE;
     else if (bs->degenerate)
       faults |= F_MESH;
@@ -694,8 +695,8 @@ static void op_add_contact_group(void) {
   if (huge) count = chance(50) ? SIZE_MAX : SIZE_MAX / sizeof(ScBodyId) + 1;
   if (chance(5)) { def.internal_cookie = 0; faults |= F_COOKIE; }
   if (chance(5)) { def.radius_multiplier = chance(50) ? 0.0 : (double)NAN; faults |= F_VALUE; }
+  if (chance(5)) def.self_contact = 1; /* each solid and shell against itself too */
   if (chance(3)) { def.self_contact = 2 + below(100); faults |= F_VALUE; }
-  if (chance(5)) { def.self_contact = 1; faults |= F_VALUE; } /* not supported yet */
   /* A count no buffer can have is refused after the NULL checks and before the buffer (the
    * handles) is read: before the handles, the cookie and the def's values. */
   if (huge && bodies == NULL) faults |= F_NULL;
@@ -711,7 +712,8 @@ static void op_add_contact_group(void) {
     for (int i = 0; i < k; ++i)
       for (int j = 0; j < k; ++j) {
         Body *bs = &m.bodies[members[i]], *bp = &m.bodies[members[j]];
-        if (i == j || (bs->kinematic && bp->kinematic) || bs->points_only ||
+        int self_pair = i == j && def.self_contact == 1 && !bs->kinematic && !bs->rigid;
+        if ((i == j && !self_pair) || (bs->kinematic && bp->kinematic) || bs->points_only ||
             m.pairs[members[i]][members[j]].declared)
           continue;
         if (bs->degenerate) faults |= F_MESH;

@@ -292,7 +292,7 @@ typedef struct ScContactDef {
   ScSurfaceModel surface;
   /**
    * 0 or 1, default 0; only read by sc_world_add_contact_group: 1 also declares each
-   * solid and shell against itself (not supported yet: SC_ERROR_INVALID_ARGUMENT).
+   * solid and shell against itself.
    */
   uint32_t self_contact;
   /**
@@ -820,9 +820,12 @@ struct ScContactDef sc_default_contact_def(void);
  * vertex of a kinematic mesh) are kept at phi >= def->offset, phi being the potential of
  * the surface of `surface_body` (a solid's outward boundary, or a mesh's own triangles).
  * The surface's kernel radius is fixed from the surface body's rest shape. An ordered pair
- * may be declared once; declare the reverse pair too for two-way surface contact. A body
- * with itself, a second declaration, or two kinematic bodies: SC_ERROR_INVALID_ARGUMENT
- * (checked after the def's fields). `def->self_contact` is not read (only
+ * may be declared once; declare the reverse pair too for two-way surface contact.
+ * `surface_body == point_body` declares a solid or shell against itself (self-contact: a
+ * point ignores its own surface near it at rest). A kinematic or rigid body with itself, a
+ * second declaration, or two kinematic bodies: SC_ERROR_INVALID_ARGUMENT (checked after
+ * the def's fields). A shell as the surface is a sheet with two sides: points are kept
+ * `thickness / 2 + offset` off it on either side. `def->self_contact` is not read (only
  * sc_world_add_contact_group reads it).
  *
  * # Safety
@@ -840,8 +843,8 @@ ScStatus sc_world_add_contact(struct ScWorld *world,
  * and pairs already declared (a body listed twice yields its pairs once). The pairs are
  * declared in list order: each body in turn as the surface body, with each other body in
  * list order as the point body (the same order as declaring them one by one that way).
- * `def->self_contact` must be 0 or 1; 1 (each solid and shell against itself) is not
- * supported in this version: SC_ERROR_INVALID_ARGUMENT. All or nothing: on failure no
+ * `def->self_contact` must be 0 or 1; 1 also declares each solid and shell of the list
+ * against itself (at its place in the double loop). All or nothing: on failure no
  * pair is added. An empty list, or one whose pairs are all skipped, is SC_OK. Pairs whose
  * bodies are far apart cost (almost) nothing: a step tests them by bounding boxes first.
  *

@@ -168,17 +168,28 @@ fn kinematic_pairs_and_surfaces_without_triangles_are_skipped() {
     w.step(0.01).unwrap();
 }
 
+/// With `self_contact` the group also pairs each solid and shell with itself, at its place
+/// in the double loop; a kinematic or rigid body never (the ground and the box here).
 #[test]
-fn self_contact_is_refused_with_the_world_unchanged() {
-    let (mut w, ground, b) = row(2);
+fn self_contact_adds_each_deformable_body_against_itself_in_list_order() {
+    let (mut w, ground, b) = row(1);
+    let (p, t) =
+        smoothcontact::mesh::generate::box_tets(Vec3::new(1.0, 0.01, 0.0), Vec3::new(1.2, 0.21, 0.2), [1, 1, 1]);
+    let solid = w.add_solid(&smoothcontact::body::SolidParams::default(), p, t).unwrap();
     let c = ContactParams::default();
     w.add_contact(ground, b[0], &c).unwrap();
-    let before = w.save_state();
-    let e = w.add_contact_group(&[ground, b[0], b[1]], &c, true).unwrap_err();
+    assert_eq!(w.add_contact_group(&[ground, b[0], solid], &c, true).unwrap(), 6);
+    let want = vec![
+        (ground, b[0]),
+        (ground, solid),
+        (b[0], ground),
+        (b[0], solid),
+        (solid, ground),
+        (solid, b[0]),
+        (solid, solid),
+    ];
+    assert_eq!(pairs(&w), want);
+    let e = w.add_contact(ground, ground, &c).unwrap_err();
     assert_eq!(e.kind, ErrorKind::InvalidArgument);
-    assert!(e.message().starts_with("self_contact = true") && e.message().contains("not supported"), "{}", e.message());
-    assert_eq!(pairs(&w), vec![(ground, b[0])]);
-    assert_eq!(w.save_state(), before);
-    // the same list without it
-    assert_eq!(w.add_contact_group(&[ground, b[0], b[1]], &c, false).unwrap(), 5);
+    assert!(e.message().contains("kinematic: it cannot meet itself"), "{}", e.message());
 }

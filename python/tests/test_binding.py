@@ -208,17 +208,20 @@ class ContactGroups(unittest.TestCase):
 
         self.assertEqual(self.drop(group), self.drop(by_hand))
 
-    def test_self_contact_is_refused_and_adds_nothing(self):
+    def test_self_contact_pairs_a_solid_with_itself_not_a_kinematic_mesh(self):
         with sc.World(thread_count=1) as w:
             gx, gt = ground_grid(1.0, 1)
             ground = w.add_kinematic_mesh(gx, gt)
             body = w.add_solid(TET, [0, 1, 2, 3])
+            w.add_contact_group([ground, body], self_contact=True)
+            for s, p in [(ground, body), (body, ground), (body, body)]:
+                with self.assertRaises(sc.Error) as e:
+                    w.add_contact(s, p)
+                self.assertIn("already declared", e.exception.message)
             with self.assertRaises(sc.Error) as e:
-                w.add_contact_group([ground, body], self_contact=True)
+                w.add_contact(ground, ground)
             self.assertEqual(e.exception.status, sc.INVALID_ARGUMENT)
-            self.assertIn("def->self_contact = 1", e.exception.message)
-            w.add_contact(ground, body)  # not declared by the refused call
-            w.add_contact_group([])
+            self.assertIn("cannot meet itself", e.exception.message)
 
 
 class BadArguments(unittest.TestCase):

@@ -139,6 +139,14 @@ impl Body {
         }
     }
 
+    /// The shell part of a shell (its thickness makes its contact surface a two-sided sheet).
+    pub fn shell(&self) -> Option<&Shell> {
+        match &self.kind {
+            BodyKind::Shell(s) => Some(s),
+            _ => None,
+        }
+    }
+
     /// The rigid part of a rigid body.
     pub fn rigid(&self) -> Option<&Rigid> {
         match &self.kind {

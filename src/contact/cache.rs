@@ -13,7 +13,7 @@
 //! Rollback (a failed step) does not need to copy surfaces: the next use moves a deforming
 //! surface to where its body is again, and a rigid one is placed by its body's frame.
 
-use super::surface::{ContactSurface, GuardRow, GuardSearch};
+use super::surface::{ContactSurface, GuardRow, GuardSearch, Seen};
 use super::{ContactPair, ContactParams, KernelKind, RowKind, SurfaceModel};
 use crate::body::{Body, BodyId};
 use crate::error::Result;
@@ -125,7 +125,7 @@ impl SurfaceCache {
         if let Some(i) = self.entries.iter().position(|e| e.key == key) {
             return Ok(i as u32);
         }
-        let surface = ContactSurface::new(body.rest_positions(), body.surface_triangles(), params)?;
+        let surface = surface_of(body, params)?;
         self.entries
             .try_reserve(1)
             .map_err(|_| crate::alloc::out_of_memory::<Entry>("the contact surface cache", self.entries.len() + 1))?;
@@ -181,8 +181,7 @@ impl SurfaceCache {
     pub fn rebuild(&mut self, bodies: &[Option<Body>]) -> std::result::Result<(), String> {
         for entry in self.entries.iter_mut() {
             let Some(body) = &bodies[entry.key.body.index as usize] else { continue };
-            let (rest, triangles) = (body.rest_positions(), body.surface_triangles());
-            match crate::panic::catch(|| ContactSurface::new(rest, triangles, &entry.params)) {
+            match crate::panic::catch(|| surface_of(body, &entry.params)) {
                 Ok(Ok(surface)) => {
                     entry.surface = surface;
                     entry.frame = None;
@@ -326,20 +325,19 @@ impl<'a> SurfaceView<'a> {
     /// left empty: its row reaches the body's two nodes through [`SurfaceView::rigid_jacobian`]
     /// instead of the per-vertex Jacobian. A polygonal (closest-point) Jacobian is rotated
     /// to world axes: it is the true per-vertex one.
-    pub fn query(&self, q: &Vec3, margin: f64, jac: &mut Vec<(u32, Vec3)>) -> Option<(f64, Vec3)> {
-        let Some(f) = &self.frame else { return self.surface.query(q, margin, jac) };
+    ///
+    /// `seen`: what the point sees ([`ContactSurface::query_seen`]).
+    pub fn query(&self, q: &Vec3, margin: f64, seen: Seen, jac: &mut Vec<(u32, Vec3)>) -> Option<(f64, Vec3)> {
+        let Some(f) = &self.frame else { return self.surface.query_seen(q, margin, seen, jac) };
         let ql = f.to_local(q);
         match self.surface {
-            ContactSurface::Smooth { surface: s, .. } => {
+            ContactSurface::Smooth { .. } => {
                 jac.clear();
-                if !s.has_neighbours_within(&ql, margin) {
-                    return None;
-                }
-                let (phi, g) = s.potential_gradient(&ql);
+                let (phi, g) = self.surface.query_seen(&ql, margin, seen, &mut Vec::new())?;
                 Some((phi, f.rotation * g))
             }
             ContactSurface::Polygonal { .. } => {
-                let (phi, g) = self.surface.query(&ql, margin, jac)?;
+                let (phi, g) = self.surface.query_seen(&ql, margin, seen, jac)?;
                 jac.iter_mut().for_each(|e| e.1 = f.rotation * e.1);
                 Some((phi, f.rotation * g))
             }
@@ -362,31 +360,32 @@ impl<'a> SurfaceView<'a> {
         closest
     }
 
-    /// phi and its world gradient anywhere (see [`ContactSurface::potential_gradient`]).
-    pub fn potential_gradient(&self, q: &Vec3) -> (f64, Vec3) {
-        let (phi, g) = self.surface.potential_gradient(&self.to_local(q));
+    /// phi and its world gradient anywhere (see [`ContactSurface::potential_gradient_seen`]).
+    pub fn potential_gradient(&self, q: &Vec3, seen: Seen) -> (f64, Vec3) {
+        let (phi, g) = self.surface.potential_gradient_seen(&self.to_local(q), seen);
         (phi, self.rotate(&g))
     }
 
-    /// phi within reach (see [`ContactSurface::potential_in_range`]).
-    pub fn potential_in_range(&self, q: &Vec3) -> Option<f64> {
-        self.surface.potential_in_range(&self.to_local(q))
+    /// phi within reach (see [`ContactSurface::potential_in_range_seen`]).
+    pub fn potential_in_range(&self, q: &Vec3, seen: Seen) -> Option<f64> {
+        self.surface.potential_in_range_seen(&self.to_local(q), seen)
     }
 
-    /// The closest point of the mesh to a world point (unbounded), in world axes.
-    pub fn closest_point(&self, q: &Vec3) -> Option<ClosestPoint> {
-        self.mesh().closest_point(&self.to_local(q)).map(|c| self.closest_to_world(c))
+    /// The closest point of the mesh to a world point (unbounded, among the triangles
+    /// `seen`), in world axes.
+    pub fn closest_point(&self, q: &Vec3, seen: Seen) -> Option<ClosestPoint> {
+        self.surface.closest_point_seen(&self.to_local(q), seen).map(|c| self.closest_to_world(c))
     }
 
     /// [`ContactSurface::row_closest`] at a world point, in world axes (a face group's
     /// normal in `kind` is in world axes).
-    pub fn row_closest(&self, q: &Vec3, kind: RowKind) -> Option<ClosestPoint> {
-        self.surface.row_closest(&self.to_local(q), self.kind_to_local(kind)).map(|c| self.closest_to_world(c))
+    pub fn row_closest(&self, q: &Vec3, kind: RowKind, seen: Seen) -> Option<ClosestPoint> {
+        self.surface.row_closest(&self.to_local(q), self.kind_to_local(kind), seen).map(|c| self.closest_to_world(c))
     }
 
     /// [`ContactSurface::row_potential`] at a world point.
-    pub fn row_potential(&self, q: &Vec3, kind: RowKind) -> f64 {
-        self.surface.row_potential(&self.to_local(q), self.kind_to_local(kind))
+    pub fn row_potential(&self, q: &Vec3, kind: RowKind, seen: Seen) -> f64 {
+        self.surface.row_potential(&self.to_local(q), self.kind_to_local(kind), seen)
     }
 
     /// The Jacobian of a row on a rigid surface body, as forces at three of its vertices
@@ -426,6 +425,16 @@ impl<'a> SurfaceView<'a> {
             out.extend(e);
             out.sort_unstable_by_key(|e| e.0);
         }
+    }
+}
+
+/// A body's contact surface from its rest shape: two-sided for a shell (a sheet), one-sided
+/// for the other kinds (a solid's closed boundary, a kinematic mesh, a rigid body).
+fn surface_of(body: &Body, params: &ContactParams) -> Result<ContactSurface> {
+    let (rest, triangles) = (body.rest_positions(), body.surface_triangles());
+    match body.shell() {
+        Some(_) => ContactSurface::two_sided(rest, triangles, params),
+        None => ContactSurface::new(rest, triangles, params),
     }
 }
 

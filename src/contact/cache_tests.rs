@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::body::rigid::rotation_of;
+use crate::contact::Seen;
 use crate::mesh::generate::{box_triangles, icosphere};
 
 /// A 0.3 x 0.2 x 0.4 m box and a sphere of radius 0.15 m in their body frames, away from
@@ -55,9 +56,9 @@ fn a_surface_in_the_body_frame_reads_the_moved_surface() {
             let view = SurfaceView::rigid(&local, f);
             let mut jac = Vec::new();
             for q in queries(&p, &t, &f, local.radius()) {
-                let (a, b) = (view.potential_gradient(&q), world.potential_gradient(&q));
+                let (a, b) = (view.potential_gradient(&q, Seen::ALL), world.potential_gradient(&q));
                 assert!((a.0 - b.0).abs() < 1e-9, "{model:?} q {q:?}: phi {} vs {}", a.0, b.0);
-                let (qa, qb) = (view.query(&q, 0.0, &mut jac), world.query(&q, 0.0, &mut Vec::new()));
+                let (qa, qb) = (view.query(&q, 0.0, Seen::ALL, &mut jac), world.query(&q, 0.0, &mut Vec::new()));
                 assert_eq!(qa.is_some(), qb.is_some(), "{model:?} q {q:?}: in reach in one frame only");
                 // beyond reach the background's gradient points at the closest sample, and
                 // the box's symmetric samples tie: compare gradients within reach only
@@ -88,14 +89,14 @@ fn a_rigid_rows_jacobian_matches_finite_differences_of_a_rigid_motion() {
             let local = ContactSurface::new(&p, &t, &params).unwrap();
             let (bc, theta, c) = (centroid(&p), Vec3::new(0.2, 0.1, -0.3), Vec3::new(1.0, 2.0, -0.5));
             let f = frame(bc, theta, c);
-            let phi_at = |f: RigidFrame, q: &Vec3| SurfaceView::rigid(&local, f).potential_gradient(q).0;
+            let phi_at = |f: RigidFrame, q: &Vec3| SurfaceView::rigid(&local, f).potential_gradient(q, Seen::ALL).0;
             let view = SurfaceView::rigid(&local, f);
             let mut jac = Vec::new();
             for q in queries(&p, &t, &f, local.radius()) {
-                let Some((phi, g)) = view.query(&q, 0.0, &mut jac) else { continue };
+                let Some((phi, g)) = view.query(&q, 0.0, Seen::ALL, &mut jac) else { continue };
                 if model == SurfaceModel::Smooth {
                     assert!(jac.is_empty(), "a rigid smooth query leaves the per-vertex Jacobian empty");
-                    let tri = view.closest_point(&q).unwrap().triangle;
+                    let tri = view.closest_point(&q, Seen::ALL).unwrap().triangle;
                     view.rigid_jacobian(tri, &q, &g, &mut jac);
                     assert_eq!(jac.len(), 3);
                 }
@@ -142,7 +143,7 @@ fn rigid_row_forces_keep_the_sum_and_the_moment() {
     let q = f.to_world(&Vec3::new(0.3, 1.1, 0.6));
     let o = Vec3::new(-2.0, 0.3, 5.0);
     for g in [Vec3::new(0.3, -0.8, 0.5), f.rotation * Vec3::y()] {
-        let tri = view.closest_point(&q).unwrap().triangle;
+        let tri = view.closest_point(&q, Seen::ALL).unwrap().triangle;
         view.rigid_jacobian(tri, &q, &g, &mut out);
         let sum: Vec3 = out.iter().map(|e| e.1).sum();
         let moment: Vec3 = out.iter().map(|e| (f.to_world(&p[e.0 as usize]) - o).cross(&e.1)).sum();

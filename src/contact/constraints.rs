@@ -32,6 +32,9 @@ pub struct ContactRow {
     pub normal: Vec3,
     /// d c / d x_v for the surface body's vertices v.
     pub surface_jacobian: Vec<(u32, Vec3)>,
+    /// Where on its edge an edge point's row acts (0..1, see `ContactPair::point_at`); 0
+    /// for a vertex.
+    pub along: f64,
 }
 
 /// The constraints of one solve: rows for reporting, and the same rows over the
@@ -109,12 +112,41 @@ pub fn linearize(
         let surface = surfaces.view(pair.surface);
         let rigid_smooth = surface.frame().is_some() && surface.smooth().is_some();
         let memory = &pair.memory;
-        let offset = pair.params.offset;
+        let offset = pair.clearance();
+        // a smooth sheet's self pair: its smooth potential ignores the point's neighbourhood,
+        // its guard only the point's own triangles
+        let sheet_self = pair.is_self() && surface.smooth().is_some() && surface.surface().is_two_sided();
         // a point's rows and the mesh triangle closest to it
         type PointRows = (Vec<ContactRow>, Option<u32>);
         let rows_of = |(jac, guards): &mut (Vec<(u32, Vec3)>, Vec<GuardRow>), &v: &u32| -> PointRows {
-            let q = positions[ps][v as usize];
-            let Some((phi, grad)) = surface.query(&q, m, jac) else { return (Vec::new(), None) };
+            let seen = pair.seen(v);
+            let along = match pair.is_edge_point(v) {
+                true => match nearest_along(pair, &positions[ps], v, &surface, seen, m) {
+                    Some(s) => s,
+                    None => return (Vec::new(), None),
+                },
+                false => 0.0,
+            };
+            let q = pair.point_at(&positions[ps], v, along);
+            let Some((phi, grad)) = surface.query(&q, m, seen, jac) else {
+                if !sheet_self {
+                    return (Vec::new(), None);
+                }
+                // a sheet's own neighbourhood beyond its one-ring: the mesh distance alone
+                guards.clear();
+                let search = GuardSearch { margin: m, tol_len, sticky: true, held: &[], seen };
+                let closest = surface.guard_rows(&q, f64::INFINITY, &search, guards);
+                let rows = guards.drain(..).map(|g| ContactRow {
+                    pair: p as u32,
+                    point: v,
+                    kind: g.kind,
+                    value: g.distance - offset,
+                    normal: g.gradient,
+                    surface_jacobian: g.jacobian,
+                    along,
+                });
+                return (rows.collect(), closest);
+            };
             let mut rows = vec![ContactRow {
                 pair: p as u32,
                 point: v,
@@ -122,16 +154,17 @@ pub fn linearize(
                 value: phi - offset,
                 normal: grad,
                 surface_jacobian: jac.clone(),
+                along,
             }];
             guards.clear();
             let sticky = guarded.contains(&(p as u32, v))
                 || memory.get(v).is_some_and(|m| m.guards.iter().any(|g| g.multiplier > 0.0));
             let before = held.get(&(p as u32, v)).map_or(&[][..], |h| &h[..]);
-            let search = GuardSearch { margin: m, tol_len, sticky, held: before };
+            let search = GuardSearch { margin: m, tol_len, sticky, held: before, seen };
             let closest = surface.guard_rows(&q, phi, &search, guards);
             if rigid_smooth {
                 // forces at the closest triangle's corners with the row's exact rigid sum and moment
-                let t = closest.or_else(|| surface.closest_point(&q).map(|c| c.triangle));
+                let t = closest.or_else(|| surface.closest_point(&q, seen).map(|c| c.triangle));
                 if let Some(t) = t {
                     surface.rigid_jacobian(t, &q, &grad, &mut rows[0].surface_jacobian);
                 }
@@ -143,6 +176,7 @@ pub fn linearize(
                 value: g.distance - offset,
                 normal: g.gradient,
                 surface_jacobian: g.jacobian,
+                along,
             }));
             (rows, closest)
         };
@@ -187,7 +221,7 @@ pub fn linearize(
                     }
                 });
             };
-            push(ps, row.point, row.normal);
+            pair.for_each_point_vertex(row.point, row.along, |v, w| push(ps, v, w * row.normal));
             for &(v, j) in &row.surface_jacobian {
                 push(ss, v, j);
             }
@@ -199,6 +233,38 @@ pub fn linearize(
         }
     }
     set
+}
+
+/// Samples along an edge at which [`nearest_along`] compares the mesh distance (its ends
+/// are vertices with points of their own).
+const EDGE_SAMPLES: [f64; 7] = [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875];
+
+/// Where along edge point `id`'s edge the seen mesh is nearest (among [`EDGE_SAMPLES`],
+/// the unsigned mesh distance), if within the surface's reach (kernel radius + `margin`).
+/// Two sheets' edges can cross with every vertex and midpoint clear of the other sheet;
+/// the nearest place of an edge is where it would cross first.
+fn nearest_along(
+    pair: &ContactPair,
+    positions: &[Vec3],
+    id: u32,
+    surface: &super::SurfaceView,
+    seen: super::Seen,
+    margin: f64,
+) -> Option<f64> {
+    let reach = surface.radius() + margin.max(0.0);
+    let mesh = surface.mesh();
+    let mut best: Option<(f64, f64)> = None;
+    for s in EDGE_SAMPLES {
+        let q = surface.to_local(&pair.point_at(positions, id, s));
+        let bound = best.map_or(reach, |b| b.1.min(reach));
+        if let Some(c) = mesh.closest_point_where(&q, bound, |t| seen.mesh.keeps(t)) {
+            let d = c.distance.abs();
+            if best.is_none_or(|b| d < b.1) {
+                best = Some((s, d));
+            }
+        }
+    }
+    best.map(|b| b.0)
 }
 
 /// Which points of a smooth surface get guard rows on the distance to the mesh
@@ -239,6 +305,11 @@ pub struct Penetration {
 /// than `tol_len` (m) count as inside. A pair whose point body's box is farther from its
 /// surface body's box than the kernel radius and the offset is skipped: none of its
 /// points can count.
+///
+/// A two-sided sheet's distance is unsigned: a point is too near it on either side. A
+/// self pair counts only points within reach of its surface (a point's own body, beyond
+/// the part it ignores, lies at a distance from it whose sign says nothing about an
+/// inside).
 pub fn penetration(pairs: &[ContactPair], surfaces: &mut SurfaceCache, at: &Placement, tol_len: f64) -> Penetration {
     // a NaN depth counts as infinitely deep, not as clear (f64::max would drop it)
     let clean = |d: f64| if d.is_nan() { f64::INFINITY } else { d.max(0.0) };
@@ -246,23 +317,37 @@ pub fn penetration(pairs: &[ContactPair], surfaces: &mut SurfaceCache, at: &Plac
     let bounds = body_bounds(at.positions);
     for pair in pairs.iter() {
         let (ss, ps) = (pair.surface_body.index as usize, pair.point_body.index as usize);
-        let offset = pair.params.offset;
+        let offset = pair.clearance();
         let reach = surfaces.radius(pair.surface) + offset.max(0.0) + rounding_pad(&bounds[ss]);
         if !bounds[ss].overlaps(&bounds[ps], reach) {
             continue;
         }
         surfaces.place(pair.surface, at);
         let surface = surfaces.view(pair.surface);
+        let mesh = surface.mesh();
         let depth = |&v: &u32| -> (f64, f64) {
-            let q = at.positions[ps][v as usize];
-            let mesh = surface.mesh();
-            let geometric = match surface.closest_point(&q) {
+            let seen = pair.seen(v);
+            // an edge point: where its edge comes nearest (no nearer part: nothing to count)
+            let along = match pair.is_edge_point(v) {
+                true => nearest_along(pair, &at.positions[ps], v, &surface, seen, f64::INFINITY),
+                false => Some(0.0),
+            };
+            let Some(along) = along else { return (0.0, 0.0) };
+            let q = pair.point_at(&at.positions[ps], v, along);
+            let geometric = match surface.closest_point(&q, seen) {
+                Some(c) if pair.is_self() && c.distance.abs() > reach => 0.0,
                 Some(c) if !(c.distance < 0.0 && mesh.on_boundary(&c)) => clean(offset - c.distance),
                 Some(_) => 0.0,
                 // no closest point: a mesh without triangles has no inside, unless q is NaN
                 None => clean(if q.iter().all(|c| c.is_finite()) { 0.0 } else { f64::NAN }),
             };
-            let own = surface.potential_in_range(&q).map_or(0.0, |phi| clean(offset - phi));
+            let own = surface.potential_in_range(&q, seen).map_or(0.0, |phi| clean(offset - phi));
+            if pair.is_edge_point(v) {
+                // an edge's row holds its nearest sample at the linearisation, its neighbours
+                // come within round-off of the clearance: it counts once it is half-way in
+                let count = |d: f64| if d > 0.5 * offset { d } else { 0.0 };
+                return (count(geometric), count(own));
+            }
             (geometric, own)
         };
         // interior vertices too: a body crushed through its own boundary carries them out
@@ -297,6 +382,9 @@ pub const EDGE_THROUGH: f64 = 0.1;
 /// outside the other's mesh while a bottom edge of the upper one runs through the lower one
 /// (the vertex-face model constrains vertices only). Reported in `max_penetration`; it does
 /// not drive the contact passes (nothing constrains an edge).
+///
+/// A two-sided sheet and a self pair: as [`penetration`], an edge seeing what its first
+/// end sees.
 pub fn edge_penetration(
     pairs: &[ContactPair],
     surfaces: &mut SurfaceCache,
@@ -308,7 +396,7 @@ pub fn edge_penetration(
     let bounds = body_bounds(at.positions);
     for pair in pairs.iter() {
         let (ss, ps) = (pair.surface_body.index as usize, pair.point_body.index as usize);
-        let reach = surfaces.radius(pair.surface) + pair.params.offset.max(0.0) + rounding_pad(&bounds[ss]);
+        let reach = surfaces.radius(pair.surface) + pair.clearance().max(0.0) + rounding_pad(&bounds[ss]);
         if !bounds[ss].overlaps(&bounds[ps], reach) {
             continue;
         }
@@ -319,7 +407,7 @@ pub fn edge_penetration(
         }
         let at_ps = &at.positions[ps];
         let mut is_point = vec![false; at_ps.len()];
-        for &v in &pair.points {
+        for &v in pair.points.iter().filter(|&&v| v < pair.edge_base) {
             is_point[v as usize] = true;
         }
         // each edge of a closed mesh once (where it runs from the lower index; an open edge
@@ -330,14 +418,16 @@ pub fn edge_penetration(
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
                 if a < b && is_point[a as usize] && is_point[b as usize] {
                     let (x, y) = (at_ps[a as usize], at_ps[b as usize]);
-                    midpoints.push((0.5 * (x + y), (y - x).norm()));
+                    midpoints.push((0.5 * (x + y), (y - x).norm(), a));
                 }
             }
         }
         surfaces.place(pair.surface, at);
         let surface = surfaces.view(pair.surface);
-        let (mesh, offset) = (surface.mesh(), pair.params.offset);
-        let depth = |(q, length): &(Vec3, f64)| match surface.closest_point(q) {
+        let offset = pair.clearance();
+        let mesh = surface.mesh();
+        let depth = |(q, length, a): &(Vec3, f64, u32)| match surface.closest_point(q, pair.seen(*a)) {
+            Some(c) if pair.is_self() && c.distance.abs() > reach => 0.0,
             Some(c) if !(c.distance < 0.0 && mesh.on_boundary(&c)) => {
                 let d = clean(offset - c.distance);
                 if d > EDGE_THROUGH * length {
@@ -374,9 +464,9 @@ pub fn linearization_error(
     let surfaces = &*surfaces;
     let gap = |(row, c): (&ContactRow, &f64)| {
         let pair = &pairs[row.pair as usize];
-        let q = at.positions[pair.point_body.index as usize][row.point as usize];
-        let phi = surfaces.view(pair.surface).row_potential(&q, row.kind);
-        let e = (phi - pair.params.offset - c).abs();
+        let q = pair.point_at(&at.positions[pair.point_body.index as usize], row.point, row.along);
+        let phi = surfaces.view(pair.surface).row_potential(&q, row.kind, pair.seen(row.point));
+        let e = (phi - pair.clearance() - c).abs();
         // NaN is the largest error, not none (f64::max would drop it)
         if e.is_nan() {
             f64::INFINITY
@@ -410,7 +500,8 @@ pub fn add_impulses(set: &ContactSet, pairs: &[ContactPair], lambda: &[f64], h: 
     for (row, &l) in set.rows.iter().zip(lambda) {
         let pair = &pairs[row.pair as usize];
         let r = h * l;
-        impulses[pair.point_body.index as usize][row.point as usize] += r * row.normal;
+        let body = &mut impulses[pair.point_body.index as usize];
+        pair.for_each_point_vertex(row.point, row.along, |v, w| body[v as usize] += (r * w) * row.normal);
         for &(v, j) in &row.surface_jacobian {
             impulses[pair.surface_body.index as usize][v as usize] += r * j;
         }
@@ -458,6 +549,8 @@ mod tests {
                 points: vec![0, 1, 2],
                 interior: Vec::new(),
                 memory: Default::default(),
+                exclusion: Default::default(),
+                half_thickness: 0.0,
             }];
             let points = vec![Vec3::new(0.5, 0.3, 0.45), Vec3::new(0.4, 0.5, 0.5), Vec3::new(2.0, 0.5, 0.5)];
             let at = vec![sp.clone(), points];
@@ -485,6 +578,8 @@ mod tests {
             points: vec![0],
             interior: vec![1],
             memory: Default::default(),
+            exclusion: Default::default(),
+            half_thickness: 0.0,
         }];
         let at = vec![sp.clone(), vec![Vec3::new(2.0, 0.5, 0.5), Vec3::new(0.25, 0.5, 0.6)]];
         let pen = pen(&pairs, &mut cache, &at);
@@ -513,6 +608,8 @@ mod tests {
             points: vec![0],
             interior: Vec::new(),
             memory: Default::default(),
+            exclusion: Default::default(),
+            half_thickness: 0.0,
         }];
         // beside the edge x = 1 (closest feature: the open edge), below the plane
         let at = vec![sp.clone(), vec![Vec3::new(1.5, -0.1, 0.5)]];

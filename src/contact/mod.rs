@@ -7,13 +7,15 @@
 pub mod broadphase;
 pub mod cache;
 pub mod constraints;
+pub mod exclusion;
 pub mod memory;
 pub mod surface;
 
 pub use cache::{Placement, RigidFrame, SurfaceCache, SurfaceView};
 pub use constraints::{ContactRow, ContactSet};
+pub use exclusion::Exclusion;
 pub use memory::{CarriedFriction, PairMemory, PointMemory, RowMemory};
-pub use surface::{ContactSurface, GuardRow, GROUP_COS};
+pub use surface::{ContactSurface, GuardRow, Seen, GROUP_COS};
 
 use crate::body::BodyId;
 use crate::error::{Error, Params, Problem, Result, Subject};
@@ -101,9 +103,70 @@ pub struct ContactPair {
     /// What the last committed substep left at each contact point (by point): the next
     /// solve's warm start and the friction carried into the next step.
     pub memory: PairMemory,
+    /// A self pair's exclusion (each point's own neighbourhood at rest); empty otherwise.
+    pub exclusion: Exclusion,
+    /// m: half the surface body's thickness when its surface is a two-sided sheet (a
+    /// shell), else 0. Points are kept `offset + half_thickness` off the mid-surface.
+    pub half_thickness: f64,
+    /// Contact points on the point body's edges: point `edge_base + k` lies on `edges[k]`,
+    /// where it comes nearest the surface (chosen at each linearisation: its row's
+    /// `along`), for a sheet against a sheet, so that two sheets cannot pass through each
+    /// other between their vertices; empty otherwise. Their ids follow the vertices', and
+    /// are in `points` with them.
+    pub edges: Vec<[u32; 2]>,
+    /// The point body's vertex count: the first edge point's id.
+    pub edge_base: u32,
 }
 
 impl ContactPair {
+    /// m: how far the pair keeps its points off the surface's potential (the offset, and
+    /// half a sheet's thickness).
+    pub fn clearance(&self) -> f64 {
+        self.params.offset + self.half_thickness
+    }
+
+    /// Where contact point `id` is, from the point body's vertex positions: a vertex, or
+    /// the point at `along` (0 at its first end, 1 at its second) of an edge.
+    pub fn point_at(&self, positions: &[Vec3], id: u32, along: f64) -> Vec3 {
+        match id.checked_sub(self.edge_base) {
+            None => positions[id as usize],
+            Some(k) => {
+                let [a, b] = self.edges[k as usize];
+                (1.0 - along) * positions[a as usize] + along * positions[b as usize]
+            }
+        }
+    }
+
+    /// The vertices contact point `id` (at `along`, see [`ContactPair::point_at`]) moves
+    /// with and their weights (summing to 1): the vertex itself, or an edge's two ends.
+    /// Rows, impulses and friction act on them with these weights.
+    pub fn for_each_point_vertex(&self, id: u32, along: f64, mut f: impl FnMut(u32, f64)) {
+        match id.checked_sub(self.edge_base) {
+            None => f(id, 1.0),
+            Some(k) => {
+                let [a, b] = self.edges[k as usize];
+                f(a, 1.0 - along);
+                f(b, along);
+            }
+        }
+    }
+
+    /// Whether contact point `id` lies on an edge (its place chosen per linearisation).
+    pub fn is_edge_point(&self, id: u32) -> bool {
+        id >= self.edge_base && !self.edges.is_empty()
+    }
+
+    /// Whether the pair keeps a body off itself.
+    pub fn is_self(&self) -> bool {
+        self.surface_body == self.point_body
+    }
+
+    /// What `point` sees of the surface (all of it but its own neighbourhood for a self
+    /// pair).
+    pub fn seen(&self, point: u32) -> Seen<'_> {
+        self.exclusion.seen(point)
+    }
+
     /// Forgets the multipliers and carried friction (the bodies moved, or a new pose).
     pub fn forget(&mut self) {
         self.memory.clear();

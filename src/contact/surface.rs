@@ -4,7 +4,7 @@
 use super::{ContactParams, RowKind, SurfaceModel, GUARD_SLOTS};
 use crate::error::{Error, Result};
 use crate::implicit::polygonal::{closest_point_on_triangle, ClosestPoint, Feature};
-use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface};
+use crate::implicit::{ImplicitSurface, KernelParams, PolygonalSurface, TriangleFilter};
 use crate::math::Vec3;
 
 /// A pair's surface potential.
@@ -22,6 +22,21 @@ pub enum ContactSurface {
     /// farther than it from the mesh are not constrained), so both models constrain the
     /// same points.
     Polygonal { surface: PolygonalSurface, range: f64 },
+}
+
+/// What one contact point sees of its pair's surface: which triangles its smooth potential
+/// sums over, and which its mesh distance (the polygonal model, the smooth model's guard)
+/// searches. All of them for a pair of two bodies; for a self pair, all but the point's own
+/// neighbourhood at rest (`contact::exclusion`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Seen<'a> {
+    pub smooth: TriangleFilter<'a>,
+    pub mesh: TriangleFilter<'a>,
+}
+
+impl Seen<'_> {
+    /// Every triangle, by both measures.
+    pub const ALL: Seen<'static> = Seen { smooth: TriangleFilter::All, mesh: TriangleFilter::All };
 }
 
 impl ContactSurface {
@@ -44,7 +59,26 @@ impl ContactSurface {
     ///
     /// `OutOfMemory` when the surface, or the room its updates need (reserved here, so
     /// that [`ContactSurface::update`] allocates nothing), does not fit.
+    ///
+    /// One-sided (the closed surface of a solid, a kinematic mesh): see [`Self::two_sided`].
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> Result<ContactSurface> {
+        Self::build(positions, triangles, params, false)
+    }
+
+    /// As [`Self::new`], for a sheet with two sides (a shell): both potentials unsigned
+    /// (see [`ImplicitSurface::set_two_sided`], [`PolygonalSurface::set_two_sided`]), so a
+    /// point on either side, or between two layers of a folded sheet, is kept off the
+    /// layers it is near instead of being pushed through to their front.
+    pub fn two_sided(positions: &[Vec3], triangles: &[[u32; 3]], params: &ContactParams) -> Result<ContactSurface> {
+        Self::build(positions, triangles, params, true)
+    }
+
+    fn build(
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        params: &ContactParams,
+        two_sided: bool,
+    ) -> Result<ContactSurface> {
         if triangles.is_empty() {
             return Err(Error::invalid_argument("the surface has no triangles: nothing to contact"));
         }
@@ -71,14 +105,15 @@ impl ContactSurface {
             radius_multiplier: params.radius_multiplier,
             tolerance: params.kernel_tolerance,
         };
+        let mut mesh = PolygonalSurface::try_new(positions, triangles)?;
+        mesh.set_two_sided(two_sided);
         Ok(match params.surface {
-            SurfaceModel::Smooth => ContactSurface::Smooth {
-                surface: ImplicitSurface::try_new(positions, triangles, kernel)?,
-                guard: PolygonalSurface::try_new(positions, triangles)?,
-            },
-            SurfaceModel::Polygonal => {
-                ContactSurface::Polygonal { range: radius, surface: PolygonalSurface::try_new(positions, triangles)? }
+            SurfaceModel::Smooth => {
+                let mut surface = ImplicitSurface::try_new(positions, triangles, kernel)?;
+                surface.set_two_sided(two_sided);
+                ContactSurface::Smooth { surface, guard: mesh }
             }
+            SurfaceModel::Polygonal => ContactSurface::Polygonal { range: radius, surface: mesh },
         })
     }
 
@@ -104,6 +139,11 @@ impl ContactSurface {
         true
     }
 
+    /// Whether the surface is a sheet with two sides (see [`Self::two_sided`]).
+    pub fn is_two_sided(&self) -> bool {
+        self.mesh().is_two_sided()
+    }
+
     /// The largest sample radius max R_s (m), or the polygonal range.
     pub fn radius(&self) -> f64 {
         match self {
@@ -115,15 +155,20 @@ impl ContactSurface {
     /// When q is within R + `margin` of the surface: (phi, grad phi) with `jac` set to
     /// d phi / d x_v of the surface vertices it depends on. Otherwise `None`.
     pub fn query(&self, q: &Vec3, margin: f64, jac: &mut Vec<(u32, Vec3)>) -> Option<(f64, Vec3)> {
+        self.query_seen(q, margin, Seen::ALL, jac)
+    }
+
+    /// [`Self::query`] of the triangles `seen` alone.
+    pub fn query_seen(&self, q: &Vec3, margin: f64, seen: Seen, jac: &mut Vec<(u32, Vec3)>) -> Option<(f64, Vec3)> {
         match self {
             ContactSurface::Smooth { surface: s, .. } => {
-                if !s.has_neighbours_within(q, margin) {
+                if !s.has_neighbours_within_among(q, margin, seen.smooth) {
                     return None;
                 }
-                Some(s.potential_gradient_vertex_jacobian(q, jac))
+                Some(s.potential_gradient_vertex_jacobian_among(q, seen.smooth, jac))
             }
             ContactSurface::Polygonal { surface, range } => {
-                let c = surface.closest_point_within(q, range + margin.max(0.0))?;
+                let c = surface.closest_point_where(q, range + margin.max(0.0), |t| seen.mesh.keeps(t))?;
                 surface.closest_jacobian(&c, jac);
                 Some((c.distance, c.gradient))
             }
@@ -134,18 +179,39 @@ impl ContactSurface {
     /// background potential (signed distance to the closest sample); the polygonal model
     /// is the signed distance to the mesh everywhere.
     pub fn potential_gradient(&self, q: &Vec3) -> (f64, Vec3) {
+        self.potential_gradient_seen(q, Seen::ALL)
+    }
+
+    /// [`Self::potential_gradient`] of the triangles `seen` alone.
+    pub fn potential_gradient_seen(&self, q: &Vec3, seen: Seen) -> (f64, Vec3) {
         match self {
-            ContactSurface::Smooth { surface, .. } => surface.potential_gradient(q),
-            ContactSurface::Polygonal { surface, .. } => surface.signed_distance_gradient(q),
+            ContactSurface::Smooth { surface, .. } => surface.potential_gradient_among(q, seen.smooth),
+            ContactSurface::Polygonal { surface, .. } => surface
+                .closest_point_where(q, f64::INFINITY, |t| seen.mesh.keeps(t))
+                .map_or((f64::INFINITY, Vec3::zeros()), |c| (c.distance, c.gradient)),
         }
     }
 
     /// phi at q when q is within R of the surface (the points whose penetration counts).
     pub fn potential_in_range(&self, q: &Vec3) -> Option<f64> {
+        self.potential_in_range_seen(q, Seen::ALL)
+    }
+
+    /// [`Self::potential_in_range`] of the triangles `seen` alone.
+    pub fn potential_in_range_seen(&self, q: &Vec3, seen: Seen) -> Option<f64> {
         match self {
-            ContactSurface::Smooth { surface: s, .. } => s.has_neighbours(q).then(|| s.potential(q)),
-            ContactSurface::Polygonal { surface, range } => surface.closest_point_within(q, *range).map(|c| c.distance),
+            ContactSurface::Smooth { surface: s, .. } => {
+                s.has_neighbours_among(q, seen.smooth).then(|| s.potential_among(q, seen.smooth))
+            }
+            ContactSurface::Polygonal { surface, range } => {
+                surface.closest_point_where(q, *range, |t| seen.mesh.keeps(t)).map(|c| c.distance)
+            }
         }
+    }
+
+    /// The closest point of the mesh among the triangles `seen` (unbounded).
+    pub fn closest_point_seen(&self, q: &Vec3, seen: Seen) -> Option<ClosestPoint> {
+        self.mesh().closest_point_where(q, f64::INFINITY, |t| seen.mesh.keeps(t))
     }
 
     /// The signed distance to the mesh, whatever the model (the polygonal surface itself,
@@ -178,14 +244,20 @@ impl ContactSurface {
     /// every row whose feature qualifies, conservative or not (a point that had guard rows).
     /// Nothing for the polygonal model (its own row is the distance).
     pub fn guard_rows(&self, q: &Vec3, phi: f64, search: &GuardSearch, out: &mut Vec<GuardRow>) -> Option<u32> {
-        let GuardSearch { margin, tol_len, sticky, held } = *search;
+        let GuardSearch { margin, tol_len, sticky, held, seen } = *search;
         let ContactSurface::Smooth { surface, guard } = self else { return None };
+        let keep = |t: u32| seen.mesh.keeps(t);
         let reach = surface.radius() + margin.max(0.0);
-        let c0 = guard.closest_point_within(q, reach)?;
+        let c0 = guard.closest_point_where(q, reach, keep)?;
         // a NaN phi adds the guard (the mesh distance is then the only sound row)
         let not_conservative = |d: f64| sticky || (phi - d).is_nan() || phi - d > tol_len;
         if not_conservative(c0.distance) {
             out.push(GuardRow::new(guard, RowKind::Guard, &c0));
+        }
+        if guard.is_two_sided() {
+            // a sheet's face groups and held faces are signed by their normals, which say
+            // nothing about the side a point is on: the unsigned distance alone
+            return Some(c0.triangle);
         }
         let mut normals = [Vec3::zeros(); GUARD_SLOTS];
         normals[0] = guard.face_normal(c0.triangle);
@@ -193,14 +265,14 @@ impl ContactSurface {
             let known = &normals[..slot];
             let new_group = |t: u32| {
                 let n = guard.face_normal(t);
-                n != Vec3::zeros() && known.iter().all(|m| n.dot(m) < GROUP_COS)
+                n != Vec3::zeros() && known.iter().all(|m| n.dot(m) < GROUP_COS) && keep(t)
             };
             let Some(first) = guard.closest_point_where(q, reach, new_group) else { break };
             let normal = guard.face_normal(first.triangle);
             normals[slot] = normal;
             let kind = RowKind::Group { slot: slot as u8, normal };
-            let Some(c) = self.group_closest(q, reach, &normal) else { continue };
-            if guard.feature_among(&c, |t| in_group(guard, t, &normal)) && not_conservative(c.distance) {
+            let Some(c) = self.group_closest(q, reach, &normal, seen) else { continue };
+            if guard.feature_among(&c, |t| in_group(guard, t, &normal) && keep(t)) && not_conservative(c.distance) {
                 out.push(GuardRow::new(guard, kind, &c));
             }
         }
@@ -209,29 +281,30 @@ impl ContactSurface {
         Some(c0.triangle)
     }
 
-    /// The closest point of the group of triangles within the group angle of `normal`.
-    fn group_closest(&self, q: &Vec3, reach: f64, normal: &Vec3) -> Option<ClosestPoint> {
+    /// The closest point of the group of triangles within the group angle of `normal`
+    /// (among those `seen`).
+    fn group_closest(&self, q: &Vec3, reach: f64, normal: &Vec3, seen: Seen) -> Option<ClosestPoint> {
         let mesh = self.mesh();
-        mesh.closest_point_where(q, reach, |t| in_group(mesh, t, normal))
+        mesh.closest_point_where(q, reach, |t| in_group(mesh, t, normal) && seen.mesh.keeps(t))
     }
 
-    /// The closest point that a guard row of this kind measures from (unbounded search);
-    /// `None` for an own row or an empty mesh.
-    pub fn row_closest(&self, q: &Vec3, kind: RowKind) -> Option<ClosestPoint> {
+    /// The closest point that a guard row of this kind measures from (unbounded search,
+    /// among the triangles `seen`); `None` for an own row or an empty mesh.
+    pub fn row_closest(&self, q: &Vec3, kind: RowKind, seen: Seen) -> Option<ClosestPoint> {
         match kind {
             RowKind::Own => None,
-            RowKind::Guard => self.mesh().closest_point(q),
-            RowKind::Group { normal, .. } => self.group_closest(q, f64::INFINITY, &normal),
+            RowKind::Guard => self.closest_point_seen(q, seen),
+            RowKind::Group { normal, .. } => self.group_closest(q, f64::INFINITY, &normal, seen),
             RowKind::Face { triangle } => Some(face_point(self.mesh(), q, triangle)),
         }
     }
 
     /// The value of a row's potential at q: the smooth (or polygonal) phi, or for a guard
-    /// row its distance to the mesh (or to its group).
-    pub fn row_potential(&self, q: &Vec3, kind: RowKind) -> f64 {
+    /// row its distance to the mesh (or to its group), of the triangles `seen`.
+    pub fn row_potential(&self, q: &Vec3, kind: RowKind, seen: Seen) -> f64 {
         match kind {
-            RowKind::Own => self.potential_gradient(q).0,
-            _ => self.row_closest(q, kind).map_or(f64::INFINITY, |c| c.distance),
+            RowKind::Own => self.potential_gradient_seen(q, seen).0,
+            _ => self.row_closest(q, kind, seen).map_or(f64::INFINITY, |c| c.distance),
         }
     }
 }
@@ -247,6 +320,8 @@ pub struct GuardSearch<'h> {
     pub sticky: bool,
     /// The triangles closest to the point at the substep's earlier linearisations.
     pub held: &'h [u32],
+    /// The triangles the point sees (a self pair's point: not its own neighbourhood).
+    pub seen: Seen<'h>,
 }
 
 /// Where [`held_face_rows`] looks: the held triangles, the reach (m) and the length
@@ -413,7 +488,7 @@ mod tests {
                     s.guard_rows(
                         &q,
                         phi,
-                        &GuardSearch { margin: 0.0, tol_len: 1e-9, sticky: true, held: &[] },
+                        &GuardSearch { margin: 0.0, tol_len: 1e-9, sticky: true, held: &[], seen: Seen::ALL },
                         &mut out,
                     );
                     groups += out.iter().filter(|g| matches!(g.kind, RowKind::Group { .. })).count();
@@ -450,7 +525,12 @@ mod tests {
         let tol = 1e-9;
         for sticky in [true, false] {
             out.clear();
-            s.guard_rows(&q, phi, &GuardSearch { margin: 0.0, tol_len: tol, sticky, held: &[] }, &mut out);
+            s.guard_rows(
+                &q,
+                phi,
+                &GuardSearch { margin: 0.0, tol_len: tol, sticky, held: &[], seen: Seen::ALL },
+                &mut out,
+            );
             let mut read: Vec<f64> = out.iter().map(|g| g.distance).collect();
             read.sort_by(f64::total_cmp);
             let want: Vec<f64> = [0.01, 0.02, 0.03].into_iter().filter(|&d| sticky || phi - d > tol).collect();
@@ -464,7 +544,7 @@ mod tests {
         s.guard_rows(
             &q,
             s.potential_gradient(&q).0,
-            &GuardSearch { margin: 0.0, tol_len: tol, sticky: false, held: &[] },
+            &GuardSearch { margin: 0.0, tol_len: tol, sticky: false, held: &[], seen: Seen::ALL },
             &mut out,
         );
         assert!(out.iter().any(|g| (g.distance + 1e-4).abs() < 1e-12 && g.gradient.x > 0.99), "{out:?}");
@@ -496,7 +576,7 @@ mod tests {
             let closest = s.guard_rows(
                 &q,
                 s.potential_gradient(&q).0,
-                &GuardSearch { margin: 0.0, tol_len: 1e-9, sticky: true, held },
+                &GuardSearch { margin: 0.0, tol_len: 1e-9, sticky: true, held, seen: Seen::ALL },
                 &mut out,
             );
             assert_eq!(closest, Some(0), "q is over T");

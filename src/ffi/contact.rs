@@ -3,14 +3,14 @@
 //!
 //! `sc_world_add_contact` checks, in order: NULL pointers (world, def), the handles
 //! (surface_body, then point_body), the def cookie, the def's fields in declaration order
-//! (but not `self_contact`, which only the group call reads), then the pair itself (the same
-//! body twice, a surface body without triangles, two kinematic bodies, a pair already
-//! declared; all SC_ERROR_INVALID_ARGUMENT).
+//! (but not `self_contact`, which only the group call reads), then the pair itself (a
+//! kinematic or rigid body with itself, a surface body without triangles, two kinematic
+//! bodies, a pair already declared; all SC_ERROR_INVALID_ARGUMENT).
 //!
 //! `sc_world_add_contact_group` checks, in order: NULL pointers (world, def, then bodies
 //! when body_count > 0), body_count, the handles in list order (`bodies[k]`), the def
 //! cookie, the def's fields in declaration order (`self_contact` last: 0 or 1), then
-//! `World::add_contact_group` (self_contact = 1 refused in this version; a surface that
+//! `World::add_contact_group` (a surface that
 //! cannot be built).
 
 use super::args::{check_id_count, require, require_buffer, write_points};
@@ -53,7 +53,7 @@ pub struct ScContactDef {
     /// Default SC_SURFACE_SMOOTH.
     pub surface: ScSurfaceModel,
     /// 0 or 1, default 0; only read by sc_world_add_contact_group: 1 also declares each
-    /// solid and shell against itself (not supported yet: SC_ERROR_INVALID_ARGUMENT).
+    /// solid and shell against itself.
     pub self_contact: u32,
     /// Set by sc_default_contact_def; do not touch.
     pub internal_cookie: u32,
@@ -131,9 +131,12 @@ pub extern "C" fn sc_default_contact_def() -> ScContactDef {
 /// vertex of a kinematic mesh) are kept at phi >= def->offset, phi being the potential of
 /// the surface of `surface_body` (a solid's outward boundary, or a mesh's own triangles).
 /// The surface's kernel radius is fixed from the surface body's rest shape. An ordered pair
-/// may be declared once; declare the reverse pair too for two-way surface contact. A body
-/// with itself, a second declaration, or two kinematic bodies: SC_ERROR_INVALID_ARGUMENT
-/// (checked after the def's fields). `def->self_contact` is not read (only
+/// may be declared once; declare the reverse pair too for two-way surface contact.
+/// `surface_body == point_body` declares a solid or shell against itself (self-contact: a
+/// point ignores its own surface near it at rest). A kinematic or rigid body with itself, a
+/// second declaration, or two kinematic bodies: SC_ERROR_INVALID_ARGUMENT (checked after
+/// the def's fields). A shell as the surface is a sheet with two sides: points are kept
+/// `thickness / 2 + offset` off it on either side. `def->self_contact` is not read (only
 /// sc_world_add_contact_group reads it).
 ///
 /// # Safety
@@ -164,8 +167,8 @@ pub unsafe extern "C" fn sc_world_add_contact(
 /// and pairs already declared (a body listed twice yields its pairs once). The pairs are
 /// declared in list order: each body in turn as the surface body, with each other body in
 /// list order as the point body (the same order as declaring them one by one that way).
-/// `def->self_contact` must be 0 or 1; 1 (each solid and shell against itself) is not
-/// supported in this version: SC_ERROR_INVALID_ARGUMENT. All or nothing: on failure no
+/// `def->self_contact` must be 0 or 1; 1 also declares each solid and shell of the list
+/// against itself (at its place in the double loop). All or nothing: on failure no
 /// pair is added. An empty list, or one whose pairs are all skipped, is SC_OK. Pairs whose
 /// bodies are far apart cost (almost) nothing: a step tests them by bounding boxes first.
 ///
@@ -356,8 +359,8 @@ mod tests {
             def.friction = 0.5;
             assert_eq!(sc_world_add_contact(s.w, s.ground, s.tet, &def), SC_ERROR_INVALID_ARGUMENT);
             assert!(last().contains("def->surface = 9"), "{}", last());
-            assert_eq!(sc_world_add_contact(s.w, s.tet, s.tet, &good), SC_ERROR_INVALID_ARGUMENT);
-            assert!(last().contains("same body"), "{}", last());
+            assert_eq!(sc_world_add_contact(s.w, s.ground, s.ground, &good), SC_ERROR_INVALID_ARGUMENT);
+            assert!(last().contains("kinematic: it cannot meet itself"), "{}", last());
             assert_eq!(sc_world_add_contact(s.w, s.ground, s.plate, &good), SC_ERROR_INVALID_ARGUMENT);
             assert!(last().contains("kinematic"), "{}", last());
             // A good pair, then the same pair again; the reverse pair is another pair.
@@ -406,10 +409,6 @@ mod tests {
         def.friction = 0.5;
         assert_eq!(group(list.as_ptr(), 3, &def), SC_ERROR_INVALID_ARGUMENT);
         assert_eq!(last(), "sc_world_add_contact_group: def->self_contact = 7 must be 0 or 1");
-        def.self_contact = 1;
-        assert_eq!(group(list.as_ptr(), 3, &def), SC_ERROR_INVALID_ARGUMENT);
-        assert!(last().starts_with("sc_world_add_contact_group: def->self_contact = 1 asks for"), "{}", last());
-        assert!(last().contains("not supported yet"), "{}", last());
         assert_eq!(pairs(), 0, "a refused group added pairs");
         // sc_world_add_contact does not read self_contact
         def.self_contact = 7;
@@ -424,6 +423,13 @@ mod tests {
         assert_eq!(group(list.as_ptr(), 3, &good), SC_OK);
         assert_eq!(group(null(), 0, &good), SC_OK);
         assert_eq!(pairs(), 4);
+        // self_contact = 1 adds the solid against itself, not the kinematic meshes
+        let mut with_self = good;
+        with_self.self_contact = 1;
+        assert_eq!(group(list.as_ptr(), 3, &with_self), SC_OK, "{}", last());
+        assert_eq!(pairs(), 5);
+        assert_eq!(unsafe { sc_world_add_contact(s.w, s.tet, s.tet, &good) }, SC_ERROR_INVALID_ARGUMENT);
+        assert!(last().contains("already declared"), "{}", last());
     }
 
     #[test]

@@ -12,7 +12,7 @@
 //! the relative velocity is `v_rel = v_point - u(x)`. For the polygonal baseline,
 //! u is the barycentric interpolation on the closest triangle.
 
-use crate::contact::{ContactPair, ContactSet, Placement, RowKind, SurfaceCache, SurfaceView};
+use crate::contact::{ContactPair, ContactRow, ContactSet, Placement, RowKind, SurfaceCache, SurfaceView};
 use crate::math::{Mat3, Vec3};
 use crate::system::dofs::unknown_index;
 use crate::system::DofMap;
@@ -84,7 +84,7 @@ pub fn friction_contacts(
             continue;
         }
         let surface = surfaces.view(pair.surface);
-        if let Some(c) = velocity_map(pair, surface, row.point, row.kind, positions, &mut weights) {
+        if let Some(c) = velocity_map(pair, surface, row, positions, &mut weights) {
             let nodes = node_terms(&c.terms, dofs, positions, x);
             out.push(FrictionContact { row: i as u32, pair: row.pair, mu: pair.params.friction, nodes, ..c });
         }
@@ -100,25 +100,29 @@ pub fn friction_contacts(
 pub fn velocity_map(
     pair: &ContactPair,
     surface: SurfaceView,
-    point: u32,
-    kind: RowKind,
+    row: &ContactRow,
     at: &[Vec<Vec3>],
     weights: &mut Vec<(u32, f64)>,
 ) -> Option<FrictionContact> {
     let (ss, ps) = (pair.surface_body.index, pair.point_body.index);
-    let q = at[ps as usize][point as usize];
-    let mut terms = vec![(ps, point, Mat3::identity())];
+    let (point, kind) = (row.point, row.kind);
+    let seen = pair.seen(point);
+    let q = pair.point_at(&at[ps as usize], point, row.along);
+    let mut terms = Vec::new();
+    pair.for_each_point_vertex(point, row.along, |v, w| terms.push((ps, v, Mat3::identity() * w)));
+    let point_terms = terms.len();
     let smooth = surface.smooth().filter(|_| kind == RowKind::Own);
     let normal = match smooth {
         Some(s) => {
             let ql = surface.to_local(&q);
-            let (_, g) = s.potential_gradient(&ql);
+            let (_, g) = s.potential_gradient_among(&ql, seen.smooth);
             let n = surface.rotate(&g).try_normalize(1e-300)?;
-            s.weights(&ql, weights);
+            s.weights_among(&ql, seen.smooth, weights);
             let tris = s.triangles();
             for &(smp, w) in weights.iter() {
                 // the sample's surface point moves with sum_k beta_k v_k of its parent
-                let qs = minimal_rotation(&surface.rotate(&s.sample_normal(smp)), &n) * -w;
+                // a sheet's sample faces the point (see `ImplicitSurface::set_two_sided`)
+                let qs = minimal_rotation(&surface.rotate(&s.sample_normal_facing(smp, &ql)), &n) * -w;
                 let beta = s.sample_beta(smp);
                 for (k, &v) in tris[s.sample_triangle(smp) as usize].iter().enumerate() {
                     terms.push((ss, v, qs * beta[k]));
@@ -128,15 +132,15 @@ pub fn velocity_map(
         }
         None => {
             let c = match kind {
-                RowKind::Own => surface.closest_point(&q)?,
-                _ => surface.row_closest(&q, kind)?,
+                RowKind::Own => surface.closest_point(&q, seen)?,
+                _ => surface.row_closest(&q, kind, seen)?,
             };
             terms.extend(surface.mesh().closest_weights(&c).map(|(v, beta)| (ss, v, Mat3::identity() * -beta)));
             c.gradient.try_normalize(1e-300)?
         }
     };
     // merge repeated vertices (a vertex shared by several triangles of the neighbourhood)
-    terms[1..].sort_by_key(|t| (t.0, t.1));
+    terms[point_terms..].sort_by_key(|t| (t.0, t.1));
     let mut merged: Vec<(u32, u32, Mat3)> = Vec::with_capacity(terms.len());
     for t in terms {
         match merged.last_mut() {

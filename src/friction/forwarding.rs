@@ -29,7 +29,7 @@ pub fn transported_forces(
     for (i, row) in set.rows.iter().enumerate() {
         let pair = &pairs[row.pair as usize];
         let Some(carried) = pair.memory.get(row.point).and_then(|m| m.of(row.kind).friction) else { continue };
-        let Some(map) = velocity_map(pair, surfaces.view(pair.surface), row.point, row.kind, at, &mut weights) else {
+        let Some(map) = velocity_map(pair, surfaces.view(pair.surface), row, at, &mut weights) else {
             continue;
         };
         let n = map.frame.row(0).transpose();

@@ -21,12 +21,14 @@
 
 mod batch;
 mod bvh;
+mod filter;
 mod grid;
 pub mod kernel;
 mod mls;
 pub mod polygonal;
 mod sampling;
 
+pub use filter::TriangleFilter;
 pub use kernel::{KernelKind, KernelParams};
 pub use mls::ImplicitSurface;
 pub use polygonal::{closest_point_on_triangle, ClosestPoint, Feature, PolygonalSurface};

@@ -155,6 +155,8 @@ pub struct PolygonalSurface {
     bvh: Bvh,
     /// Corners of the triangles in BVH leaf order.
     leaf_corners: Vec<[Vec3; 3]>,
+    /// A sheet seen from both sides: the distance unsigned.
+    two_sided: bool,
 }
 
 impl PolygonalSurface {
@@ -216,6 +218,7 @@ impl PolygonalSurface {
             edge_count: edges.len(),
             boundary_edges,
             boundary_vertices,
+            two_sided: false,
             edge_start,
             edge_tris,
             vertex_start,
@@ -338,7 +341,7 @@ impl PolygonalSurface {
         let d = q - point;
         let dist = d.norm();
         let pn = self.pseudo_normal(t, feature);
-        let sign = if d.dot(&pn) >= 0.0 { 1.0 } else { -1.0 };
+        let sign = if self.two_sided || d.dot(&pn) >= 0.0 { 1.0 } else { -1.0 };
         let gradient = if dist > 0.0 {
             d * (sign / dist)
         } else {
@@ -350,6 +353,17 @@ impl PolygonalSurface {
             }
         };
         Some(ClosestPoint { triangle: t, point, barycentric, feature, distance: sign * dist, gradient })
+    }
+
+    /// Makes the distance that of a sheet with two sides (a shell): unsigned, `|q - c|`,
+    /// its gradient pointing from the closest point to q on either side.
+    pub fn set_two_sided(&mut self, on: bool) {
+        self.two_sided = on;
+    }
+
+    /// Whether the distance is a two-sided sheet's ([`PolygonalSurface::set_two_sided`]).
+    pub fn is_two_sided(&self) -> bool {
+        self.two_sided
     }
 
     /// Whether a closest point lies on an open edge or vertex of the mesh (one shared by

@@ -6,4 +6,4 @@ pub mod tri_mesh;
 pub mod write;
 
 pub use tet_mesh::TetMesh;
-pub use tri_mesh::TriMesh;
+pub use tri_mesh::{unique_edges, TriMesh};

@@ -39,3 +39,18 @@ impl TriMesh {
         Ok(TriMesh { positions, triangles })
     }
 }
+
+/// Every edge of `triangles` once, as `[low, high]` vertex pairs in ascending order (an edge
+/// shared by several triangles counts once). `OutOfMemory` when the list does not fit.
+pub fn unique_edges(triangles: &[[u32; 3]]) -> crate::error::Result<Vec<[u32; 2]>> {
+    let mut edges = crate::alloc::vec_with_capacity(3 * triangles.len(), "the mesh's edges")?;
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.push([a.min(b), a.max(b)]);
+        }
+    }
+    edges.sort_unstable();
+    edges.dedup();
+    Ok(edges)
+}

@@ -177,7 +177,7 @@ impl<'a> Substep<'a> {
                     self.forwarded.insert((row.pair, row.point, row.kind.key()), f);
                     let pair = &self.contacts[row.pair as usize];
                     let surface = self.surfaces.view(pair.surface);
-                    if let Some(map) = velocity_map(pair, surface, row.point, row.kind, &self.terms.x0, &mut weights) {
+                    if let Some(map) = velocity_map(pair, surface, row, &self.terms.x0, &mut weights) {
                         push_impulses(&map.terms, &f, h, &mut self.friction_in_solve);
                     }
                 }

@@ -6,15 +6,17 @@
 
 use super::World;
 use crate::body::{Body, BodyId, BodyKind, Kind};
-use crate::contact::{ContactPair, ContactParams};
+use crate::contact::exclusion::EXCLUSION_RADII;
+use crate::contact::{ContactPair, ContactParams, Exclusion};
 use crate::error::{Error, ErrorKind, Problem, Result, Subject};
 
 /// Why a pair of live bodies cannot be declared, from what the two bodies are:
 /// [`World::add_contact`] refuses it with the error, a group skips it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Refusal {
-    /// The same body twice (self-contact is not supported yet).
-    SameBody,
+    /// The same body twice, of a kind that cannot meet itself: a rigid body keeps its
+    /// shape, a kinematic one is moved by the host.
+    SameBody(Kind),
     /// The surface body has no triangles: a kinematic point set, a point-sampled rigid
     /// body, a kinematic mesh given without triangles.
     NoSurface(Kind),
@@ -26,8 +28,8 @@ impl Refusal {
     /// The rule the pair (`s` surface, `p` points) breaks, if any, in the order
     /// `add_contact` has always checked them.
     fn of(surface_body: BodyId, s: &Body, point_body: BodyId, p: &Body) -> Option<Refusal> {
-        if surface_body == point_body {
-            Some(Refusal::SameBody)
+        if surface_body == point_body && (s.is_kinematic() || s.rigid().is_some()) {
+            Some(Refusal::SameBody(s.kind()))
         } else if s.surface_triangles().is_empty() {
             Some(Refusal::NoSurface(s.kind()))
         } else if s.is_kinematic() && p.is_kinematic() {
@@ -40,8 +42,13 @@ impl Refusal {
     /// `add_contact`'s error for it.
     fn error(self, surface_body: BodyId, point_body: BodyId) -> Error {
         Error::invalid_argument(match self {
-            Refusal::SameBody => format!(
-                "surface_body = point_body = {surface_body}, the same body: self-contact is not supported"
+            Refusal::SameBody(kind) => format!(
+                "surface_body = point_body = {surface_body} is {}: it cannot meet itself (self-contact is for \
+                 solids and shells)",
+                match kind {
+                    Kind::Rigid => "a rigid body",
+                    _ => "kinematic",
+                }
             ),
             Refusal::NoSurface(Kind::KinematicPoints) => format!(
                 "surface_body = {surface_body} is a kinematic point set: it has no surface (use it as point_body)"
@@ -99,13 +106,37 @@ struct NewPair {
     surface_body: BodyId,
     point_body: BodyId,
     points: Vec<u32>,
+    /// Empty for a self pair: a solid's interior lies within its own surface everywhere, so
+    /// the self pair cannot tell one that went through from one that stayed (its pairs with
+    /// other bodies still check them).
     interior: Vec<u32>,
+    /// Filled once the pair's surface is known ([`World::exclusion_of`]).
+    exclusion: Exclusion,
+    /// The point body's edges carrying a contact point each (see `ContactPair::edges`).
+    edges: Vec<[u32; 2]>,
 }
 
 impl NewPair {
     fn new(world: &World, surface_body: BodyId, point_body: BodyId) -> Result<NewPair> {
-        let (points, interior) = contact_points(world.body(point_body)?)?;
-        Ok(NewPair { surface_body, point_body, points, interior })
+        let p = world.body(point_body)?;
+        let (mut points, mut interior) = contact_points(p)?;
+        if surface_body == point_body {
+            interior = Vec::new();
+        }
+        // a sheet against a sheet: a point on each edge too (two sheets cannot pass each
+        // other between their vertices)
+        let edges = match (world.body(surface_body)?.shell(), p.shell()) {
+            (Some(_), Some(shell)) => {
+                let edges = crate::mesh::unique_edges(&shell.mesh.triangles)?;
+                let base = p.vertex_count() as u32;
+                let want = points.len() + edges.len();
+                crate::alloc::reserve(&mut points, want, "the contact points")?;
+                points.extend((0..edges.len() as u32).map(|k| base + k));
+                edges
+            }
+            _ => Vec::new(),
+        };
+        Ok(NewPair { surface_body, point_body, points, interior, exclusion: Exclusion::default(), edges })
     }
 }
 
@@ -131,12 +162,21 @@ impl World {
                 "the pair (surface_body = {surface_body}, point_body = {point_body}) is already declared"
             )));
         }
-        let pair = NewPair::new(self, surface_body, point_body)?;
+        let mut pair = NewPair::new(self, surface_body, point_body)?;
         self.reserve_pairs(1)?;
         // shared with the pairs that declared the same surface; built (fallibly) otherwise,
-        // last, so that nothing else can fail once it is in the cache
+        // last but for a self pair's exclusion, which needs its radius (and drops it again
+        // when it fails)
+        let before = self.surfaces.len();
         let body = self.bodies[surface_body.index as usize].as_ref().expect("checked above");
         let surface = self.surfaces.entry_for(surface_body, body, params)?;
+        match self.exclusion_of(&pair, surface) {
+            Ok(e) => pair.exclusion = e,
+            Err(e) => {
+                self.surfaces.truncate(before);
+                return Err(e);
+            }
+        }
         self.push_pair(pair, params, surface);
         Ok(())
     }
@@ -178,26 +218,19 @@ impl World {
             }
         }
         params.validate()?;
-        if self_contact {
-            return Err(Error::bad_value(
-                Subject::argument("self_contact"),
-                self_contact,
-                Problem::Other(
-                    "asks for each body against itself, which is not supported yet (self pairs: \
-                     docs/known-issues.md KI-SELF-CONTACT); nothing was added"
-                        .into(),
-                ),
-            ));
-        }
-        let new = self.group_pairs(bodies)?;
+        let mut new = self.group_pairs(bodies, self_contact)?;
         self.reserve_pairs(new.len())?;
         // the surfaces last, as in add_contact; a failure drops the ones this call built
         let before = self.surfaces.len();
         let mut surfaces = crate::alloc::vec_with_capacity(new.len(), "the contact group's surfaces")?;
-        for pair in &new {
+        for pair in &mut new {
             let body = self.bodies[pair.surface_body.index as usize].as_ref().expect("checked above");
-            match self.surfaces.entry_for(pair.surface_body, body, params) {
-                Ok(surface) => surfaces.push(surface),
+            let built = self.surfaces.entry_for(pair.surface_body, body, params);
+            match built.and_then(|surface| Ok((surface, self.exclusion_of(pair, surface)?))) {
+                Ok((surface, exclusion)) => {
+                    surfaces.push(surface);
+                    pair.exclusion = exclusion;
+                }
                 Err(e) => {
                     self.surfaces.truncate(before);
                     return Err(e);
@@ -213,7 +246,7 @@ impl World {
 
     /// The pairs a group of live bodies declares, in declaration order, with their points
     /// (see [`World::add_contact_group`]).
-    fn group_pairs(&self, bodies: &[BodyId]) -> Result<Vec<NewPair>> {
+    fn group_pairs(&self, bodies: &[BodyId], self_contact: bool) -> Result<Vec<NewPair>> {
         // the distinct bodies, at their first place in the list
         let mut place = crate::alloc::filled(self.bodies.len(), usize::MAX, "the contact group's bodies")?;
         let mut members = crate::alloc::vec_with_capacity(bodies.len(), "the contact group's bodies")?;
@@ -235,7 +268,9 @@ impl World {
         }
         let body = |i: usize| self.body(members[i]).expect("checked by the caller");
         let wanted = |i: usize, j: usize| {
-            i != j && !declared[i * n + j] && Refusal::of(members[i], body(i), members[j], body(j)).is_none()
+            (i != j || self_contact)
+                && !declared[i * n + j]
+                && Refusal::of(members[i], body(i), members[j], body(j)).is_none()
         };
         let count = (0..n).map(|i| (0..n).filter(|&j| wanted(i, j)).count()).sum();
         let mut pairs = crate::alloc::vec_with_capacity(count, "the contact group's pairs")?;
@@ -256,7 +291,12 @@ impl World {
     /// Appends a checked pair whose surface is entry `surface` of the cache (room reserved
     /// by [`World::reserve_pairs`]).
     fn push_pair(&mut self, pair: NewPair, params: &ContactParams, surface: u32) {
-        let NewPair { surface_body, point_body, points, interior } = pair;
+        let NewPair { surface_body, point_body, points, interior, exclusion, edges } = pair;
+        let edge_base = self.bodies[point_body.index as usize].as_ref().map_or(0, |b| b.vertex_count() as u32);
+        let half_thickness = self.bodies[surface_body.index as usize]
+            .as_ref()
+            .and_then(|b| b.shell())
+            .map_or(0.0, |s| 0.5 * s.params.thickness);
         self.contacts.push(ContactPair {
             surface_body,
             point_body,
@@ -265,7 +305,30 @@ impl World {
             points,
             interior,
             memory: Default::default(),
+            exclusion,
+            half_thickness,
+            edges,
+            edge_base,
         });
+    }
+
+    /// A self pair's exclusion (see `contact::exclusion`), from the rest shape and the
+    /// radius of its surface (entry `surface` of the cache); a pair of two bodies has none.
+    fn exclusion_of(&self, pair: &NewPair, surface: u32) -> Result<Exclusion> {
+        if pair.surface_body != pair.point_body {
+            return Ok(Exclusion::default());
+        }
+        let body = self.body(pair.surface_body)?;
+        let radius = EXCLUSION_RADII * self.surfaces.radius(surface);
+        let sheet = body.shell().is_some();
+        Exclusion::of_rest_shape(
+            body.rest_positions(),
+            body.surface_triangles(),
+            &pair.points,
+            &pair.edges,
+            radius,
+            sheet,
+        )
     }
 
     /// The declared pairs (surface body, point body), in declaration order.

@@ -3,13 +3,15 @@
 //! normalised weights the friction Jacobian transports with.
 
 use super::ImplicitSurface;
+use crate::implicit::TriangleFilter;
 use crate::math::{Mat3, Vec3};
 
 impl ImplicitSurface {
     /// phi, its gradient and its Hessian with respect to q.
     pub fn potential_hessian(&self, q: &Vec3) -> (f64, Vec3, Mat3) {
-        let Some(s) = self.sums_grad(q) else {
-            return match self.background(q) {
+        let seen = TriangleFilter::All;
+        let Some(s) = self.sums_grad(q, seen) else {
+            return match self.background(q, seen) {
                 Some((_, sign, d, r)) => {
                     let u = d / r;
                     (sign * r, u * sign, (Mat3::identity() - u * u.transpose()) * (sign / r))
@@ -23,8 +25,8 @@ impl ImplicitSurface {
         let g = (s.gpsi - dphi * s.gw + s.wn) * inv;
         let mut diag = 0.0;
         let mut h = Mat3::zeros();
-        self.for_each_neighbour(q, |_, rec, d, u| {
-            let n = rec.n;
+        self.for_each_neighbour(q, seen, |_, rec, d, u| {
+            let n = self.facing_sign(&rec.n, &d) * rec.n;
             let (_, a, b) = self.kernel.weight_hess(u);
             // chain rule: one 1 / R_s^2 per derivative of u, times the area weight
             let a = rec.a * a * rec.inv_r2;
@@ -61,9 +63,20 @@ impl ImplicitSurface {
     /// [`vertex_jacobian`](Self::vertex_jacobian) in one neighbour search (the same values,
     /// bitwise).
     pub fn potential_gradient_vertex_jacobian(&self, q: &Vec3, out: &mut Vec<(u32, Vec3)>) -> (f64, Vec3) {
+        self.potential_gradient_vertex_jacobian_among(q, TriangleFilter::All, out)
+    }
+
+    /// [`potential_gradient_vertex_jacobian`](Self::potential_gradient_vertex_jacobian) of
+    /// the triangles `seen` alone.
+    pub fn potential_gradient_vertex_jacobian_among(
+        &self,
+        q: &Vec3,
+        seen: TriangleFilter,
+        out: &mut Vec<(u32, Vec3)>,
+    ) -> (f64, Vec3) {
         out.clear();
-        let Some(s) = self.sums_grad(q) else {
-            let Some((smp, sign, d, r)) = self.background(q) else {
+        let Some(s) = self.sums_grad(q, seen) else {
+            let Some((smp, sign, d, r)) = self.background(q, seen) else {
                 return (self.no_background(), Vec3::zeros());
             };
             let g = d * (sign / r);
@@ -78,8 +91,9 @@ impl ImplicitSurface {
         let dphi = s.wpsi * inv;
         let phi = s.psi_ref + dphi;
         let grad = (s.gpsi - dphi * s.gw + s.wn) * inv;
-        self.for_each_neighbour(q, |slot, rec, d, u| {
-            let n = rec.n;
+        self.for_each_neighbour(q, seen, |slot, rec, d, u| {
+            let sigma = self.facing_sign(&rec.n, &d);
+            let n = sigma * rec.n;
             let (w, a) = self.wg(rec, u);
             let e = n.dot(&d) - phi;
             let gs = (a * e * d + w * n) * -inv;
@@ -87,7 +101,8 @@ impl ImplicitSurface {
             let t = self.parent[smp] as usize;
             let beta = self.beta[smp];
             let gn = d * (w * inv);
-            let u = (gn - n * n.dot(&gn)) / self.area2[t];
+            // through the parent's own normal (a sheet's sample faces q: sigma n)
+            let u = sigma * (gn - n * n.dot(&gn)) / self.area2[t];
             let [ia, ib, ic] = self.triangles[t];
             let (pa, pb, pc) = (self.positions[ia as usize], self.positions[ib as usize], self.positions[ic as usize]);
             out.push((ia, gs * beta[0] + u.cross(&(pc - pb))));
@@ -104,9 +119,14 @@ impl ImplicitSurface {
     /// ([`sample_triangle`](Self::sample_triangle), [`sample_beta`](Self::sample_beta)).
     /// Empty neighbourhood: empty (the background is not a weighted sum).
     pub fn weights(&self, q: &Vec3, out: &mut Vec<(u32, f64)>) {
+        self.weights_among(q, TriangleFilter::All, out)
+    }
+
+    /// [`weights`](Self::weights) over the samples of the triangles `seen` alone.
+    pub fn weights_among(&self, q: &Vec3, seen: TriangleFilter, out: &mut Vec<(u32, f64)>) {
         out.clear();
         let mut sw = 0.0;
-        self.for_each_neighbour(q, |slot, rec, _, u| {
+        self.for_each_neighbour(q, seen, |slot, rec, _, u| {
             let w = rec.a * self.kernel.weight(u);
             sw += w;
             out.push((self.sid[slot], w));

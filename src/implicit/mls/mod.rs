@@ -34,6 +34,7 @@ use super::sampling::{area_normal, rest_samples, RestSamples};
 use crate::math::Vec3;
 
 mod derivatives;
+mod query;
 
 /// The smooth MLS potential of a triangle mesh: `phi < 0` inside, `> 0` outside (for a closed
 /// mesh whose triangles are counter-clockwise seen from outside), approximately the signed
@@ -51,6 +52,8 @@ pub struct ImplicitSurface {
     /// The kernel at unit radius (evaluated at `u = r^2 / R_s^2`).
     kernel: Kernel,
     cells_per_radius: u32,
+    /// A sheet seen from both sides: each sample's normal turned to face the query.
+    two_sided: bool,
     triangles: Vec<[u32; 3]>,
     positions: Vec<Vec3>,
     /// Per triangle (current): unit normal (zero when degenerate) and |area normal| (0 then).
@@ -110,7 +113,7 @@ impl std::fmt::Debug for ImplicitSurface {
 
 /// A sample in grid order: position, unit normal, 1 / R_s^2 and area weight (one cache line).
 #[derive(Clone, Copy, Debug)]
-struct SampleRec {
+pub(super) struct SampleRec {
     p: Vec3,
     n: Vec3,
     inv_r2: f64,
@@ -118,7 +121,7 @@ struct SampleRec {
 }
 
 /// A caller-side sum over the neighbourhood, shared by the potential and its gradient.
-struct Sums {
+pub(super) struct Sums {
     psi_ref: f64,
     w: f64,
     wpsi: f64,
@@ -171,6 +174,7 @@ impl ImplicitSurface {
             params,
             kernel: Kernel::new(&params, 1.0),
             cells_per_radius: 1,
+            two_sided: false,
             triangles: crate::alloc::copy(triangles, "the surface's triangles")?,
             positions: Vec::new(),
             normals: Vec::new(),
@@ -300,6 +304,22 @@ impl ImplicitSurface {
         self.pts = pts;
     }
 
+    /// Makes the potential that of a sheet with two sides (a shell): each sample's plane
+    /// distance is taken from the side of the query, `psi_s = |n_s . (q - s)|` (its normal
+    /// turned to face q), and the background is the unsigned distance to the closest
+    /// sample. So phi >= 0 on both sides, and between two layers of a folded sheet it is
+    /// the weighted mean of the distances to them, not a cancelling sum of opposite signs.
+    /// Smooth except where q lies in a sample's tangent plane (never for a point kept off
+    /// a locally flat sheet). The derivatives follow with `n_s` replaced by the facing one.
+    pub fn set_two_sided(&mut self, on: bool) {
+        self.two_sided = on;
+    }
+
+    /// Whether the surface is a two-sided sheet ([`ImplicitSurface::set_two_sided`]).
+    pub fn is_two_sided(&self) -> bool {
+        self.two_sided
+    }
+
     /// Grid cells per class radius (default 1: a ball query scans 3 x 3 x 3 cells as 9 rows
     /// per class; 2 scans 5 x 5 x 5 smaller cells). For benchmarking; results do not depend
     /// on it beyond round-off in the summation order.
@@ -399,197 +419,5 @@ impl ImplicitSurface {
         let inv_r2 = 1.0 / (self.radius[s] * self.radius[s]);
         let (w, a) = self.kernel.weight_grad(r2 * inv_r2);
         (self.weight[s] * w, self.weight[s] * a * inv_r2)
-    }
-
-    /// Calls `f(slot, rec, d, u)` for each sample within its own radius of q
-    /// (`d = q - s`, `u = |d|^2 / R_s^2 < 1`), classes in order, each in grid order.
-    #[inline]
-    fn for_each_neighbour(&self, q: &Vec3, mut f: impl FnMut(usize, &SampleRec, Vec3, f64)) {
-        let srec = &self.srec[..];
-        for class in &self.classes {
-            let off = class.offset;
-            class.grid.for_each_range(q, class.rmax, |lo, hi| {
-                for (k, rec) in srec[off + lo..off + hi].iter().enumerate() {
-                    let d = q - rec.p;
-                    let u = d.norm_squared() * rec.inv_r2;
-                    if u < 1.0 {
-                        f(off + lo + k, rec, d, u);
-                    }
-                }
-            });
-        }
-    }
-
-    /// Whether some sample lies within its radius R_s of q: only such points are constrained.
-    pub fn has_neighbours(&self, q: &Vec3) -> bool {
-        let srec = &self.srec[..];
-        let mut found = false;
-        for class in &self.classes {
-            let off = class.offset;
-            class.grid.for_each_range(q, class.rmax, |lo, hi| {
-                if !found {
-                    found = srec[off + lo..off + hi].iter().any(|rec| (q - rec.p).norm_squared() * rec.inv_r2 < 1.0);
-                }
-            });
-            if found {
-                return true;
-            }
-        }
-        false
-    }
-
-    /// Calls `f(slot)` for each sample within R_s + `margin` of q.
-    fn for_each_within(&self, q: &Vec3, margin: f64, mut f: impl FnMut(usize) -> bool) {
-        let margin = margin.max(0.0);
-        for class in &self.classes {
-            let off = class.offset;
-            let mut go = true;
-            class.grid.for_each_range(q, class.rmax + margin, |lo, hi| {
-                for slot in off + lo..off + hi {
-                    if go {
-                        let rho = self.srad[slot] + margin;
-                        if (q - self.srec[slot].p).norm_squared() < rho * rho {
-                            go = f(slot);
-                        }
-                    }
-                }
-            });
-            if !go {
-                return;
-            }
-        }
-    }
-
-    /// Whether some sample s lies within R_s + `margin` of q (a caller inflating the search
-    /// by how far points and samples move in a step, `|v| h`).
-    pub fn has_neighbours_within(&self, q: &Vec3, margin: f64) -> bool {
-        if margin <= 0.0 {
-            return self.has_neighbours(q);
-        }
-        let mut found = false;
-        self.for_each_within(q, margin, |_| {
-            found = true;
-            false
-        });
-        found
-    }
-
-    /// The samples s within R_s + `margin` of q, in a fixed order (`out` is cleared first).
-    pub fn samples_within(&self, q: &Vec3, margin: f64, out: &mut Vec<u32>) {
-        out.clear();
-        self.for_each_within(q, margin, |slot| {
-            out.push(self.sid[slot]);
-            true
-        });
-    }
-
-    /// The closest active sample to q: (sample index, q - sample). `None` without samples.
-    pub fn closest_sample(&self, q: &Vec3) -> Option<(u32, Vec3)> {
-        let bvh = self.background.get_or_init(|| {
-            Bvh::build(self.active.iter().map(|&s| {
-                let c = self.spos[s as usize];
-                (s, c, c)
-            }))
-        });
-        bvh.nearest(q, f64::INFINITY, |s| (q - self.spos[s as usize]).norm_squared())
-            .map(|(s, _)| (s, q - self.spos[s as usize]))
-    }
-
-    /// phi where there is no closest sample: `+inf` without samples, else (a NaN or
-    /// infinite query) NaN.
-    fn no_background(&self) -> f64 {
-        if self.active.is_empty() {
-            f64::INFINITY
-        } else {
-            f64::NAN
-        }
-    }
-
-    /// Background potential: (sample, sign, q - s, |q - s|).
-    fn background(&self, q: &Vec3) -> Option<(u32, f64, Vec3, f64)> {
-        let (s, d) = self.closest_sample(q)?;
-        let sign = if self.sample_normal(s).dot(&d) >= 0.0 { 1.0 } else { -1.0 };
-        Some((s, sign, d, d.norm()))
-    }
-
-    /// Weight and gradient factor of a neighbour: `(w, a)` with `grad_q w = a d`.
-    #[inline(always)]
-    fn wg(&self, rec: &SampleRec, u: f64) -> (f64, f64) {
-        let (w, a) = self.kernel.weight_grad(u);
-        (rec.a * w, rec.a * a * rec.inv_r2)
-    }
-
-    #[inline]
-    fn sums_grad(&self, q: &Vec3) -> Option<Sums> {
-        let mut s =
-            Sums { psi_ref: f64::NAN, w: 0.0, wpsi: 0.0, gw: Vec3::zeros(), gpsi: Vec3::zeros(), wn: Vec3::zeros() };
-        let mut first = true;
-        self.for_each_neighbour(q, |_, rec, d, u| {
-            let n = rec.n;
-            let psi = n.dot(&d);
-            if first {
-                s.psi_ref = psi;
-                first = false;
-            }
-            let dp = psi - s.psi_ref;
-            let (w, a) = self.wg(rec, u);
-            s.w += w;
-            s.wpsi += w * dp;
-            s.gw += a * d;
-            s.gpsi += (a * dp) * d;
-            s.wn += w * n;
-        });
-        (s.w > 0.0).then_some(s)
-    }
-
-    /// The potential phi(q). Where no sample has q within its radius: the signed distance to
-    /// the closest sample. Without any sample: `+inf` (and zero derivatives). A non-finite q
-    /// gives NaN.
-    pub fn potential(&self, q: &Vec3) -> f64 {
-        let mut first = true;
-        let mut psi_ref = 0.0;
-        let mut sw = 0.0;
-        let mut swp = 0.0;
-        self.for_each_neighbour(q, |_, rec, d, u| {
-            let psi = rec.n.dot(&d);
-            if first {
-                psi_ref = psi;
-                first = false;
-            }
-            let w = rec.a * self.kernel.weight(u);
-            sw += w;
-            swp += w * (psi - psi_ref);
-        });
-        if sw > 0.0 {
-            // the same operations as potential_gradient: bitwise the same phi
-            let inv = 1.0 / sw;
-            return psi_ref + swp * inv;
-        }
-        match self.background(q) {
-            Some((_, sign, _, r)) => sign * r,
-            None => self.no_background(),
-        }
-    }
-
-    /// phi and its gradient with respect to q.
-    pub fn potential_gradient(&self, q: &Vec3) -> (f64, Vec3) {
-        if let Some(s) = self.sums_grad(q) {
-            let inv = 1.0 / s.w;
-            let dphi = s.wpsi * inv;
-            let g = (s.gpsi - dphi * s.gw + s.wn) * inv;
-            return (s.psi_ref + dphi, g);
-        }
-        match self.background(q) {
-            Some((_, sign, d, r)) => (sign * r, d * (sign / r)),
-            None => (self.no_background(), Vec3::zeros()),
-        }
-    }
-
-    /// phi (and, if asked, its gradient) at many points, in parallel on the world's rayon
-    /// pool (sequentially off one); bitwise the same for any number of threads. Panics when
-    /// the slice lengths differ.
-    pub fn potentials(&self, qs: &[Vec3], out_phi: &mut [f64], out_grad: Option<&mut [Vec3]>) {
-        let (value, value_gradient) = (|q: &Vec3| self.potential(q), |q: &Vec3| self.potential_gradient(q));
-        super::batch::query_many("potentials", qs, out_phi, out_grad, value, value_gradient);
     }
 }
