@@ -85,3 +85,4 @@ pub fn cdylib() -> PathBuf {
 }
 
 pub mod balance;
+pub mod geometry;
