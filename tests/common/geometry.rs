@@ -352,12 +352,7 @@ pub fn intersecting_pairs(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<(u3
 
 /// Every pair `(i, j)` of a triangle `i` of mesh a and a triangle `j` of mesh b that
 /// intersect, sorted.
-pub fn intersecting_pairs_between(
-    pa: &[Vec3],
-    ta: &[[u32; 3]],
-    pb: &[Vec3],
-    tb: &[[u32; 3]],
-) -> Vec<(u32, u32)> {
+pub fn intersecting_pairs_between(pa: &[Vec3], ta: &[[u32; 3]], pb: &[Vec3], tb: &[[u32; 3]]) -> Vec<(u32, u32)> {
     let pad = padding(pa).max(padding(pb));
     let mut boxes = triangle_boxes(pa, ta, pad);
     boxes.extend(triangle_boxes(pb, tb, pad));
@@ -365,9 +360,7 @@ pub fn intersecting_pairs_between(
     // indices below n are a's triangles, from n on b's; a pair (i, j) has i < j
     let across = |i: u32, j: u32| i < n && j >= n;
     let mut pairs = overlapping_pairs(&boxes, across);
-    pairs.retain(|&(i, j)| {
-        triangles_intersect(corners(pa, &ta[i as usize]), corners(pb, &tb[(j - n) as usize]))
-    });
+    pairs.retain(|&(i, j)| triangles_intersect(corners(pa, &ta[i as usize]), corners(pb, &tb[(j - n) as usize])));
     pairs.iter_mut().for_each(|p| p.1 -= n);
     pairs
 }
@@ -388,7 +381,9 @@ pub fn vertices_in_foreign_tets_deeper_than(positions: &[Vec3], tets: &[[u32; 4]
     let foreign = |i: u32, j: u32| i < n && j >= n && !tets[i as usize].contains(&(j - n));
     let mut found: Vec<(u32, u32)> = overlapping_pairs(&boxes, foreign)
         .into_iter()
-        .filter(|&(t, v)| point_in_tet_deeper_than(positions[(v - n) as usize], corners(positions, &tets[t as usize]), depth))
+        .filter(|&(t, v)| {
+            point_in_tet_deeper_than(positions[(v - n) as usize], corners(positions, &tets[t as usize]), depth)
+        })
         .map(|(t, v)| (v - n, t))
         .collect();
     found.sort_unstable();

@@ -86,3 +86,4 @@ pub fn cdylib() -> PathBuf {
 
 pub mod balance;
 pub mod geometry;
+pub mod self_scenes;
