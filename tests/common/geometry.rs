@@ -274,6 +274,8 @@ fn overlapping_pairs(boxes: &[Aabb], keep: impl Fn(u32, u32) -> bool) -> Vec<(u3
         all.lo = all.lo.inf(&b.lo);
         all.hi = all.hi.sup(&b.hi);
     }
+    // a run that blew up: say so rather than build a grid of no meaning
+    assert!(all.diagonal().is_finite(), "non-finite positions (the boxes span {:?} .. {:?})", all.lo, all.hi);
     let extents: Vec<f64> = boxes.iter().map(Aabb::max_extent).filter(|&e| e > 0.0).collect();
     let mean = if extents.is_empty() { 1.0 } else { extents.iter().sum::<f64>() / extents.len() as f64 };
     // cells of twice the mean extent (a typical box in 1 or 2 cells along each axis), at
