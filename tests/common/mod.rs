@@ -85,3 +85,5 @@ pub fn cdylib() -> PathBuf {
 }
 
 pub mod balance;
+pub mod geometry;
+pub mod self_scenes;
