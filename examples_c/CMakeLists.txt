@@ -98,6 +98,7 @@ sc_example(incline incline.c)
 
 # Cloth (a shell) draped over a kinematic sphere: never inside it, corners below the equator.
 sc_example(drape drape.c)
+sc_example(self_contact self_contact.c)
 
 # The grasp: two soft fingertips squeeze a rigid glass and lift it 10 cm without letting it
 # slip (less than 1 mm against the fingertips).

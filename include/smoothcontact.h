@@ -792,9 +792,9 @@ struct ScShellDef sc_default_shell_def(void);
  * Every vertex must be in a triangle, every triangle must have an area, and every edge may
  * be in at most two triangles that traverse it in opposite directions (a consistently
  * oriented manifold), else SC_ERROR_INVALID_MESH. Its vertices may be animated
- * (sc_body_set_animated_vertices, e.g. pinned corners). As a contact surface it is
- * one-sided, like a kinematic mesh: points are kept on the side its triangles face
- * ((p1 - p0) x (p2 - p0)). Initial velocities are zero. On failure `*out_body` is {0, 0}.
+ * (sc_body_set_animated_vertices, e.g. pinned corners). As a contact surface it is a
+ * sheet with two sides: points are kept at least thickness / 2 + offset from its
+ * mid-surface on whichever side they are. Initial velocities are zero. On failure `*out_body` is {0, 0}.
  *
  * # Safety
  * `world` is NULL or a live world; `def` is NULL or points to an `ScShellDef`; `positions`

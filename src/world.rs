@@ -363,8 +363,8 @@ impl World {
 
     /// Adds a shell (cloth, sheet): a triangle mesh with membrane and bending energy, every
     /// vertex free until animated (`set_animated_vertices`, e.g. pinned corners). As a
-    /// contact surface it is one-sided like a kinematic mesh: points are kept on the side
-    /// its triangles face.
+    /// contact surface it is a sheet with two sides: points are kept at least
+    /// `thickness / 2 + offset` from its mid-surface on whichever side they are.
     pub fn add_shell(
         &mut self,
         params: &ShellParams,

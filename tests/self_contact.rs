@@ -1,24 +1,23 @@
-//! Self-contact and sheets with two sides (issue 23, docs/wip/self-contact.md): the scenes of
-//! tests/common/self_scenes.rs run step by step, checking where the vertices actually are at
-//! every step with the predicates of tests/common/geometry.rs (no pair of a cloth's
-//! triangles that share no vertex intersects; no vertex of the rope is inside a tet it is
-//! not a corner of; the two cloths never cross; the points under the pinned sheet never
-//! cross it).
+//! Self-contact and sheets with two sides (docs/API.md "Self-contact, sheets with two
+//! sides, and contact groups"): the scenes of tests/common/self_scenes.rs run step by step,
+//! checking where the vertices actually are at every step with the predicates of
+//! tests/common/geometry.rs (no pair of a cloth's triangles that share no vertex
+//! intersects; no vertex of the rope is inside a tet it is not a corner of; the two cloths
+//! never cross; the points under the pinned sheet never cross it).
 //!
-//! The tests of the finished feature are ignored until it is built (self pairs are refused
-//! today: KI-SELF-CONTACT; shells are one-sided surfaces: KI-SHELL-CONTACT). Beside each is
-//! a test that runs today and shows the failure those checks catch without self-contact
-//! (the two cloths: today a step fails before the checks see anything, and a control
-//! without the cloth-cloth pairs shows that they would), with the numbers measured when it
-//! was written (printed with `--nocapture`, with the
-//! cost of a step). Those lower bounds are loose on purpose: the runs are deterministic,
-//! but any change to the solver moves the exact counts.
+//! The pinned sheet passes. The strip, the rope, the two cloths and the turntable are
+//! ignored known failures (KI-SELF-CONTACT-FOLDS: where a sheet folds tighter than its
+//! contact points can see, or the outer contact passes do not settle, with the step where
+//! each fails in its ignore reason). Beside each is a test that shows the failure the checks
+//! catch without self-contact, with the numbers measured when it was written (printed with
+//! `--nocapture`, with the cost of a step). Those lower bounds are loose on purpose: the
+//! runs are deterministic, but any change to the solver moves the exact counts.
 
 mod common;
 use common::geometry::{intersecting_pairs, intersecting_pairs_between, vertices_in_foreign_tets};
 use common::self_scenes::*;
 use smoothcontact::math::Vec3;
-use smoothcontact::{BodyId, ErrorKind, World};
+use smoothcontact::{BodyId, World};
 use std::time::Instant;
 
 /// Steps of every scene but the pinned sheet (2 s).
@@ -81,7 +80,7 @@ impl Worst {
 const GROUND_TOLERANCE: f64 = 1e-5;
 
 #[test]
-#[ignore = "self pairs not built yet (KI-SELF-CONTACT)"]
+#[ignore = "known failure: the folded strip's edges cross at step 24-25 (KI-SELF-CONTACT-FOLDS)"]
 fn the_strip_piles_up_without_passing_through_itself() {
     let Strip { mut world, strip, triangles, .. } = strip(true).expect("a shell against itself");
     run("strip, self-contact", &mut world, STEPS, no_animation, |w, step| {
@@ -134,7 +133,7 @@ fn rope_overlaps(w: &World, rope: BodyId, tets: &[[u32; 4]]) -> RopeOverlaps {
 }
 
 #[test]
-#[ignore = "self pairs not built yet (KI-SELF-CONTACT)"]
+#[ignore = "known failure: the coiling rope's step fails at step 30 (KI-SELF-CONTACT-FOLDS)"]
 fn the_rope_coils_with_no_vertex_inside_its_own_tets() {
     let Rope { mut world, rope, tets, .. } = rope(true).expect("a solid against itself");
     run("rope, self-contact", &mut world, STEPS, no_animation, |w, step| {
@@ -188,7 +187,7 @@ fn cloth_crossings(w: &World, [lower, upper]: [BodyId; 2], triangles: &[[u32; 3]
 }
 
 #[test]
-#[ignore = "self pairs and two-sided shells not built yet (KI-SELF-CONTACT, KI-SHELL-CONTACT)"]
+#[ignore = "known failure: the step where the cloths meet fails, step 17 (KI-SELF-CONTACT-FOLDS)"]
 fn two_cloths_dropped_onto_a_sphere_stay_two_layers() {
     let TwoCloths { mut world, lower, upper, triangles, .. } = two_cloths(true).expect("shells against themselves");
     run("two cloths, self-contact", &mut world, STEPS, no_animation, |w, step| {
@@ -201,31 +200,11 @@ fn two_cloths_dropped_onto_a_sphere_stay_two_layers() {
     assert!(b.y > a.y, "the upper cloth's middle at {} m, the lower's at {} m", b.y, a.y);
 }
 
-/// Measured: with the cloths against each other both ways, the step where the upper cloth
-/// reaches the lower one fails (step 10 of 120: "points still penetrate by 0.195 m" after
-/// 32 substeps), the geometry clean until then: the lower cloth's vertices are behind the
-/// upper cloth's one-sided surface (its triangles face up, as the lower's do), which pushes
-/// them through it. Without the cloth-cloth pairs (the control), the cloths pass through
-/// each other: 1420 crossing pairs at the worst step (23) and up to 106 and 112 within
-/// each cloth (lower, upper), over the first 30 steps; 464 ms per step (the landing: 170
-/// over the full 120 steps).
+/// The control of the two-cloth test: without the cloth-cloth pairs the checks see the cloths
+/// pass through each other (measured: 1420 crossing pairs at the worst step, 23, and up to
+/// 106 and 112 within each cloth, over the first 30 steps).
 #[test]
-fn without_two_sided_sheets_the_two_cloths_do_not_stay_two_layers() {
-    let TwoCloths { mut world, lower, upper, triangles, .. } = two_cloths(false).unwrap();
-    let mut failed = None;
-    for step in 0..STEPS {
-        match world.step(DT) {
-            Ok(()) => assert_eq!(cloth_crossings(&world, [lower, upper], &triangles), [0, 0, 0], "step {step}"),
-            Err(e) => {
-                assert_eq!(e.kind, ErrorKind::SolverFailed, "step {step}: {}", e.message());
-                failed = Some(step);
-                break;
-            }
-        }
-    }
-    eprintln!("SELF-CONTACT | two cloths, no self-contact | the step failed at step {failed:?}");
-    let failed = failed.expect("a step was expected to fail where the cloths meet");
-    assert!(failed > 5, "the step failed at step {failed}, before the upper cloth came down to the lower");
+fn without_cloth_pairs_the_two_cloths_pass_through_each_other() {
     // the control: no cloth-cloth pairs; the checks see the cloths pass through each other
     let TwoCloths { mut world, lower, upper, triangles, .. } = two_cloths_with(false, false).unwrap();
     let mut worst = [Worst::default(), Worst::default(), Worst::default()];
@@ -276,8 +255,9 @@ fn raise_points(w: &mut World, points: BodyId, step: usize) {
     w.set_animated_positions(points, &PinnedSheet::points_at(step + 1)).unwrap();
 }
 
+/// Before shells had two sides, the points crossed the sheet in 531 of the 540 point-steps
+/// and never lifted it (the one-sided sheet pushed them through to its front).
 #[test]
-#[ignore = "two-sided shells not built yet (KI-SHELL-CONTACT)"]
 fn points_from_behind_lift_the_pinned_sheet_and_never_cross_it() {
     let PinnedSheet { mut world, sheet, points, triangles } = pinned_sheet(false).unwrap();
     let before = |w: &mut World, step| raise_points(w, points, step);
@@ -293,24 +273,6 @@ fn points_from_behind_lift_the_pinned_sheet_and_never_cross_it() {
     assert!(centre > top - 0.01, "the sheet's middle ends at {centre} m, the points at {top} m");
 }
 
-/// Measured: the points are above the sheet in 531 of the 540 point-steps (9 points, 60
-/// steps: all but the first step's), the sheet never lifted (its highest vertices are the pinned corners at 0) and
-/// its middle 16 cm under the points at the end: the one-sided sheet pushes the points
-/// behind it through to its front; 4.4 ms per step.
-#[test]
-fn today_the_points_pass_through_the_pinned_sheet() {
-    let PinnedSheet { mut world, sheet, points, triangles } = pinned_sheet(false).unwrap();
-    let (mut crossed, mut highest) = (0, f64::NEG_INFINITY);
-    let before = |w: &mut World, step| raise_points(w, points, step);
-    run("pinned sheet, one-sided", &mut world, PINNED_STEPS, before, |w, _| {
-        crossed += points_above_sheet(w, sheet, points, &triangles).iter().filter(|&&d| d > 1e-5).count();
-        highest = height_range(w, sheet).0.max(highest);
-    });
-    eprintln!("SELF-CONTACT | pinned sheet, one-sided | {crossed} of {} point-steps crossed, highest sheet vertex {highest} m", 9 * PINNED_STEPS);
-    assert!(crossed >= 9 * PINNED_STEPS / 2, "the points were expected to cross the sheet: {crossed} point-steps");
-    assert!(highest < 0.01, "the sheet was expected not to be lifted: highest vertex {highest} m");
-}
-
 // ---- a cloth on a turntable -----------------------------------------------------------
 
 /// The direction (rad, about +y) of the cloth from its middle to the vertex 2 cells from it
@@ -321,7 +283,7 @@ fn cloth_heading(p: &[Vec3]) -> f64 {
 }
 
 #[test]
-#[ignore = "self pairs not built yet (KI-SELF-CONTACT)"]
+#[ignore = "known failure: the cloth's folds cross at step 14-26 (KI-SELF-CONTACT-FOLDS)"]
 fn a_cloth_on_a_turntable_folds_without_passing_through_itself() {
     let s = turntable(true).expect("a shell against itself");
     let targets: Vec<Vec<Vec3>> = (1..=STEPS).map(|k| s.table_at(k)).collect();

@@ -245,7 +245,9 @@ class BadArguments(unittest.TestCase):
         # A failed call changes nothing: the body is still there with its rest positions.
         self.assertEqual(list(body.positions()), list(array("f", [c for p in TET for c in p])))
         self.assertFails(sc.INVALID_ARGUMENT, ["count"], body.set_positions, TET[:3])
-        self.assertFails(sc.INVALID_ARGUMENT, ["surface_body = point_body", "self-contact"], w.add_contact, body, body)
+        gx, gt = ground_grid(1.0, 1)
+        ground = w.add_kinematic_mesh(gx, gt)
+        self.assertFails(sc.INVALID_ARGUMENT, ["surface_body = point_body", "cannot meet itself"], w.add_contact, ground, ground)
         w.remove_body(body)
         self.assertFails(sc.INVALID_HANDLE, ["is not a body of this world"], body.positions)
         w.close()

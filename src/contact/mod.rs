@@ -128,10 +128,10 @@ impl ContactPair {
     /// Where contact point `id` is, from the point body's vertex positions: a vertex, or
     /// the point at `along` (0 at its first end, 1 at its second) of an edge.
     pub fn point_at(&self, positions: &[Vec3], id: u32, along: f64) -> Vec3 {
-        match id.checked_sub(self.edge_base) {
-            None => positions[id as usize],
-            Some(k) => {
-                let [a, b] = self.edges[k as usize];
+        match self.is_edge_point(id) {
+            false => positions[id as usize],
+            true => {
+                let [a, b] = self.edges[(id - self.edge_base) as usize];
                 (1.0 - along) * positions[a as usize] + along * positions[b as usize]
             }
         }
@@ -141,10 +141,10 @@ impl ContactPair {
     /// with and their weights (summing to 1): the vertex itself, or an edge's two ends.
     /// Rows, impulses and friction act on them with these weights.
     pub fn for_each_point_vertex(&self, id: u32, along: f64, mut f: impl FnMut(u32, f64)) {
-        match id.checked_sub(self.edge_base) {
-            None => f(id, 1.0),
-            Some(k) => {
-                let [a, b] = self.edges[k as usize];
+        match self.is_edge_point(id) {
+            false => f(id, 1.0),
+            true => {
+                let [a, b] = self.edges[(id - self.edge_base) as usize];
                 f(a, 1.0 - along);
                 f(b, along);
             }

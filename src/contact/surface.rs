@@ -244,6 +244,9 @@ impl ContactSurface {
     /// every row whose feature qualifies, conservative or not (a point that had guard rows).
     /// Nothing for the polygonal model (its own row is the distance).
     pub fn guard_rows(&self, q: &Vec3, phi: f64, search: &GuardSearch, out: &mut Vec<GuardRow>) -> Option<u32> {
+        if self.is_two_sided() {
+            return self.sheet_rows(q, phi, search, out);
+        }
         let GuardSearch { margin, tol_len, sticky, held, seen } = *search;
         let ContactSurface::Smooth { surface, guard } = self else { return None };
         let keep = |t: u32| seen.mesh.keeps(t);
@@ -253,11 +256,6 @@ impl ContactSurface {
         let not_conservative = |d: f64| sticky || (phi - d).is_nan() || phi - d > tol_len;
         if not_conservative(c0.distance) {
             out.push(GuardRow::new(guard, RowKind::Guard, &c0));
-        }
-        if guard.is_two_sided() {
-            // a sheet's face groups and held faces are signed by their normals, which say
-            // nothing about the side a point is on: the unsigned distance alone
-            return Some(c0.triangle);
         }
         let mut normals = [Vec3::zeros(); GUARD_SLOTS];
         normals[0] = guard.face_normal(c0.triangle);
@@ -278,6 +276,47 @@ impl ContactSurface {
         }
         let faces = FaceSearch { held, reach, tol_len };
         held_face_rows(guard, q, &c0, &faces, not_conservative, out);
+        Some(c0.triangle)
+    }
+
+    /// The guard rows of a two-sided sheet (both models) at q, where the potential is
+    /// `phi`; returns the mesh triangle closest to q within reach. A point near a sheet can
+    /// be over several of its triangles at once: under a tent the sheet makes around it (a
+    /// point pushing it from behind), in a fold. The closest feature's distance alone would
+    /// hold it off one face per linearisation and let the next pass find it behind another.
+    /// So, within reach (R + `margin`), among the triangles `seen`:
+    /// - the smooth model's guard on the distance to the closest feature, where phi exceeds
+    ///   it by more than `tol_len` (or `sticky`), as for a one-sided surface ([`RowKind::Guard`]);
+    /// - the distance to each of the next [`SHEET_FACES`] nearest triangles, unsigned (the
+    ///   point-triangle distance, [`RowKind::Face`]), one per place (a shared edge or vertex
+    ///   closest for several triangles counts once, as the closest triangle's).
+    fn sheet_rows(&self, q: &Vec3, phi: f64, search: &GuardSearch, out: &mut Vec<GuardRow>) -> Option<u32> {
+        let GuardSearch { margin, tol_len, sticky, seen, .. } = *search;
+        let mesh = self.mesh();
+        let keep = |t: u32| seen.mesh.keeps(t);
+        let reach = self.radius() + margin.max(0.0);
+        let c0 = mesh.closest_point_where(q, reach, keep)?;
+        let smooth = matches!(self, ContactSurface::Smooth { .. });
+        if smooth && (sticky || (phi - c0.distance).is_nan() || phi - c0.distance > tol_len) {
+            out.push(GuardRow::new(mesh, RowKind::Guard, &c0));
+        }
+        let mut found = [c0.triangle; SHEET_FACES + 1];
+        let mut points = [c0.point; SHEET_FACES + 1];
+        for k in 1..=SHEET_FACES {
+            let Some(c) = mesh.closest_point_where(q, reach, |t| keep(t) && !found[..k].contains(&t)) else { break };
+            found[k] = c.triangle;
+            points[k] = c.point;
+            // a point on an edge or vertex met before is the same distance again (a row
+            // repeated would only split its load): one row per place
+            let size = 1e-9 * (1.0 + q.norm());
+            if points[..k].iter().all(|p| (p - c.point).norm() > size) {
+                out.push(GuardRow::new(
+                    mesh,
+                    RowKind::Face { triangle: c.triangle },
+                    &triangle_point(mesh, q, c.triangle),
+                ));
+            }
+        }
         Some(c0.triangle)
     }
 
@@ -385,7 +424,13 @@ fn held_face_rows(
 /// its affine (barycentric, possibly negative) weights in t's corners, which give the
 /// distance's exact Jacobian on them, `-beta_v n_t` (the foot point is the plane's closest
 /// point, so only its motion along n_t counts to first order).
+///
+/// On a two-sided sheet: the unsigned distance to the triangle itself (its closest point,
+/// inside it or on its border; see [`ContactSurface::sheet_rows`]).
 fn face_point(mesh: &PolygonalSurface, q: &Vec3, t: u32) -> ClosestPoint {
+    if mesh.is_two_sided() {
+        return triangle_point(mesh, q, t);
+    }
     let n = mesh.face_normal(t);
     let [a, b, c] = mesh.corners(t);
     let distance = n.dot(&(q - a));
@@ -398,6 +443,28 @@ fn face_point(mesh: &PolygonalSurface, q: &Vec3, t: u32) -> ClosestPoint {
     let w = (d00 * d21 - d01 * d20) / denom;
     ClosestPoint { triangle: t, point, barycentric: [1.0 - v - w, v, w], feature: Feature::Face, distance, gradient: n }
 }
+
+/// The closest point of triangle t to q, with the unsigned distance and its gradient
+/// (from the point to q; the triangle's normal turned to q where q is on it).
+fn triangle_point(mesh: &PolygonalSurface, q: &Vec3, t: u32) -> ClosestPoint {
+    let [a, b, c] = mesh.corners(t);
+    let (point, barycentric, feature) = closest_point_on_triangle(q, &a, &b, &c);
+    let d = q - point;
+    let distance = d.norm();
+    let n = mesh.face_normal(t);
+    let gradient = if distance > 0.0 {
+        d / distance
+    } else if n.dot(&d) < 0.0 {
+        -n
+    } else {
+        n
+    };
+    ClosestPoint { triangle: t, point, barycentric, feature, distance, gradient }
+}
+
+/// How many triangles besides the closest one a point near a two-sided sheet gets face
+/// rows for (see [`ContactSurface::sheet_rows`]): the six around a vertex of a regular mesh.
+pub const SHEET_FACES: usize = 6;
 
 /// Triangles whose normals are within this cosine (30 degrees) of each other belong to one
 /// face group of the guard: the walls of a concave corner are separate groups; the facets of
@@ -428,183 +495,5 @@ impl GuardRow {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A closed unit cube [0, 1]^3 of 12 triangles, outward normals.
-    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        crate::mesh::generate::box_triangles(Vec3::zeros(), Vec3::repeat(1.0))
-    }
-
-    /// A concave corner of three separate unit sheets (floor y = 0, walls x = 0 and z = 0,
-    /// each 2 triangles facing into the first octant, no shared vertices).
-    fn corner() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let mut p = Vec::new();
-        let mut t = Vec::new();
-        // (origin, u, v) with u x v the sheet's normal
-        let sheets = [
-            (Vec3::z(), Vec3::x()), // floor: z x x = +y
-            (Vec3::y(), Vec3::z()), // wall x = 0: y x z = +x
-            (Vec3::x(), Vec3::y()), // wall z = 0: x x y = +z
-        ];
-        for (u, v) in sheets {
-            let b = p.len() as u32;
-            p.extend([Vec3::zeros(), u, u + v, v]);
-            t.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
-        }
-        (p, t)
-    }
-
-    fn smooth(p: &[Vec3], t: &[[u32; 3]]) -> ContactSurface {
-        ContactSurface::new(p, t, &ContactParams::default()).unwrap()
-    }
-
-    /// Every guard row at a point outside a convex body reads at least the point's true
-    /// distance to the body (so a guard never holds back a point that is outside), even
-    /// with every qualifying row added (`sticky`): near the faces, edges and corners of a
-    /// cube, within the kernel radius. Known answer: the Euclidean distance to [0, 1]^3;
-    /// and no face-group row (see below).
-    #[test]
-    fn guard_rows_never_push_a_point_outside_a_convex_body() {
-        let (p, t) = cube();
-        let s = smooth(&p, &t);
-        let r = s.radius();
-        let mut out = Vec::new();
-        let (mut checked, mut groups) = (0, 0);
-        let n = 40;
-        for i in 0..=n {
-            for j in 0..=n {
-                for k in 0..=n {
-                    // a lattice over [-r, 1 + r]^3, outside the cube only
-                    let c = |a: usize| -r + (1.0 + 2.0 * r) * a as f64 / n as f64;
-                    let q = Vec3::new(c(i), c(j), c(k));
-                    let outside = q.map(|x| (-x).max(x - 1.0).max(0.0));
-                    let d = outside.norm();
-                    if d <= 1e-9 || d >= r {
-                        continue;
-                    }
-                    out.clear();
-                    let phi = s.potential_gradient(&q).0;
-                    s.guard_rows(
-                        &q,
-                        phi,
-                        &GuardSearch { margin: 0.0, tol_len: 1e-9, sticky: true, held: &[], seen: Seen::ALL },
-                        &mut out,
-                    );
-                    groups += out.iter().filter(|g| matches!(g.kind, RowKind::Group { .. })).count();
-                    for g in &out {
-                        // 1e-12: round-off of the closest-point projection on unit faces
-                        assert!(g.distance >= d - 1e-12, "q {q:?}: {:?} reads {} < distance {d}", g.kind, g.distance);
-                    }
-                    checked += 1;
-                }
-            }
-        }
-        // the lattice (step (1 + 2R) / 40) puts points in the band above every face, beside
-        // every edge and corner. Outside a convex body the closest point of every face group
-        // but the nearest lies on the group's border (an edge it shares with another group),
-        // where its sign says nothing: no group row at all.
-        assert!(checked > 1000, "{checked} points checked, R {r}");
-        assert_eq!(groups, 0, "group rows outside a convex body");
-    }
-
-    /// At a concave corner every wall can get its row: at a point in front of all three
-    /// sheets near the corner, where the blended phi overestimates the distance, the
-    /// qualifying rows (`sticky`) are one per sheet, reading its distance to that plane (x,
-    /// y and z); without `sticky`, exactly those whose distance phi exceeds. A point 1e-4 m
-    /// behind the wall x = 0 (in front of the others) gets a row reading -1e-4, pushing +x.
-    /// Known answers: the coordinates.
-    #[test]
-    fn a_concave_corner_gets_a_row_per_wall() {
-        let (p, t) = corner();
-        let s = smooth(&p, &t);
-        let mut out = Vec::new();
-        let q = Vec3::new(0.01, 0.02, 0.03);
-        let phi = s.potential_gradient(&q).0;
-        assert!(phi > 0.01 + 1e-6, "the blend overestimates here: phi {phi}");
-        let tol = 1e-9;
-        for sticky in [true, false] {
-            out.clear();
-            s.guard_rows(
-                &q,
-                phi,
-                &GuardSearch { margin: 0.0, tol_len: tol, sticky, held: &[], seen: Seen::ALL },
-                &mut out,
-            );
-            let mut read: Vec<f64> = out.iter().map(|g| g.distance).collect();
-            read.sort_by(f64::total_cmp);
-            let want: Vec<f64> = [0.01, 0.02, 0.03].into_iter().filter(|&d| sticky || phi - d > tol).collect();
-            assert_eq!(read.len(), want.len(), "sticky {sticky}, phi {phi}: {out:?}");
-            for (got, want) in read.iter().zip(want) {
-                assert!((got - want).abs() < 1e-12, "{read:?}");
-            }
-        }
-        let q = Vec3::new(-1e-4, 0.02, 0.03);
-        out.clear();
-        s.guard_rows(
-            &q,
-            s.potential_gradient(&q).0,
-            &GuardSearch { margin: 0.0, tol_len: tol, sticky: false, held: &[], seen: Seen::ALL },
-            &mut out,
-        );
-        assert!(out.iter().any(|g| (g.distance + 1e-4).abs() < 1e-12 && g.gradient.x > 0.99), "{out:?}");
-    }
-
-    /// Two triangles folded along the edge x = 0 (0 <= z <= 1): T flat (y = 0) over
-    /// x < 0, t rising over x > 0 by `h` per metre (a valley for h > 0, a ridge for h < 0).
-    fn fold(h: f64) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p = vec![Vec3::zeros(), Vec3::z(), Vec3::new(-1.0, 0.0, 0.5), Vec3::new(1.0, h, 0.5)];
-        (p, vec![[0, 2, 1], [0, 1, 3]])
-    }
-
-    /// The plane distance of q to triangle [a, b, c] (unit normal from its winding).
-    fn plane_distance(q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
-        (b - a).cross(&(c - a)).normalize().dot(&(q - a))
-    }
-
-    /// A point resting over T next to a valley gets the face row of the held triangle t:
-    /// its value is q's distance to t's plane and its Jacobian on t's corners matches
-    /// central differences of that distance (known answers); a ridge or a flat
-    /// continuation (t's plane above T, or T's own) gets none, nor a triangle not held.
-    #[test]
-    fn held_triangles_of_a_valley_get_face_rows() {
-        let q = Vec3::new(-0.01, 0.001, 0.5);
-        let face_rows = |h: f64, held: &[u32]| -> Vec<GuardRow> {
-            let (p, t) = fold(h);
-            let s = smooth(&p, &t);
-            let mut out = Vec::new();
-            let closest = s.guard_rows(
-                &q,
-                s.potential_gradient(&q).0,
-                &GuardSearch { margin: 0.0, tol_len: 1e-9, sticky: true, held, seen: Seen::ALL },
-                &mut out,
-            );
-            assert_eq!(closest, Some(0), "q is over T");
-            out.retain(|g| matches!(g.kind, RowKind::Face { .. }));
-            out
-        };
-        let h = 0.2;
-        let rows = face_rows(h, &[0, 1]);
-        assert_eq!(rows.len(), 1, "{rows:?}");
-        assert_eq!(rows[0].kind, RowKind::Face { triangle: 1 });
-        let (p, _) = fold(h);
-        let d = plane_distance(&q, &p[0], &p[1], &p[3]);
-        // (0.01 h + 0.001) / sqrt(1 + h^2) = 2.94e-3 m
-        assert!((rows[0].distance - d).abs() < 1e-15 && (d - 0.003 / (1.0 + h * h).sqrt()).abs() < 1e-15);
-        // the Jacobian on t's corners: central differences, step 1e-6 (error O(1e-12))
-        for &(v, j) in &rows[0].jacobian {
-            for k in 0..3 {
-                let mut fd = 0.0;
-                for sign in [1.0, -1.0] {
-                    let mut pp = p.clone();
-                    pp[v as usize][k] += sign * 1e-6;
-                    fd += sign * plane_distance(&q, &pp[0], &pp[1], &pp[3]) / 2e-6;
-                }
-                assert!((fd - j[k]).abs() < 1e-9, "vertex {v} axis {k}: {fd} vs {}", j[k]);
-            }
-        }
-        assert!(face_rows(h, &[0]).is_empty(), "t not held");
-        assert!(face_rows(-h, &[0, 1]).is_empty(), "a ridge");
-        assert!(face_rows(0.0, &[0, 1]).is_empty(), "one plane");
-    }
-}
+#[path = "surface_tests.rs"]
+mod tests;

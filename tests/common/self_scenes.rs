@@ -1,8 +1,6 @@
-//! The self-contact scenes of issue 23, built through the public API. Each builder takes
+//! The self-contact scenes, built through the public API. Each builder takes
 //! `self_contact`: when true it also declares each cloth, sheet or rope against itself
-//! (`add_contact(body, body, ..)`), which is refused today (InvalidArgument,
-//! KI-SELF-CONTACT), so the builders return the `Result` and the tests of the finished
-//! feature are written against it now.
+//! (`add_contact(body, body, ..)`); the builders return the `Result`.
 //!
 //! Common to all: gravity -9.81 m/s^2 along y, steps of [`DT`], every pair with Coulomb
 //! coefficient [`FRICTION`] (the cloth drop's, `smoothcontact::scenes::cloth`) and otherwise

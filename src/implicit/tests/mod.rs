@@ -6,6 +6,7 @@ use crate::mesh::generate::{box_tets, ground_grid, icosphere};
 use crate::mesh::TetMesh;
 
 mod derivatives;
+mod filter_and_sheets;
 mod known_answers;
 mod polygonal;
 mod queries;
