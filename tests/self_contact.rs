@@ -5,10 +5,10 @@
 //! intersects; no vertex of the rope is inside a tet it is not a corner of; the two cloths
 //! never cross; the points under the pinned sheet never cross it).
 //!
-//! The pinned sheet passes. The strip, the rope, the two cloths and the turntable are
-//! ignored known failures (KI-SELF-CONTACT-FOLDS: where a sheet folds tighter than its
-//! contact points can see, or the outer contact passes do not settle, with the step where
-//! each fails in its ignore reason). Beside each is a test that shows the failure the checks
+//! The pinned sheet and the rope pass; the two cloths pass too but take 20 minutes, so they
+//! are ignored. The strip and the turntable are ignored known failures
+//! (KI-SELF-CONTACT-FOLDS: where a sheet folds tighter than its contact points can see,
+//! with the step where each fails in its ignore reason). Beside each is a test that shows the failure the checks
 //! catch without self-contact, with the numbers measured when it was written (printed with
 //! `--nocapture`, with the cost of a step). Those lower bounds are loose on purpose: the
 //! runs are deterministic, but any change to the solver moves the exact counts.
@@ -133,7 +133,6 @@ fn rope_overlaps(w: &World, rope: BodyId, tets: &[[u32; 4]]) -> RopeOverlaps {
 }
 
 #[test]
-#[ignore = "known failure: the coiling rope's step fails at step 30 (KI-SELF-CONTACT-FOLDS)"]
 fn the_rope_coils_with_no_vertex_inside_its_own_tets() {
     let Rope { mut world, rope, tets, .. } = rope(true).expect("a solid against itself");
     run("rope, self-contact", &mut world, STEPS, no_animation, |w, step| {
@@ -187,7 +186,7 @@ fn cloth_crossings(w: &World, [lower, upper]: [BodyId; 2], triangles: &[[u32; 3]
 }
 
 #[test]
-#[ignore = "known failure: the step where the cloths meet fails, step 17 (KI-SELF-CONTACT-FOLDS)"]
+#[ignore = "slow: passes in 20 min (10 s per step, 120 steps) on the 2-core machine (KI-SELF-CONTACT-FOLDS)"]
 fn two_cloths_dropped_onto_a_sphere_stay_two_layers() {
     let TwoCloths { mut world, lower, upper, triangles, .. } = two_cloths(true).expect("shells against themselves");
     run("two cloths, self-contact", &mut world, STEPS, no_animation, |w, step| {

@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use super::{describe, StepFrame, Workspace, MAX_CONTACT_PASSES};
+use super::{describe, StepFrame, Workspace};
 use crate::body::Body;
 use crate::contact::{ContactPair, ContactSet, SurfaceCache};
 use crate::math::Vec3;
@@ -44,6 +44,8 @@ pub(super) enum SubstepFailure {
     Penetration {
         depth: f64,
         iterations: u32,
+        /// The contact passes it took (see `step::contact_passes`).
+        passes: usize,
     },
     /// The friction problem was refused (e.g. a non-finite velocity or operator entry).
     Friction {
@@ -97,8 +99,8 @@ impl SubstepFailure {
     pub(super) fn describe(&self) -> String {
         match self {
             SubstepFailure::Newton { failure, .. } => describe(failure),
-            SubstepFailure::Penetration { depth, .. } => {
-                format!("points still penetrate by {depth:e} m after {MAX_CONTACT_PASSES} contact passes")
+            SubstepFailure::Penetration { depth, passes, .. } => {
+                format!("points still penetrate by {depth:e} m after {passes} contact passes")
             }
             SubstepFailure::Friction { reason, .. } => format!("the friction problem was refused: {reason}"),
             SubstepFailure::OutOfMemory { error, .. } => error.message().to_string(),

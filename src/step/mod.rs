@@ -71,6 +71,20 @@ pub const NEGLIGIBLE_MULTIPLIER: f64 = 1e-6;
 /// Outer contact passes per substep (re-linearisations when points newly violate).
 pub const MAX_CONTACT_PASSES: usize = 5;
 
+/// Outer contact passes per substep of a scene with a self pair or a two-sided sheet: a
+/// folding sheet or a coiling rope brings new parts of itself within reach pass after pass
+/// (the rope of tests/self_contact.rs settles within 12, not within 5). Other scenes keep
+/// [`MAX_CONTACT_PASSES`], and their results.
+pub const SHEET_CONTACT_PASSES: usize = 12;
+
+/// The outer contact passes a substep may take with these pairs.
+pub fn contact_passes(pairs: &[crate::contact::ContactPair]) -> usize {
+    match pairs.iter().any(|p| p.is_self() || p.half_thickness > 0.0) {
+        true => SHEET_CONTACT_PASSES,
+        false => MAX_CONTACT_PASSES,
+    }
+}
+
 /// What a step needs of the world's settings (see `WorldSettings` for each field).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepSettings {

@@ -12,7 +12,7 @@ use super::start;
 use super::targets::{
     add_node_forces, inertial_target, newton_step_tolerance, prescribe, prescribed_speed, step_terms,
 };
-use super::{Scene, Span, StepFrame, Workspace, MAX_CONTACT_PASSES, NEGLIGIBLE_MULTIPLIER};
+use super::{Scene, Span, StepFrame, Workspace, NEGLIGIBLE_MULTIPLIER};
 use crate::body::Body;
 use crate::contact::constraints::{Guarding, LinearizationPoint};
 use crate::contact::{self, ContactPair, ContactSet, Placement, RigidFrame, RowKind};
@@ -222,7 +222,8 @@ impl<'a> Substep<'a> {
     }
 
     fn solve_passes(&mut self) -> Result<(), SubstepFailure> {
-        for pass in 0..MAX_CONTACT_PASSES {
+        let passes = super::contact_passes(self.contacts);
+        for pass in 0..passes {
             // a re-solve under new friction starts from the last solution, its multipliers at
             // the barrier's floor; a new pass's constraints are new rows, started cold
             let warm = pass == 0 && self.solves > 1;
@@ -254,10 +255,10 @@ impl<'a> Substep<'a> {
             if settled {
                 break;
             }
-            if pass + 1 == MAX_CONTACT_PASSES {
+            if pass + 1 == passes {
                 if pen.pass_depth > tol_len {
                     let (depth, iterations) = (pen.pass_depth, self.report.newton_iterations);
-                    return Err(SubstepFailure::Penetration { depth, iterations });
+                    return Err(SubstepFailure::Penetration { depth, iterations, passes });
                 }
                 break; // feasible; the nonlinear variant's linearisation is as good as it gets
             }
