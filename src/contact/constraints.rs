@@ -129,6 +129,15 @@ pub fn linearize(
                 false => 0.0,
             };
             let q = pair.point_at(&positions[ps], v, along);
+            let guard_row = |g: GuardRow| ContactRow {
+                pair: p as u32,
+                point: v,
+                kind: g.kind,
+                value: g.distance - offset,
+                normal: g.gradient,
+                surface_jacobian: g.jacobian,
+                along,
+            };
             // a solid's self pair sees its own body only within the kernel radius: beyond,
             // the background potential (the distance to the closest sample it sees, signed by
             // that sample's normal) is that of a part of its own surface lying alongside it,
@@ -143,16 +152,7 @@ pub fn linearize(
                 guards.clear();
                 let search = GuardSearch { margin: m, tol_len, sticky: true, held: &[], seen };
                 let closest = surface.guard_rows(&q, f64::INFINITY, &search, guards);
-                let rows = guards.drain(..).map(|g| ContactRow {
-                    pair: p as u32,
-                    point: v,
-                    kind: g.kind,
-                    value: g.distance - offset,
-                    normal: g.gradient,
-                    surface_jacobian: g.jacobian,
-                    along,
-                });
-                return (rows.collect(), closest);
+                return (guards.drain(..).map(guard_row).collect(), closest);
             };
             let mut rows = vec![ContactRow {
                 pair: p as u32,
@@ -176,15 +176,7 @@ pub fn linearize(
                     surface.rigid_jacobian(t, &q, &grad, &mut rows[0].surface_jacobian);
                 }
             }
-            rows.extend(guards.drain(..).map(|g| ContactRow {
-                pair: p as u32,
-                point: v,
-                kind: g.kind,
-                value: g.distance - offset,
-                normal: g.gradient,
-                surface_jacobian: g.jacobian,
-                along,
-            }));
+            rows.extend(guards.drain(..).map(guard_row));
             (rows, closest)
         };
         // an interior vertex only once within reach of the surface (see `ContactPair::interior`)

@@ -463,7 +463,7 @@ fn triangle_point(mesh: &PolygonalSurface, q: &Vec3, t: u32) -> ClosestPoint {
 }
 
 /// How many triangles besides the closest one a point near a two-sided sheet gets face
-/// rows for (see [`ContactSurface::sheet_rows`]): the six around a vertex of a regular mesh.
+/// rows for (see `ContactSurface::sheet_rows`, through [`ContactSurface::guard_rows`]): the six around a vertex of a regular mesh.
 pub const SHEET_FACES: usize = 6;
 
 /// Triangles whose normals are within this cosine (30 degrees) of each other belong to one
