@@ -27,6 +27,7 @@
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <sched.h>
 #include <string.h>
 
 #include "box_mesh.h"
@@ -97,15 +98,35 @@ static int load_api(void *library, Api *api) {
          LOOKUP(implicit_surface_potential, "sc_implicit_surface_potential");
 }
 
-/* Threads of this process: the entries of /proc/self/task. */
+/* Threads of this process that the library started: the entries of /proc/self/task named so. */
 static int thread_count(void) {
+  /* The library's threads only, by the name it gives each ("smoothcontact-N"): a runtime's
+   * own threads (a sanitizer's background thread, started when it chooses) do not count. */
   DIR *dir = opendir("/proc/self/task");
   if (!dir) return -1;
   int n = 0;
   struct dirent *e;
-  while ((e = readdir(dir)) != NULL)
-    if (e->d_name[0] != '.') ++n;
+  while ((e = readdir(dir)) != NULL) {
+    if (e->d_name[0] == '.') continue;
+    char path[300], name[32] = {0};
+    snprintf(path, sizeof path, "/proc/self/task/%s/comm", e->d_name);
+    FILE *f = fopen(path, "r");
+    if (!f) continue; /* a thread that ended meanwhile */
+    if (fgets(name, sizeof name, f) && strncmp(name, "smoothcontact", 13) == 0) ++n;
+    fclose(f);
+  }
   closedir(dir);
+  return n;
+}
+
+/* thread_count() once it reads `want`, or after 20000 reads (about a second) what it reads
+ * then: a thread names itself as it starts, a moment after sc_world_create returns. */
+static int thread_count_reaching(int want) {
+  int n = thread_count();
+  for (int i = 0; i < 20000 && n != want; ++i) {
+    sched_yield();
+    n = thread_count();
+  }
   return n;
 }
 
@@ -156,7 +177,7 @@ static int run_scene(const Api *api, uint32_t threads, float *out, size_t out_le
   wdef.gravity[0] = 3.0;
   ScWorld *world = NULL;
   int ok = api->world_create(&wdef, &world) == SC_OK;
-  *extra_threads = thread_count() - before;
+  *extra_threads = thread_count_reaching(before + (int)threads) - before;
   ScSolidDef sdef = api->default_solid_def();
   ScContactDef cdef = api->default_contact_def();
   cdef.friction = 0.5;
