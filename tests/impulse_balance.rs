@@ -121,3 +121,23 @@ fn a_split_step_balances() {
     }
     assert!(split > 0, "no step was split");
 }
+
+/// A self pair's rows act on one body twice (its point and its own surface), a sheet pair's
+/// edge points share their rows between an edge's two ends: each body's reported impulses
+/// still add up to its momentum change beyond gravity, at every step (known answer: the
+/// momentum, 1e-6 relative). The rope coiling on the ground (self pair and ground) for 60
+/// steps, through the first contact with itself; the sheet lifted from behind by points
+/// (two-sided, its corners animated: only its free vertices count).
+#[test]
+fn self_pairs_and_sheets_balance() {
+    use common::self_scenes::{pinned_sheet, rope, PinnedSheet, Rope, DT, PINNED_STEPS};
+    let Rope { mut world, .. } = rope(true).unwrap();
+    for step in 0..60 {
+        balance::step_balanced(&format!("rope, step {step}"), &mut world, DT).unwrap();
+    }
+    let PinnedSheet { mut world, points, .. } = pinned_sheet(true).unwrap();
+    for step in 0..PINNED_STEPS / 2 {
+        world.set_animated_positions(points, &PinnedSheet::points_at(step + 1)).unwrap();
+        balance::step_balanced(&format!("pinned sheet, step {step}"), &mut world, DT).unwrap();
+    }
+}

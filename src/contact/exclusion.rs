@@ -99,20 +99,6 @@ impl Exclusion {
         };
         Seen { smooth, mesh }
     }
-
-    /// Whether this is a self pair's exclusion.
-    pub fn is_self(&self) -> bool {
-        !self.first.is_empty()
-    }
-
-    /// Triangles listed over all points (memory, for the statistics and tests).
-    pub fn len(&self) -> usize {
-        self.triangles.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.triangles.is_empty()
-    }
 }
 
 /// Per vertex, the triangles it is a corner of, sorted (CSR); then per edge k (id
